@@ -1,0 +1,10 @@
+//! `ddpm`: gas–solid flow simulation with the improved dense discrete phase model
+//! (DDPM) and the two-fluid model (TFM) as its control. See README.md and
+//! ARCHITECTURE.md for the layers; each module documents the equations it discretises.
+
+pub mod boundary;
+pub mod fields;
+pub mod grid;
+pub mod models;
+pub mod operators;
+pub mod solvers;

@@ -1,0 +1,982 @@
+//! The gas phase (MODEL.md Section 1), shared by the DDPM and the TFM.
+//!
+//! Equations, with α = α_g(x, t) given by the caller and ρ = ρ_g constant:
+//!
+//! ```text
+//! ∂α/∂t + ∇·(α u) = 0                                                     (1)
+//! ∂(αρu)/∂t + ∇·(αρ u u) = −α∇p + ∇·(α τ) + αρ g + K (u_s − u)             (3)
+//! τ = μ (∇u + ∇uᵀ) − ⅔ μ (∇·u) I,     p = −G(t) y + p′   (periodic y only)
+//! ```
+//!
+//! Discretisation:
+//! - finite volumes on the staggered MAC grid of [`crate::grid`]; momentum control
+//!   volumes are centred on the faces, α on a face is the mean of its two cells, α on a
+//!   grid node the mean of its (up to four) cells;
+//! - time: BDF1 or BDF2 applied to the conservative momentum α ρ u and to α in (1); the
+//!   first step (and a step whose Δt differs from the last) is BDF1;
+//! - convection in conservative form with a bounded scheme of
+//!   [`crate::operators::Convection`] by deferred correction: first-order upwind is
+//!   implicit, the high-order correction is explicit from the velocity extrapolated to
+//!   t^{n+1} (u^n for BDF1, 2u^n − u^{n−1} for BDF2), as are the advecting mass fluxes;
+//! - viscous stress: the part μ α ∇u is implicit, the transpose and dilatation parts
+//!   are explicit (extrapolated), all in flux form;
+//! - the interphase exchange K (u_s − u) is implicit in u (K and u_s given on the
+//!   faces by the caller), and enters the pressure equation (partial elimination), so
+//!   that a dense cluster with K Δt ≫ αρ stays stable;
+//! - pressure–velocity coupling by an incremental projection: the predictor uses
+//!   p′ⁿ and Gⁿ; the correction u = u* + β (δG ŷ − ∇φ), β = α / (a₀αρ/Δt + K), makes the
+//!   discrete (1) hold in every cell: −∇·(αβ∇φ) = −∇·(αu*) − D_t α − δG ∂_y(αβ);
+//! - the mean gradient G: with φ = φ₀ + δG φ₁ (two solves with the same operator) δG is
+//!   the value for which the superficial velocity ⟨α v⟩ over all y-faces equals its
+//!   target exactly;
+//! - after the iterative predictor solve, one explicit conservative evaluation
+//!   u* ← u* + r / M (r the linear residual, M the mass-and-drag diagonal) makes the
+//!   discrete momentum balance hold to round-off whatever the solver tolerance: the
+//!   total gas momentum then changes only by the boundary, pressure, gravity, G and
+//!   exchange forces.
+//!
+//! Boundaries ([`crate::boundary`]): faces of walls and inlets carry their prescribed
+//! normal velocity; an outlet face takes the predictor value of its inner neighbour and
+//! is corrected with φ = 0 on the boundary (the prescribed pressure). Tangential
+//! velocity uses ghost values: mirrored (no-slip, inlet) or copied (free-slip, outlet).
+
+use serde::{Deserialize, Serialize};
+
+use crate::boundary::{Boundaries, Boundary, Side};
+use crate::fields::{CellField, XFaceField, YFaceField};
+use crate::grid::Grid;
+use crate::operators::Convection;
+use crate::solvers::poisson::PoissonSolver;
+use crate::solvers::stencil::{BiCgStab, E, N, S, Stencil5, W};
+
+/// Implicit time-stepping scheme.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum TimeScheme {
+    /// First-order backward Euler (BDF1).
+    FirstOrder,
+    /// Second-order backward differentiation (BDF2).
+    SecondOrder,
+}
+
+/// How the uniform mean pressure gradient G (Pa/m, pushing the gas in +y) is set.
+/// Only a domain periodic in y has one.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum MeanPressureGradient {
+    Off,
+    /// A fixed G.
+    Fixed(f64),
+    /// G adjusted every step so that ⟨α v⟩ equals this superficial velocity (m/s).
+    SuperficialVelocity(f64),
+}
+
+/// Settings of the gas solver.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GasSettings {
+    /// ρ_g, kg/m³.
+    pub density: f64,
+    /// μ_g, Pa·s.
+    pub viscosity: f64,
+    /// m/s².
+    pub gravity: [f64; 2],
+    pub convection: Convection,
+    pub time_scheme: TimeScheme,
+    pub mean_pressure_gradient: MeanPressureGradient,
+    /// Relative residual of the momentum predictor solve.
+    pub momentum_tolerance: f64,
+    /// Relative residual of the pressure solve.
+    pub pressure_tolerance: f64,
+    pub max_iterations: usize,
+}
+
+impl Default for GasSettings {
+    fn default() -> Self {
+        GasSettings {
+            density: 1.225,
+            viscosity: 1.7894e-5,
+            gravity: [0.0, -9.81],
+            convection: Convection::BoundedQuick,
+            time_scheme: TimeScheme::SecondOrder,
+            mean_pressure_gradient: MeanPressureGradient::Off,
+            momentum_tolerance: 1e-8,
+            pressure_tolerance: 1e-10,
+            max_iterations: 200,
+        }
+    }
+}
+
+/// The interphase coupling the gas sees during one step: the exchange coefficient
+/// K_gs (kg/m³s) and the solids velocity on the faces.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Coupling {
+    pub k_x: XFaceField,
+    pub k_y: YFaceField,
+    pub us_x: XFaceField,
+    pub us_y: YFaceField,
+}
+
+impl Coupling {
+    pub fn none(grid: &Grid) -> Self {
+        Coupling {
+            k_x: XFaceField::new(grid, 0.0),
+            k_y: YFaceField::new(grid, 0.0),
+            us_x: XFaceField::new(grid, 0.0),
+            us_y: YFaceField::new(grid, 0.0),
+        }
+    }
+}
+
+/// What one gas step did.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct GasStepReport {
+    pub momentum_iterations: [usize; 2],
+    pub pressure_iterations: usize,
+    pub pressure_residual: f64,
+    /// G after the step (Pa/m).
+    pub mean_gradient: f64,
+    /// ⟨α v⟩ over the y-faces after the step (m/s).
+    pub superficial_velocity: f64,
+    /// max over cells of |D_t α + ∇·(α u)| after the step (1/s).
+    pub continuity_residual: f64,
+}
+
+#[derive(Debug, thiserror::Error, PartialEq)]
+pub enum GasError {
+    #[error("the {what} solve did not converge (relative residual {residual:.3e})")]
+    NotConverged { what: &'static str, residual: f64 },
+    #[error("the gas {field} became non-finite at cell/face ({i}, {j})")]
+    NonFinite { field: &'static str, i: usize, j: usize },
+}
+
+/// One velocity component seen in its own frame: `a` runs along the component, `b`
+/// across it. The x-component uses (a, b) = (i, j), the y-component (a, b) = (j, i);
+/// strides map frame indices to the flat layouts of [`crate::grid`].
+#[derive(Debug, Clone, Copy)]
+struct Frame {
+    comp: usize,
+    na: usize,
+    nb: usize,
+    ha: f64,
+    hb: f64,
+    pa: bool,
+    pb: bool,
+    cell: (usize, usize),
+    nf: (usize, usize),
+    tf: (usize, usize),
+    corner: (usize, usize),
+    a_lo: Boundary,
+    a_hi: Boundary,
+    b_lo: Boundary,
+    b_hi: Boundary,
+}
+
+impl Frame {
+    fn x(g: &Grid, bc: &Boundaries) -> Self {
+        Frame {
+            comp: 0,
+            na: g.nx,
+            nb: g.ny,
+            ha: g.dx,
+            hb: g.dy,
+            pa: bc.periodic_x(),
+            pb: bc.periodic_y(),
+            cell: (1, g.nx),
+            nf: (1, g.nx + 1),
+            tf: (1, g.nx),
+            corner: (1, g.nx + 1),
+            a_lo: bc.left,
+            a_hi: bc.right,
+            b_lo: bc.bottom,
+            b_hi: bc.top,
+        }
+    }
+
+    fn y(g: &Grid, bc: &Boundaries) -> Self {
+        Frame {
+            comp: 1,
+            na: g.ny,
+            nb: g.nx,
+            ha: g.dy,
+            hb: g.dx,
+            pa: bc.periodic_y(),
+            pb: bc.periodic_x(),
+            cell: (g.nx, 1),
+            nf: (g.nx, 1),
+            tf: (g.nx + 1, 1),
+            corner: (g.nx + 1, 1),
+            a_lo: bc.bottom,
+            a_hi: bc.top,
+            b_lo: bc.left,
+            b_hi: bc.right,
+        }
+    }
+
+    /// Number of normal-face positions along a that are unknowns of the stencil.
+    fn nua(&self) -> usize {
+        if self.pa { self.na } else { self.na + 1 }
+    }
+
+    #[inline(always)]
+    fn c(&self, a: usize, b: usize) -> usize {
+        a * self.cell.0 + b * self.cell.1
+    }
+    #[inline(always)]
+    fn n(&self, a: usize, b: usize) -> usize {
+        a * self.nf.0 + b * self.nf.1
+    }
+    #[inline(always)]
+    fn t(&self, a: usize, b: usize) -> usize {
+        a * self.tf.0 + b * self.tf.1
+    }
+    #[inline(always)]
+    fn k(&self, a: usize, b: usize) -> usize {
+        a * self.corner.0 + b * self.corner.1
+    }
+
+    /// Normal-face position a + off, wrapped when periodic; None outside 0..=na.
+    #[inline(always)]
+    fn face_a(&self, a: usize, off: isize) -> Option<usize> {
+        let x = a as isize + off;
+        if self.pa {
+            Some(x.rem_euclid(self.na as isize) as usize)
+        } else if x >= 0 && x <= self.na as isize {
+            Some(x as usize)
+        } else {
+            None
+        }
+    }
+
+    /// Cell position a + off along a, wrapped when periodic; None outside 0..na.
+    #[inline(always)]
+    fn cell_a(&self, a: usize, off: isize) -> Option<usize> {
+        wrap(a, off, self.na, self.pa)
+    }
+
+    /// Row (cell or normal-face) position b + off across, wrapped when periodic.
+    #[inline(always)]
+    fn row_b(&self, b: usize, off: isize) -> Option<usize> {
+        wrap(b, off, self.nb, self.pb)
+    }
+}
+
+#[inline(always)]
+fn wrap(x: usize, off: isize, n: usize, periodic: bool) -> Option<usize> {
+    let y = x as isize + off;
+    if periodic {
+        Some(y.rem_euclid(n as isize) as usize)
+    } else if y >= 0 && y < n as isize {
+        Some(y as usize)
+    } else {
+        None
+    }
+}
+
+/// The gas-phase solver and its state.
+#[derive(Debug, Clone)]
+pub struct GasSolver {
+    pub grid: Grid,
+    pub boundaries: Boundaries,
+    pub settings: GasSettings,
+    /// u at tⁿ (after a step: the new time level).
+    pub u: XFaceField,
+    pub v: YFaceField,
+    u_prev: XFaceField,
+    v_prev: YFaceField,
+    /// The periodic part p′ of the pressure (Pa); the full pressure is p′ − G y.
+    pub p: CellField,
+    /// The mean pressure gradient G (Pa/m), acting on the gas in +y.
+    pub g_mean: f64,
+    alpha: CellField,
+    alpha_prev: CellField,
+    steps: usize,
+    last_dt: f64,
+    work: Work,
+}
+
+/// Per-step work arrays, allocated once.
+#[derive(Debug, Clone)]
+struct Work {
+    ax: [XFaceField; 3],
+    ay: [YFaceField; 3],
+    a_corner: Vec<f64>,
+    fx: XFaceField,
+    fy: YFaceField,
+    u_ext: XFaceField,
+    v_ext: YFaceField,
+    u_star: XFaceField,
+    v_star: YFaceField,
+    beta_x: XFaceField,
+    beta_y: YFaceField,
+    flux_cell: Vec<f64>,
+    flux_corner: Vec<f64>,
+    stencil: [Stencil5; 2],
+    sol: Vec<f64>,
+    resid: Vec<f64>,
+    bicg: BiCgStab,
+    poisson: PoissonSolver,
+    phi0: Vec<f64>,
+    phi1: Vec<f64>,
+    rhs: Vec<f64>,
+    dt_alpha: Vec<f64>,
+}
+
+impl GasSolver {
+    /// A gas at rest (velocity zero, boundary values applied) with the volume fraction
+    /// `alpha` as its initial α_g.
+    pub fn new(grid: Grid, boundaries: Boundaries, settings: GasSettings, alpha: CellField) -> Self {
+        let g = &grid;
+        let nu = |f: &Frame| f.nua() * f.nb;
+        let (fx_, fy_) = (Frame::x(g, &boundaries), Frame::y(g, &boundaries));
+        let ncorner = (g.nx + 1) * (g.ny + 1);
+        let work = Work {
+            ax: std::array::from_fn(|_| XFaceField::new(g, 0.0)),
+            ay: std::array::from_fn(|_| YFaceField::new(g, 0.0)),
+            a_corner: vec![0.0; ncorner],
+            fx: XFaceField::new(g, 0.0),
+            fy: YFaceField::new(g, 0.0),
+            u_ext: XFaceField::new(g, 0.0),
+            v_ext: YFaceField::new(g, 0.0),
+            u_star: XFaceField::new(g, 0.0),
+            v_star: YFaceField::new(g, 0.0),
+            beta_x: XFaceField::new(g, 0.0),
+            beta_y: YFaceField::new(g, 0.0),
+            flux_cell: vec![0.0; g.n_cells()],
+            flux_corner: vec![0.0; ncorner],
+            stencil: [Stencil5::new(nu(&fx_)), Stencil5::new(nu(&fy_))],
+            sol: Vec::new(),
+            resid: Vec::new(),
+            bicg: BiCgStab::default(),
+            poisson: PoissonSolver::new(g.nx, g.ny, settings.pressure_tolerance, settings.max_iterations),
+            phi0: vec![0.0; g.n_cells()],
+            phi1: vec![0.0; g.n_cells()],
+            rhs: vec![0.0; g.n_cells()],
+            dt_alpha: vec![0.0; g.n_cells()],
+        };
+        let g_mean = match settings.mean_pressure_gradient {
+            MeanPressureGradient::Off => 0.0,
+            MeanPressureGradient::Fixed(gm) => gm,
+            // Start from the weight of the gas column; the first step corrects it.
+            MeanPressureGradient::SuperficialVelocity(_) => -settings.density * settings.gravity[1] * alpha.mean(),
+        };
+        let mut s = GasSolver {
+            u: XFaceField::new(g, 0.0),
+            v: YFaceField::new(g, 0.0),
+            u_prev: XFaceField::new(g, 0.0),
+            v_prev: YFaceField::new(g, 0.0),
+            p: CellField::new(g, 0.0),
+            g_mean,
+            alpha_prev: alpha.clone(),
+            alpha,
+            steps: 0,
+            last_dt: 0.0,
+            work,
+            grid,
+            boundaries,
+            settings,
+        };
+        // The pressure level is fixed by an outlet; start the field there.
+        if let Some(p_out) = Side::ALL.iter().find_map(|&side| match s.boundaries.side(side) {
+            Boundary::PressureOutlet { pressure } => Some(*pressure),
+            _ => None,
+        }) {
+            s.p.data.iter_mut().for_each(|v| *v = p_out);
+        }
+        s.apply_boundary_values();
+        s
+    }
+
+    /// Sets the velocity (e.g. an initial condition); boundary values are re-applied
+    /// and the time history restarts (the next step is BDF1).
+    pub fn set_velocity(&mut self, u: XFaceField, v: YFaceField) {
+        self.u = u;
+        self.v = v;
+        self.apply_boundary_values();
+        self.u_prev = self.u.clone();
+        self.v_prev = self.v.clone();
+        self.steps = 0;
+    }
+
+    /// The current gas volume fraction α_gⁿ.
+    pub fn alpha(&self) -> &CellField {
+        &self.alpha
+    }
+
+    pub fn steps_taken(&self) -> usize {
+        self.steps
+    }
+
+    fn apply_boundary_values(&mut self) {
+        let g = self.grid.clone();
+        let bc = self.boundaries;
+        if bc.periodic_x() {
+            for j in 0..g.ny {
+                let v0 = self.u.at(0, j);
+                self.u.set(g.nx, j, v0);
+            }
+        } else {
+            for (side, i, inner) in [(bc.left, 0, 1), (bc.right, g.nx, g.nx - 1)] {
+                for j in 0..g.ny {
+                    let val = side.fixed_normal_velocity(0).unwrap_or(self.u.at(inner, j));
+                    self.u.set(i, j, val);
+                }
+            }
+        }
+        if bc.periodic_y() {
+            for i in 0..g.nx {
+                let v0 = self.v.at(i, 0);
+                self.v.set(i, g.ny, v0);
+            }
+        } else {
+            for (side, j, inner) in [(bc.bottom, 0, 1), (bc.top, g.ny, g.ny - 1)] {
+                for i in 0..g.nx {
+                    let val = side.fixed_normal_velocity(1).unwrap_or(self.v.at(i, inner));
+                    self.v.set(i, j, val);
+                }
+            }
+        }
+    }
+
+    /// Superficial velocity ⟨α v⟩ over the nx × ny y-faces of a y-periodic domain
+    /// (all nx × (ny + 1) faces otherwise), with α from the current state.
+    pub fn superficial_velocity(&self) -> f64 {
+        let g = &self.grid;
+        let rows = if self.boundaries.periodic_y() { g.ny } else { g.ny + 1 };
+        let mut sum = 0.0;
+        for j in 0..rows {
+            for i in 0..g.nx {
+                sum += face_alpha_y(&self.alpha, g, &self.boundaries, i, j) * self.v.at(i, j);
+            }
+        }
+        sum / (rows * g.nx) as f64
+    }
+
+    /// Advances the gas from tⁿ to tⁿ⁺¹ = tⁿ + Δt, given α_g at tⁿ⁺¹ and the coupling.
+    pub fn step(&mut self, dt: f64, alpha_next: &CellField, coupling: &Coupling) -> Result<GasStepReport, GasError> {
+        let order2 = self.settings.time_scheme == TimeScheme::SecondOrder && self.steps > 0 && dt == self.last_dt;
+        let (a0, a1, a2) = if order2 { (1.5, -2.0, 0.5) } else { (1.0, -1.0, 0.0) };
+        let g = self.grid.clone();
+        let bc = self.boundaries;
+        let rho = self.settings.density;
+        let w = &mut self.work;
+
+        // Face and node volume fractions at n+1, n, n−1.
+        for (k, a) in [alpha_next, &self.alpha, &self.alpha_prev].into_iter().enumerate() {
+            for j in 0..g.ny {
+                for i in 0..=g.nx {
+                    w.ax[k].set(i, j, face_alpha_x(a, &g, &bc, i, j));
+                }
+            }
+            for j in 0..=g.ny {
+                for i in 0..g.nx {
+                    w.ay[k].set(i, j, face_alpha_y(a, &g, &bc, i, j));
+                }
+            }
+        }
+        node_alpha(alpha_next, &g, &bc, &mut w.a_corner);
+        // Extrapolated (advecting) velocity and mass fluxes ρ α u.
+        let ex = if order2 { 1.0 } else { 0.0 };
+        for k in 0..self.u.data.len() {
+            w.u_ext.data[k] = self.u.data[k] + ex * (self.u.data[k] - self.u_prev.data[k]);
+            w.fx.data[k] = rho * w.ax[0].data[k] * w.u_ext.data[k];
+        }
+        for k in 0..self.v.data.len() {
+            w.v_ext.data[k] = self.v.data[k] + ex * (self.v.data[k] - self.v_prev.data[k]);
+            w.fy.data[k] = rho * w.ay[0].data[k] * w.v_ext.data[k];
+        }
+
+        // Momentum predictor, one component at a time.
+        let frames = [Frame::x(&g, &bc), Frame::y(&g, &bc)];
+        let mut iters = [0usize; 2];
+        for fr in frames {
+            let c = fr.comp;
+            let (un, up, uext, ustar, beta, kk, us): (&[f64], &[f64], &[f64], &mut [f64], &mut [f64], &[f64], &[f64]) =
+                if c == 0 {
+                    (&self.u.data, &self.u_prev.data, &w.u_ext.data, &mut w.u_star.data, &mut w.beta_x.data, &coupling.k_x.data, &coupling.us_x.data)
+                } else {
+                    (&self.v.data, &self.v_prev.data, &w.v_ext.data, &mut w.v_star.data, &mut w.beta_y.data, &coupling.k_y.data, &coupling.us_y.data)
+                };
+            let (al, fn_, ft, wext) = if c == 0 {
+                ([&w.ax[0].data[..], &w.ax[1].data, &w.ax[2].data], &w.fx.data[..], &w.fy.data[..], &w.v_ext.data[..])
+            } else {
+                ([&w.ay[0].data[..], &w.ay[1].data, &w.ay[2].data], &w.fy.data[..], &w.fx.data[..], &w.u_ext.data[..])
+            };
+            let inputs = FrameInputs {
+                un,
+                up,
+                uext,
+                wext,
+                al,
+                fn_,
+                ft,
+                a_cell: &alpha_next.data,
+                a_corner: &w.a_corner,
+                p: &self.p.data,
+                k: kk,
+                us,
+            };
+            explicit_fluxes(&fr, &inputs, &self.settings, &mut w.flux_cell, &mut w.flux_corner);
+            let st = &mut w.stencil[c];
+            assemble(&fr, &inputs, &self.settings, dt, (a0, a1, a2), self.g_mean, &w.flux_cell, &w.flux_corner, st);
+            let nrow = st.n();
+            w.sol.resize(nrow, 0.0);
+            w.resid.resize(nrow, 0.0);
+            let nua = fr.nua();
+            for b in 0..fr.nb {
+                for a in 0..nua {
+                    w.sol[a + nua * b] = uext[fr.n(a, b)];
+                }
+            }
+            let stats = w.bicg.solve(st, &mut w.sol, self.settings.momentum_tolerance, self.settings.max_iterations);
+            if !stats.converged {
+                return Err(GasError::NotConverged { what: if c == 0 { "x-momentum" } else { "y-momentum" }, residual: stats.relative_residual });
+            }
+            iters[c] = stats.iterations;
+            // Conservative evaluation: u ← u + r / M, M the mass-and-drag diagonal.
+            st.apply(&w.sol, &mut w.resid);
+            for b in 0..fr.nb {
+                for a in 0..nua {
+                    let row = a + nua * b;
+                    let f = fr.n(a, b);
+                    let boundary = !fr.pa && (a == 0 || a == fr.na);
+                    let m = a0 * rho * al[0][f] / dt + kk[f];
+                    ustar[f] = if boundary { w.sol[row] } else { w.sol[row] + (st.b[row] - w.resid[row]) / m };
+                    beta[f] = if boundary { 0.0 } else { al[0][f] / m };
+                }
+            }
+            // Periodic copy, outlet faces (zero-gradient predictor, β of the face).
+            for b in 0..fr.nb {
+                if fr.pa {
+                    ustar[fr.n(fr.na, b)] = ustar[fr.n(0, b)];
+                    beta[fr.n(fr.na, b)] = beta[fr.n(0, b)];
+                }
+                for (side, a, inner) in [(fr.a_lo, 0, 1), (fr.a_hi, fr.na, fr.na - 1)] {
+                    if matches!(side, Boundary::PressureOutlet { .. }) {
+                        let f = fr.n(a, b);
+                        ustar[f] = ustar[fr.n(inner, b)];
+                        let m = a0 * rho * al[0][f] / dt + kk[f];
+                        beta[f] = al[0][f] / m;
+                    }
+                }
+            }
+        }
+
+        // Pressure equation.
+        for k in 0..g.n_cells() {
+            w.dt_alpha[k] = (a0 * alpha_next.data[k] + a1 * self.alpha.data[k] + a2 * self.alpha_prev.data[k]) / dt;
+        }
+        {
+            let op = w.poisson.operator_mut();
+            op.d.iter_mut().for_each(|v| *v = 0.0);
+            for j in 0..g.ny {
+                for i in 0..=g.nx {
+                    let f = g.xface(i, j);
+                    let boundary = !bc.periodic_x() && (i == 0 || i == g.nx);
+                    let c = w.ax[0].data[f] * w.beta_x.data[f] / (g.dx * g.dx);
+                    op.cx[f] = if boundary { 0.0 } else { c };
+                    if boundary && is_outlet(if i == 0 { &bc.left } else { &bc.right }) {
+                        let cell = g.cell(if i == 0 { 0 } else { g.nx - 1 }, j);
+                        op.d[cell] += 2.0 * c;
+                    }
+                }
+            }
+            for j in 0..=g.ny {
+                for i in 0..g.nx {
+                    let f = g.yface(i, j);
+                    let boundary = !bc.periodic_y() && (j == 0 || j == g.ny);
+                    let c = w.ay[0].data[f] * w.beta_y.data[f] / (g.dy * g.dy);
+                    op.cy[f] = if boundary { 0.0 } else { c };
+                    if boundary && is_outlet(if j == 0 { &bc.bottom } else { &bc.top }) {
+                        let cell = g.cell(i, if j == 0 { 0 } else { g.ny - 1 });
+                        op.d[cell] += 2.0 * c;
+                    }
+                }
+            }
+        }
+        w.poisson.set_operator();
+        for j in 0..g.ny {
+            for i in 0..g.nx {
+                let div = (w.ax[0].at(i + 1, j) * w.u_star.at(i + 1, j) - w.ax[0].at(i, j) * w.u_star.at(i, j)) / g.dx
+                    + (w.ay[0].at(i, j + 1) * w.v_star.at(i, j + 1) - w.ay[0].at(i, j) * w.v_star.at(i, j)) / g.dy;
+                w.rhs[g.cell(i, j)] = -(div + w.dt_alpha[g.cell(i, j)]);
+            }
+        }
+        let stats0 = w.poisson.solve(&mut w.rhs, &mut w.phi0);
+        if !stats0.converged {
+            return Err(GasError::NotConverged { what: "pressure", residual: stats0.relative_residual });
+        }
+        let mut p_iters = stats0.iterations;
+        let mut p_res = stats0.relative_residual;
+        let target = match self.settings.mean_pressure_gradient {
+            MeanPressureGradient::SuperficialVelocity(t) if bc.periodic_y() => Some(t),
+            _ => None,
+        };
+        let mut dg = match self.settings.mean_pressure_gradient {
+            MeanPressureGradient::Fixed(gm) if bc.periodic_y() => gm - self.g_mean,
+            _ => 0.0,
+        };
+        let need_phi1 = target.is_some() || dg != 0.0;
+        if need_phi1 {
+            for j in 0..g.ny {
+                for i in 0..g.nx {
+                    let d = (w.ay[0].at(i, j + 1) * w.beta_y.at(i, j + 1) - w.ay[0].at(i, j) * w.beta_y.at(i, j)) / g.dy;
+                    w.rhs[g.cell(i, j)] = -d;
+                }
+            }
+            let stats1 = w.poisson.solve(&mut w.rhs, &mut w.phi1);
+            if !stats1.converged {
+                return Err(GasError::NotConverged { what: "mean-gradient pressure", residual: stats1.relative_residual });
+            }
+            p_iters += stats1.iterations;
+            p_res = p_res.max(stats1.relative_residual);
+        }
+        if let Some(t) = target {
+            // ⟨αv⟩ = S* − ⟨αβ∂yφ₀⟩ + δG (⟨αβ⟩ − ⟨αβ∂yφ₁⟩) = target.
+            let (mut s_star, mut s0, mut s_ab, mut s1) = (0.0, 0.0, 0.0, 0.0);
+            for j in 0..g.ny {
+                let jm = if j == 0 { g.ny - 1 } else { j - 1 };
+                for i in 0..g.nx {
+                    let f = g.yface(i, j);
+                    let ab = w.ay[0].data[f] * w.beta_y.data[f];
+                    s_star += w.ay[0].data[f] * w.v_star.data[f];
+                    s0 += ab * (w.phi0[g.cell(i, j)] - w.phi0[g.cell(i, jm)]) / g.dy;
+                    s1 += ab * (w.phi1[g.cell(i, j)] - w.phi1[g.cell(i, jm)]) / g.dy;
+                    s_ab += ab;
+                }
+            }
+            let nf = (g.nx * g.ny) as f64;
+            dg = (t - s_star / nf + s0 / nf) / (s_ab / nf - s1 / nf);
+        }
+        if need_phi1 {
+            for k in 0..g.n_cells() {
+                w.phi0[k] += dg * w.phi1[k];
+            }
+        }
+        let phi = &w.phi0;
+
+        // Correction.
+        for j in 0..g.ny {
+            for i in 0..=g.nx {
+                let f = g.xface(i, j);
+                let val = if bc.periodic_x() || (i > 0 && i < g.nx) {
+                    let (ie, iw) = (i % g.nx, if i == 0 { g.nx - 1 } else { i - 1 });
+                    w.u_star.data[f] - w.beta_x.data[f] * (phi[g.cell(ie, j)] - phi[g.cell(iw, j)]) / g.dx
+                } else if i == 0 && is_outlet(&bc.left) {
+                    w.u_star.data[f] - w.beta_x.data[f] * 2.0 * phi[g.cell(0, j)] / g.dx
+                } else if i == g.nx && is_outlet(&bc.right) {
+                    w.u_star.data[f] + w.beta_x.data[f] * 2.0 * phi[g.cell(g.nx - 1, j)] / g.dx
+                } else {
+                    w.u_star.data[f]
+                };
+                self.u_prev.data[f] = self.u.data[f];
+                self.u.data[f] = val;
+            }
+        }
+        for j in 0..=g.ny {
+            for i in 0..g.nx {
+                let f = g.yface(i, j);
+                let val = if bc.periodic_y() || (j > 0 && j < g.ny) {
+                    let (jn, js) = (j % g.ny, if j == 0 { g.ny - 1 } else { j - 1 });
+                    w.v_star.data[f] + w.beta_y.data[f] * (dg - (phi[g.cell(i, jn)] - phi[g.cell(i, js)]) / g.dy)
+                } else if j == 0 && is_outlet(&bc.bottom) {
+                    w.v_star.data[f] - w.beta_y.data[f] * 2.0 * phi[g.cell(i, 0)] / g.dy
+                } else if j == g.ny && is_outlet(&bc.top) {
+                    w.v_star.data[f] + w.beta_y.data[f] * 2.0 * phi[g.cell(i, g.ny - 1)] / g.dy
+                } else {
+                    w.v_star.data[f]
+                };
+                self.v_prev.data[f] = self.v.data[f];
+                self.v.data[f] = val;
+            }
+        }
+        for k in 0..g.n_cells() {
+            self.p.data[k] += phi[k];
+        }
+        self.g_mean += dg;
+        self.alpha_prev.data.copy_from_slice(&self.alpha.data);
+        self.alpha.data.copy_from_slice(&alpha_next.data);
+        self.steps += 1;
+        self.last_dt = dt;
+
+        for (name, field) in [("x-velocity", &self.u.data), ("y-velocity", &self.v.data), ("pressure", &self.p.data)] {
+            if let Some(k) = field.iter().position(|x| !x.is_finite()) {
+                let sx = if name == "x-velocity" { g.nx + 1 } else { g.nx };
+                return Err(GasError::NonFinite { field: name, i: k % sx, j: k / sx });
+            }
+        }
+        let continuity_residual = self.continuity_residual();
+        Ok(GasStepReport {
+            momentum_iterations: iters,
+            pressure_iterations: p_iters,
+            pressure_residual: p_res,
+            mean_gradient: self.g_mean,
+            superficial_velocity: self.superficial_velocity(),
+            continuity_residual,
+        })
+    }
+
+    /// max over cells of |D_t α + ∇·(α u)| of the last step (1/s).
+    pub fn continuity_residual(&self) -> f64 {
+        let g = &self.grid;
+        let w = &self.work;
+        let dt_alpha = &w.dt_alpha;
+        let mut worst = 0.0f64;
+        for j in 0..g.ny {
+            for i in 0..g.nx {
+                let div = (w.ax[0].at(i + 1, j) * self.u.at(i + 1, j) - w.ax[0].at(i, j) * self.u.at(i, j)) / g.dx
+                    + (w.ay[0].at(i, j + 1) * self.v.at(i, j + 1) - w.ay[0].at(i, j) * self.v.at(i, j)) / g.dy;
+                worst = worst.max((div + dt_alpha[g.cell(i, j)]).abs());
+            }
+        }
+        worst
+    }
+
+    /// Total gas momentum Σ α ρ u V over the momentum control volumes (kg m/s per m
+    /// of depth), x and y; a periodic seam face is counted once.
+    pub fn momentum(&self) -> [f64; 2] {
+        let g = &self.grid;
+        let bc = &self.boundaries;
+        let rho = self.settings.density;
+        let vol = g.cell_volume();
+        let mut m = [0.0; 2];
+        for j in 0..g.ny {
+            let i_end = if bc.periodic_x() { g.nx } else { g.nx + 1 };
+            for i in 0..i_end {
+                let wgt = if !bc.periodic_x() && (i == 0 || i == g.nx) { 0.5 } else { 1.0 };
+                m[0] += wgt * rho * face_alpha_x(&self.alpha, g, bc, i, j) * self.u.at(i, j) * vol;
+            }
+        }
+        let j_end = if bc.periodic_y() { g.ny } else { g.ny + 1 };
+        for j in 0..j_end {
+            let wgt = if !bc.periodic_y() && (j == 0 || j == g.ny) { 0.5 } else { 1.0 };
+            for i in 0..g.nx {
+                m[1] += wgt * rho * face_alpha_y(&self.alpha, g, bc, i, j) * self.v.at(i, j) * vol;
+            }
+        }
+        m
+    }
+}
+
+fn is_outlet(b: &Boundary) -> bool {
+    matches!(b, Boundary::PressureOutlet { .. })
+}
+
+/// α on x-face (i, j): mean of the two cells, or the inner cell on a boundary.
+pub fn face_alpha_x(a: &CellField, g: &Grid, bc: &Boundaries, i: usize, j: usize) -> f64 {
+    if i == 0 || i == g.nx {
+        if bc.periodic_x() { 0.5 * (a.at(0, j) + a.at(g.nx - 1, j)) } else { a.at(if i == 0 { 0 } else { g.nx - 1 }, j) }
+    } else {
+        0.5 * (a.at(i - 1, j) + a.at(i, j))
+    }
+}
+
+/// α on y-face (i, j): mean of the two cells, or the inner cell on a boundary.
+pub fn face_alpha_y(a: &CellField, g: &Grid, bc: &Boundaries, i: usize, j: usize) -> f64 {
+    if j == 0 || j == g.ny {
+        if bc.periodic_y() { 0.5 * (a.at(i, 0) + a.at(i, g.ny - 1)) } else { a.at(i, if j == 0 { 0 } else { g.ny - 1 }) }
+    } else {
+        0.5 * (a.at(i, j - 1) + a.at(i, j))
+    }
+}
+
+/// α on every grid node: the mean of the (up to four) cells around it.
+fn node_alpha(a: &CellField, g: &Grid, bc: &Boundaries, out: &mut [f64]) {
+    for j in 0..=g.ny {
+        for i in 0..=g.nx {
+            let mut sum = 0.0;
+            let mut n = 0.0;
+            for di in [-1isize, 0] {
+                for dj in [-1isize, 0] {
+                    if let (Some(ci), Some(cj)) = (wrap(i, di, g.nx, bc.periodic_x()), wrap(j, dj, g.ny, bc.periodic_y())) {
+                        sum += a.at(ci, cj);
+                        n += 1.0;
+                    }
+                }
+            }
+            out[i + (g.nx + 1) * j] = sum / n;
+        }
+    }
+}
+
+/// The arrays one momentum component is assembled from, in its frame's layouts.
+struct FrameInputs<'a> {
+    /// Normal velocity at n and n−1, and extrapolated to n+1 (normal faces).
+    un: &'a [f64],
+    up: &'a [f64],
+    uext: &'a [f64],
+    /// Extrapolated tangential velocity (tangential faces).
+    wext: &'a [f64],
+    /// α on the normal faces at n+1, n, n−1.
+    al: [&'a [f64]; 3],
+    /// Mass fluxes ρ α u (extrapolated) on normal and tangential faces.
+    fn_: &'a [f64],
+    ft: &'a [f64],
+    a_cell: &'a [f64],
+    a_corner: &'a [f64],
+    p: &'a [f64],
+    k: &'a [f64],
+    us: &'a [f64],
+}
+
+/// Mass flux per unit area through the cell-centre face (a, b) of the momentum
+/// control volumes, in +a.
+#[inline(always)]
+fn flux_along(fr: &Frame, inp: &FrameInputs, a: usize, b: usize) -> f64 {
+    let a1 = fr.face_a(a, 1).unwrap();
+    0.5 * (inp.fn_[fr.n(a, b)] + inp.fn_[fr.n(a1, b)])
+}
+
+/// Mass flux per unit area through the node face (a, b), in +b; `a` is a normal-face
+/// position with neighbours a − 1 and a (cells).
+#[inline(always)]
+fn flux_across(fr: &Frame, inp: &FrameInputs, a: usize, b: usize) -> f64 {
+    let am = fr.cell_a(a, -1).unwrap();
+    let ac = if fr.pa { a % fr.na } else { a };
+    0.5 * (inp.ft[fr.t(am, b)] + inp.ft[fr.t(ac, b)])
+}
+
+/// Explicit fluxes (per unit area, outward in +a / +b) of the deferred convection
+/// correction and of the explicit viscous stress, at cell centres and nodes.
+fn explicit_fluxes(fr: &Frame, inp: &FrameInputs, set: &GasSettings, fc: &mut [f64], fk: &mut [f64]) {
+    let mu = set.viscosity;
+    let conv = set.convection;
+    let u = inp.uext;
+    // Cell centres (a, b), a ∈ 0..na: between normal faces a and a+1.
+    for b in 0..fr.nb {
+        for a in 0..fr.na {
+            let f0 = fr.n(a, b);
+            let a1 = fr.face_a(a, 1).unwrap();
+            let f1 = fr.n(a1, b);
+            let flux = flux_along(fr, inp, a, b);
+            let corr = if conv == Convection::Upwind {
+                0.0
+            } else if flux >= 0.0 {
+                fr.face_a(a, -1).map_or(0.0, |am| flux * conv.correction(u[fr.n(am, b)], u[f0], u[f1]))
+            } else {
+                fr.face_a(a, 2).map_or(0.0, |a2| flux * conv.correction(u[fr.n(a2, b)], u[f1], u[f0]))
+            };
+            let dudn = (u[f1] - u[f0]) / fr.ha;
+            // Tangential faces b and b+1 of this cell (row nb is stored for walls and,
+            // as a copy of row 0, for a periodic seam).
+            let dwdt = (inp.wext[fr.t(a, b + 1)] - inp.wext[fr.t(a, b)]) / fr.hb;
+            let tau = inp.a_cell[fr.c(a, b)] * mu * (dudn - 2.0 / 3.0 * (dudn + dwdt));
+            fc[fr.c(a, b)] = corr - tau;
+        }
+    }
+    // Nodes (a, b), a ∈ 0..na (a = na is the periodic copy or unused), b ∈ 0..=nb.
+    for b in 0..=fr.nb {
+        for a in 0..fr.na {
+            if !fr.pa && a == 0 {
+                fk[fr.k(a, b)] = 0.0;
+                continue;
+            }
+            let interior_b = fr.pb || (b > 0 && b < fr.nb);
+            let corr = if conv == Convection::Upwind || !interior_b {
+                0.0
+            } else {
+                let bw = b % fr.nb;
+                let flux = flux_across(fr, inp, a, bw);
+                let (bm, bc) = (fr.row_b(bw, -1).unwrap(), bw);
+                if flux >= 0.0 {
+                    fr.row_b(bw, -2).map_or(0.0, |b2| flux * conv.correction(u[fr.n(a, b2)], u[fr.n(a, bm)], u[fr.n(a, bc)]))
+                } else {
+                    fr.row_b(bw, 1).map_or(0.0, |b1| flux * conv.correction(u[fr.n(a, b1)], u[fr.n(a, bc)], u[fr.n(a, bm)]))
+                }
+            };
+            let bt = if fr.pb { b % fr.nb } else { b };
+            let am = fr.cell_a(a, -1).unwrap();
+            let ac = if fr.pa { a % fr.na } else { a };
+            let dwdn = (inp.wext[fr.t(ac, bt)] - inp.wext[fr.t(am, bt)]) / fr.ha;
+            let tau = inp.a_corner[fr.k(a, b)] * mu * dwdn;
+            fk[fr.k(a, b)] = corr - tau;
+        }
+    }
+}
+
+/// Assembles the predictor system of one component.
+#[allow(clippy::too_many_arguments)]
+fn assemble(
+    fr: &Frame,
+    inp: &FrameInputs,
+    set: &GasSettings,
+    dt: f64,
+    (a0, a1, a2): (f64, f64, f64),
+    g_mean: f64,
+    fc: &[f64],
+    fk: &[f64],
+    st: &mut Stencil5,
+) {
+    let rho = set.density;
+    let mu = set.viscosity;
+    let nua = fr.nua();
+    let (ha, hb) = (fr.ha, fr.hb);
+    let comp = fr.comp;
+    for b in 0..fr.nb {
+        for a in 0..nua {
+            let row = a + nua * b;
+            let f = fr.n(a, b);
+            for d in 0..4 {
+                st.anb[d][row] = 0.0;
+                st.nb[d][row] = row as u32;
+            }
+            if !fr.pa && (a == 0 || a == fr.na) {
+                st.ap[row] = 1.0;
+                st.b[row] = inp.un[f];
+                continue;
+            }
+            let mut ap = a0 * rho * inp.al[0][f] / dt + inp.k[f];
+            let ca = fr.cell_a(a, 0).unwrap();
+            let cw = fr.cell_a(a, -1).unwrap();
+            let mut rhs = -(a1 * rho * inp.al[1][f] * inp.un[f] + a2 * rho * inp.al[2][f] * inp.up[f]) / dt
+                - inp.al[0][f] * (inp.p[fr.c(ca, b)] - inp.p[fr.c(cw, b)]) / ha
+                + inp.al[0][f] * rho * set.gravity[comp]
+                + inp.k[f] * inp.us[f];
+            if comp == 1 {
+                rhs += inp.al[0][f] * g_mean;
+            }
+            // Explicit fluxes: along (cells ca, cw) and across (nodes b+1, b).
+            let kb1 = if fr.pb { (b + 1) % fr.nb } else { b + 1 };
+            rhs -= (fc[fr.c(ca, b)] - fc[fr.c(cw, b)]) / ha + (fk[fr.k(a, kb1)] - fk[fr.k(a, b)]) / hb;
+            // Along: east face at cell ca (neighbour face a+1), west at cw (face a−1).
+            let east = fr.face_a(a, 1).unwrap();
+            let west = fr.face_a(a, -1).unwrap();
+            let east = if fr.pa { east % fr.na } else { east };
+            for (dir, cell, nbface, sign) in [(E, ca, east, 1.0), (W, cw, west, -1.0)] {
+                let cellface = if sign > 0.0 { a } else { fr.face_a(a, -1).unwrap() };
+                let fout = sign * flux_along(fr, inp, cellface, b) / ha;
+                let dcoef = inp.a_cell[fr.c(cell, b)] * mu / (ha * ha);
+                ap += fout.max(0.0) + dcoef;
+                st.anb[dir][row] = (-fout).max(0.0) + dcoef;
+                st.nb[dir][row] = (nbface + nua * b) as u32;
+            }
+            // Across: north node b+1 (row b+1), south node b (row b−1).
+            for (dir, node, off, sign, side) in [(N, b + 1, 1isize, 1.0, fr.b_hi), (S, b, -1isize, -1.0, fr.b_lo)] {
+                let node_w = if fr.pb { node % fr.nb } else { node };
+                let fout = sign * flux_across(fr, inp, a, node_w) / hb;
+                let dcoef = inp.a_corner[fr.k(a, node)] * mu / (hb * hb);
+                match fr.row_b(b, off) {
+                    Some(bn) => {
+                        ap += fout.max(0.0) + dcoef;
+                        st.anb[dir][row] = (-fout).max(0.0) + dcoef;
+                        st.nb[dir][row] = (a + nua * bn) as u32;
+                    }
+                    None => {
+                        let ghost = side.tangential_ghost(comp);
+                        let inflow = match side {
+                            Boundary::VelocityInlet { velocity } => velocity[comp],
+                            _ => 0.0,
+                        };
+                        if fout > 0.0 {
+                            ap += fout;
+                        } else {
+                            rhs -= fout * inflow;
+                        }
+                        ap += dcoef * (1.0 - ghost.s);
+                        rhs += dcoef * ghost.t;
+                    }
+                }
+            }
+            st.ap[row] = ap;
+            st.b[row] = rhs;
+        }
+    }
+}

@@ -1,0 +1,5 @@
+//! Linear solvers: the pressure equation ([`poisson`]) and the momentum predictor
+//! ([`stencil`]).
+
+pub mod poisson;
+pub mod stencil;

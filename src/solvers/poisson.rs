@@ -1,0 +1,513 @@
+//! The pressure equation: a symmetric 5-point operator on the cells, solved by
+//! conjugate gradients preconditioned with an aggregation multigrid V-cycle.
+//!
+//! The operator is
+//!
+//! ```text
+//! (L φ)_P = Σ_f c_f (φ_P − φ_N(f)) + d_P φ_P
+//! ```
+//!
+//! over the four faces f of cell P, with c_f ≥ 0 on x-faces (`cx`, layout of
+//! [`crate::fields::XFaceField`]) and y-faces (`cy`), and d_P ≥ 0 from Dirichlet
+//! (pressure-outlet) faces. Neighbours wrap around periodically; on a non-periodic side
+//! the boundary face coefficient is zero (a Neumann face) and a Dirichlet face is folded
+//! into d. Without any d > 0 the operator is singular with the constants as null
+//! space; the right-hand side is then projected onto zero mean and so is the solution.
+//!
+//! Multigrid: cells are aggregated 2 × 2 (an odd count leaves one aggregate 3 wide);
+//! the coarse face coefficient is half the sum of the fine coefficients across the
+//! aggregate boundary, i.e. the re-discretised operator with the averaged coefficient
+//! (the Galerkin product with piecewise-constant transfer, which is twice too stiff,
+//! scaled to the geometric one). Smoothing is symmetric Gauss–Seidel (forward before,
+//! backward after the coarse correction), so the V-cycle is a symmetric preconditioner
+//! and CG applies. The coarsest level (≤ 256 cells) is solved by a dense Cholesky
+//! factorisation.
+
+/// A 5-point symmetric operator on an `nx × ny` cell grid.
+#[derive(Debug, Clone)]
+pub struct Poisson5 {
+    pub nx: usize,
+    pub ny: usize,
+    /// x-face coefficients, `(nx + 1) × ny`; face i lies west of cell i. For a
+    /// periodic x, face nx equals face 0.
+    pub cx: Vec<f64>,
+    /// y-face coefficients, `nx × (ny + 1)`.
+    pub cy: Vec<f64>,
+    /// Diagonal addition (Dirichlet faces), `nx × ny`.
+    pub d: Vec<f64>,
+}
+
+impl Poisson5 {
+    pub fn zeros(nx: usize, ny: usize) -> Self {
+        Poisson5 { nx, ny, cx: vec![0.0; (nx + 1) * ny], cy: vec![0.0; nx * (ny + 1)], d: vec![0.0; nx * ny] }
+    }
+
+    pub fn n(&self) -> usize {
+        self.nx * self.ny
+    }
+
+    /// True when no Dirichlet face fixes the level of φ.
+    pub fn is_singular(&self) -> bool {
+        self.d.iter().all(|&v| v == 0.0)
+    }
+
+    #[inline(always)]
+    fn coeffs(&self, i: usize, j: usize) -> (f64, f64, f64, f64) {
+        let nx = self.nx;
+        (
+            self.cx[i + (nx + 1) * j],
+            self.cx[i + 1 + (nx + 1) * j],
+            self.cy[i + nx * j],
+            self.cy[i + nx * (j + 1)],
+        )
+    }
+
+    /// y = L x.
+    pub fn apply(&self, x: &[f64], y: &mut [f64]) {
+        let (nx, ny) = (self.nx, self.ny);
+        for j in 0..ny {
+            let jm = if j == 0 { ny - 1 } else { j - 1 };
+            let jp = if j + 1 == ny { 0 } else { j + 1 };
+            for i in 0..nx {
+                let im = if i == 0 { nx - 1 } else { i - 1 };
+                let ip = if i + 1 == nx { 0 } else { i + 1 };
+                let (cw, ce, cs, cn) = self.coeffs(i, j);
+                let p = i + nx * j;
+                let xp = x[p];
+                y[p] = cw * (xp - x[im + nx * j])
+                    + ce * (xp - x[ip + nx * j])
+                    + cs * (xp - x[i + nx * jm])
+                    + cn * (xp - x[i + nx * jp])
+                    + self.d[p] * xp;
+            }
+        }
+    }
+
+    /// One Gauss–Seidel update of cell (i, j) for L x = b.
+    #[inline(always)]
+    fn relax(&self, x: &mut [f64], b: &[f64], i: usize, j: usize) {
+        let (nx, ny) = (self.nx, self.ny);
+        let jm = if j == 0 { ny - 1 } else { j - 1 };
+        let jp = if j + 1 == ny { 0 } else { j + 1 };
+        let im = if i == 0 { nx - 1 } else { i - 1 };
+        let ip = if i + 1 == nx { 0 } else { i + 1 };
+        let (cw, ce, cs, cn) = self.coeffs(i, j);
+        let p = i + nx * j;
+        let diag = cw + ce + cs + cn + self.d[p];
+        if diag > 0.0 {
+            x[p] = (b[p] + cw * x[im + nx * j] + ce * x[ip + nx * j] + cs * x[i + nx * jm] + cn * x[i + nx * jp])
+                / diag;
+        }
+    }
+
+    fn sweep_forward(&self, x: &mut [f64], b: &[f64]) {
+        for j in 0..self.ny {
+            for i in 0..self.nx {
+                self.relax(x, b, i, j);
+            }
+        }
+    }
+
+    fn sweep_backward(&self, x: &mut [f64], b: &[f64]) {
+        for j in (0..self.ny).rev() {
+            for i in (0..self.nx).rev() {
+                self.relax(x, b, i, j);
+            }
+        }
+    }
+}
+
+/// Aggregation map of one axis: fine index → coarse index.
+fn aggregate_axis(n: usize) -> (usize, Vec<usize>) {
+    let nc = n / 2;
+    (nc, (0..n).map(|i| (i / 2).min(nc - 1)).collect())
+}
+
+/// One level of the hierarchy: the operator and the map to the next coarser level.
+#[derive(Debug, Clone)]
+struct Level {
+    op: Poisson5,
+    /// For each fine cell, its coarse cell on the next level (empty on the coarsest).
+    to_coarse: Vec<usize>,
+    x: Vec<f64>,
+    b: Vec<f64>,
+    r: Vec<f64>,
+}
+
+/// Statistics of one linear solve.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct SolveStats {
+    pub iterations: usize,
+    /// Final ‖b − L x‖₂ / ‖b‖₂ (0 when b = 0).
+    pub relative_residual: f64,
+    pub converged: bool,
+}
+
+/// Multigrid-preconditioned conjugate-gradient solver for a [`Poisson5`] operator whose
+/// sparsity (grid and periodicity) is fixed and whose coefficients change every step.
+#[derive(Debug, Clone)]
+pub struct PoissonSolver {
+    levels: Vec<Level>,
+    coarse_factor: Vec<f64>,
+    singular: bool,
+    pub tolerance: f64,
+    pub max_iterations: usize,
+    r: Vec<f64>,
+    z: Vec<f64>,
+    p: Vec<f64>,
+    q: Vec<f64>,
+}
+
+const COARSEST_CELLS: usize = 256;
+
+impl PoissonSolver {
+    /// A solver for `nx × ny` cells; call [`PoissonSolver::set_operator`] before solving.
+    pub fn new(nx: usize, ny: usize, tolerance: f64, max_iterations: usize) -> Self {
+        let mut levels = Vec::new();
+        let (mut n1, mut n2) = (nx, ny);
+        loop {
+            let op = Poisson5::zeros(n1, n2);
+            let n = op.n();
+            let coarsest = n <= COARSEST_CELLS || n1 < 4 || n2 < 4;
+            let to_coarse = if coarsest {
+                Vec::new()
+            } else {
+                let (c1, m1) = aggregate_axis(n1);
+                let (_, m2) = aggregate_axis(n2);
+                let mut map = vec![0; n];
+                for j in 0..n2 {
+                    for i in 0..n1 {
+                        map[i + n1 * j] = m1[i] + c1 * m2[j];
+                    }
+                }
+                map
+            };
+            levels.push(Level { op, to_coarse, x: vec![0.0; n], b: vec![0.0; n], r: vec![0.0; n] });
+            if coarsest {
+                break;
+            }
+            n1 /= 2;
+            n2 /= 2;
+        }
+        let n = nx * ny;
+        PoissonSolver {
+            levels,
+            coarse_factor: Vec::new(),
+            singular: true,
+            tolerance,
+            max_iterations,
+            r: vec![0.0; n],
+            z: vec![0.0; n],
+            p: vec![0.0; n],
+            q: vec![0.0; n],
+        }
+    }
+
+    /// The finest operator, to be filled by the caller before [`Self::set_operator`].
+    pub fn operator_mut(&mut self) -> &mut Poisson5 {
+        &mut self.levels[0].op
+    }
+
+    pub fn operator(&self) -> &Poisson5 {
+        &self.levels[0].op
+    }
+
+    /// Builds the coarse levels and the coarsest factorisation from the finest operator.
+    pub fn set_operator(&mut self) {
+        self.singular = self.levels[0].op.is_singular();
+        for l in 1..self.levels.len() {
+            let (fine, coarse) = self.levels.split_at_mut(l);
+            let f = &fine[l - 1];
+            let c = &mut coarse[0].op;
+            c.cx.iter_mut().for_each(|v| *v = 0.0);
+            c.cy.iter_mut().for_each(|v| *v = 0.0);
+            c.d.iter_mut().for_each(|v| *v = 0.0);
+            let (fnx, fny) = (f.op.nx, f.op.ny);
+            let (cnx, cny) = (c.nx, c.ny);
+            for j in 0..fny {
+                for i in 0..fnx {
+                    let p = i + fnx * j;
+                    let cp = f.to_coarse[p];
+                    let (ci, cj) = (cp % cnx, cp / cnx);
+                    c.d[cp] += 0.5 * f.op.d[p];
+                    // West face of the fine cell is a coarse face if the west neighbour
+                    // belongs to another aggregate (or is across the periodic seam).
+                    let im = if i == 0 { fnx - 1 } else { i - 1 };
+                    if f.to_coarse[im + fnx * j] != cp || fnx == 1 {
+                        c.cx[ci + (cnx + 1) * cj] += 0.5 * f.op.cx[i + (fnx + 1) * j];
+                    }
+                    let jm = if j == 0 { fny - 1 } else { j - 1 };
+                    if f.to_coarse[i + fnx * jm] != cp {
+                        c.cy[ci + cnx * cj] += 0.5 * f.op.cy[i + fnx * j];
+                    }
+                    if i + 1 == fnx {
+                        c.cx[cnx + (cnx + 1) * cj] += 0.5 * f.op.cx[fnx + (fnx + 1) * j];
+                    }
+                    if j + 1 == fny {
+                        c.cy[ci + cnx * cny] += 0.5 * f.op.cy[i + fnx * fny];
+                    }
+                }
+            }
+        }
+        self.factor_coarsest();
+    }
+
+    fn factor_coarsest(&mut self) {
+        let op = &self.levels.last().unwrap().op;
+        let n = op.n();
+        let mut a = vec![0.0; n * n];
+        let mut e = vec![0.0; n];
+        let mut col = vec![0.0; n];
+        for k in 0..n {
+            e.iter_mut().for_each(|v| *v = 0.0);
+            e[k] = 1.0;
+            op.apply(&e, &mut col);
+            for i in 0..n {
+                a[i + n * k] = col[i];
+            }
+        }
+        if self.singular {
+            // Regularise the null space: A + s 11ᵀ/n is SPD and, for b ⟂ 1, its solution
+            // is the zero-mean solution of A x = b.
+            let s = (0..n).map(|i| a[i + n * i]).sum::<f64>() / n as f64;
+            a.iter_mut().for_each(|v| *v += s / n as f64);
+        }
+        // Dense Cholesky, lower triangle in place.
+        for k in 0..n {
+            let mut dkk = a[k + n * k];
+            for m in 0..k {
+                dkk -= a[k + n * m] * a[k + n * m];
+            }
+            let lkk = dkk.max(f64::MIN_POSITIVE).sqrt();
+            a[k + n * k] = lkk;
+            for i in k + 1..n {
+                let mut v = a[i + n * k];
+                for m in 0..k {
+                    v -= a[i + n * m] * a[k + n * m];
+                }
+                a[i + n * k] = v / lkk;
+            }
+        }
+        self.coarse_factor = a;
+    }
+
+    fn solve_coarsest(&mut self) {
+        let level = self.levels.last_mut().unwrap();
+        let n = level.op.n();
+        let l = &self.coarse_factor;
+        let x = &mut level.x;
+        x.copy_from_slice(&level.b);
+        if self.singular {
+            let mean = x.iter().sum::<f64>() / n as f64;
+            x.iter_mut().for_each(|v| *v -= mean);
+        }
+        for i in 0..n {
+            let mut v = x[i];
+            for m in 0..i {
+                v -= l[i + n * m] * x[m];
+            }
+            x[i] = v / l[i + n * i];
+        }
+        for i in (0..n).rev() {
+            let mut v = x[i];
+            for m in i + 1..n {
+                v -= l[m + n * i] * x[m];
+            }
+            x[i] = v / l[i + n * i];
+        }
+    }
+
+    /// One V-cycle on level `l` for `levels[l].b`, result in `levels[l].x`.
+    fn vcycle(&mut self, l: usize) {
+        if l + 1 == self.levels.len() {
+            self.solve_coarsest();
+            return;
+        }
+        {
+            let lev = &mut self.levels[l];
+            lev.x.iter_mut().for_each(|v| *v = 0.0);
+            lev.op.sweep_forward(&mut lev.x, &lev.b);
+            lev.op.sweep_forward(&mut lev.x, &lev.b);
+            lev.op.apply(&lev.x, &mut lev.r);
+            for (r, b) in lev.r.iter_mut().zip(&lev.b) {
+                *r = b - *r;
+            }
+        }
+        {
+            let (fine, coarse) = self.levels.split_at_mut(l + 1);
+            let (f, c) = (&fine[l], &mut coarse[0]);
+            c.b.iter_mut().for_each(|v| *v = 0.0);
+            for (p, &cp) in f.to_coarse.iter().enumerate() {
+                c.b[cp] += f.r[p];
+            }
+        }
+        self.vcycle(l + 1);
+        {
+            let (fine, coarse) = self.levels.split_at_mut(l + 1);
+            let (f, c) = (&mut fine[l], &coarse[0]);
+            for (p, &cp) in f.to_coarse.iter().enumerate() {
+                f.x[p] += c.x[cp];
+            }
+            f.op.sweep_backward(&mut f.x, &f.b);
+            f.op.sweep_backward(&mut f.x, &f.b);
+        }
+    }
+
+    /// z = M⁻¹ r (one V-cycle).
+    fn precondition(&mut self) {
+        self.levels[0].b.copy_from_slice(&self.r);
+        self.vcycle(0);
+        self.z.copy_from_slice(&self.levels[0].x);
+        if self.singular {
+            remove_mean(&mut self.z);
+        }
+    }
+
+    /// Solves L x = b with x as the initial guess; b is projected onto zero mean when
+    /// the operator is singular.
+    pub fn solve(&mut self, b: &mut [f64], x: &mut [f64]) -> SolveStats {
+        if self.singular {
+            remove_mean(b);
+            remove_mean(x);
+        }
+        let bnorm = dot(b, b).sqrt();
+        if bnorm == 0.0 {
+            x.iter_mut().for_each(|v| *v = 0.0);
+            return SolveStats { iterations: 0, relative_residual: 0.0, converged: true };
+        }
+        let mut r = std::mem::take(&mut self.r);
+        self.levels[0].op.apply(x, &mut r);
+        for (ri, bi) in r.iter_mut().zip(b.iter()) {
+            *ri = bi - *ri;
+        }
+        self.r = r;
+        let mut rel = dot(&self.r, &self.r).sqrt() / bnorm;
+        if rel <= self.tolerance {
+            return SolveStats { iterations: 0, relative_residual: rel, converged: true };
+        }
+        self.precondition();
+        self.p.copy_from_slice(&self.z);
+        let mut rz = dot(&self.r, &self.z);
+        for it in 1..=self.max_iterations {
+            self.levels[0].op.apply(&self.p, &mut self.q);
+            let alpha = rz / dot(&self.p, &self.q);
+            for k in 0..x.len() {
+                x[k] += alpha * self.p[k];
+                self.r[k] -= alpha * self.q[k];
+            }
+            rel = dot(&self.r, &self.r).sqrt() / bnorm;
+            if rel <= self.tolerance {
+                return SolveStats { iterations: it, relative_residual: rel, converged: true };
+            }
+            self.precondition();
+            let rz_new = dot(&self.r, &self.z);
+            let beta = rz_new / rz;
+            rz = rz_new;
+            for k in 0..x.len() {
+                self.p[k] = self.z[k] + beta * self.p[k];
+            }
+        }
+        SolveStats { iterations: self.max_iterations, relative_residual: rel, converged: false }
+    }
+}
+
+pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+fn remove_mean(v: &mut [f64]) {
+    let mean = v.iter().sum::<f64>() / v.len() as f64;
+    v.iter_mut().for_each(|x| *x -= mean);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A variable-coefficient operator with a 10:1 contrast, like the gas pressure
+    /// equation in a cluster.
+    fn fill(op: &mut Poisson5, px: bool, py: bool, dirichlet_top: bool) {
+        let (nx, ny) = (op.nx, op.ny);
+        for j in 0..ny {
+            for i in 0..=nx {
+                let c = 1.0 + 9.0 * (((i * 7 + j * 3) % 11) as f64 / 10.0);
+                op.cx[i + (nx + 1) * j] = if !px && (i == 0 || i == nx) { 0.0 } else { c };
+            }
+        }
+        if px {
+            for j in 0..ny {
+                op.cx[nx + (nx + 1) * j] = op.cx[(nx + 1) * j];
+            }
+        }
+        for j in 0..=ny {
+            for i in 0..nx {
+                let c = 1.0 + 9.0 * (((i * 5 + j * 2) % 13) as f64 / 12.0);
+                op.cy[i + nx * j] = if !py && (j == 0 || j == ny) { 0.0 } else { c };
+            }
+        }
+        if py {
+            for i in 0..nx {
+                op.cy[i + nx * ny] = op.cy[i];
+            }
+        }
+        if dirichlet_top {
+            for i in 0..nx {
+                op.d[i + nx * (ny - 1)] = 2.0;
+            }
+        }
+    }
+
+    fn check(nx: usize, ny: usize, px: bool, py: bool, dirichlet: bool) -> SolveStats {
+        let mut s = PoissonSolver::new(nx, ny, 1e-10, 200);
+        fill(s.operator_mut(), px, py, dirichlet);
+        s.set_operator();
+        let n = nx * ny;
+        let mut b: Vec<f64> = (0..n).map(|k| ((k * 37 % 101) as f64 - 50.0) / 50.0).collect();
+        let mut x = vec![0.0; n];
+        let stats = s.solve(&mut b, &mut x);
+        // Independent check of the residual with the operator itself.
+        let mut lx = vec![0.0; n];
+        s.operator().apply(&x, &mut lx);
+        let res: f64 = lx.iter().zip(&b).map(|(a, c)| (a - c) * (a - c)).sum::<f64>().sqrt();
+        let bn = dot(&b, &b).sqrt();
+        assert!(stats.converged, "{stats:?}");
+        assert!(res / bn < 2e-10, "true residual {} vs reported {}", res / bn, stats.relative_residual);
+        stats
+    }
+
+    #[test]
+    fn periodic_odd_grid_converges_in_few_iterations() {
+        // The 67 × 133 grid of the periodic riser: odd in both directions.
+        let stats = check(67, 133, true, true, false);
+        assert!(stats.iterations <= 30, "{stats:?}");
+    }
+
+    #[test]
+    fn walls_and_dirichlet_outlet() {
+        let stats = check(40, 80, false, false, true);
+        assert!(stats.iterations <= 30, "{stats:?}");
+        check(33, 20, true, false, false);
+        check(16, 16, false, true, true);
+    }
+
+    #[test]
+    fn constant_coefficient_periodic_mode_is_exact() {
+        // L φ for φ = cos(2π i/n) with unit coefficients has eigenvalue 2 − 2cos(2π/n).
+        let (nx, ny) = (32, 24);
+        let mut s = PoissonSolver::new(nx, ny, 1e-12, 100);
+        {
+            let op = s.operator_mut();
+            op.cx.iter_mut().for_each(|v| *v = 1.0);
+            op.cy.iter_mut().for_each(|v| *v = 1.0);
+        }
+        s.set_operator();
+        let k = 2.0 * std::f64::consts::PI / nx as f64;
+        let lambda = 2.0 - 2.0 * k.cos();
+        let exact: Vec<f64> = (0..nx * ny).map(|p| ((p % nx) as f64 * k).cos()).collect();
+        let mut b: Vec<f64> = exact.iter().map(|v| lambda * v).collect();
+        let mut x = vec![0.0; nx * ny];
+        s.solve(&mut b, &mut x);
+        let err = x.iter().zip(&exact).fold(0.0f64, |m, (a, e)| m.max((a - e).abs()));
+        assert!(err < 1e-9, "max error {err}");
+    }
+}

@@ -1,0 +1,212 @@
+//! Verification of the gas solver against analytic solutions and conservation laws.
+
+use ddpm::boundary::{Boundaries, Boundary};
+use ddpm::fields::{CellField, XFaceField, YFaceField};
+use ddpm::grid::Grid;
+use ddpm::models::gas::{Coupling, GasSettings, GasSolver, MeanPressureGradient, TimeScheme, face_alpha_x, face_alpha_y};
+use std::f64::consts::PI;
+
+/// Taylor–Green vortex u = U sin x cos y e^{−2νt}, v = −U cos x sin y e^{−2νt} on
+/// [0, 2π]²; returns (L2 velocity error at T, kinetic-energy decay rate).
+fn taylor_green(n: usize, dt: f64, t_end: f64) -> (f64, f64) {
+    let (rho, mu) = (1.0, 0.05);
+    let nu = mu / rho;
+    let grid = Grid::new(n, n, 2.0 * PI, 2.0 * PI);
+    let settings = GasSettings {
+        density: rho,
+        viscosity: mu,
+        gravity: [0.0, 0.0],
+        time_scheme: TimeScheme::SecondOrder,
+        pressure_tolerance: 1e-12,
+        momentum_tolerance: 1e-12,
+        ..GasSettings::default()
+    };
+    let alpha = CellField::new(&grid, 1.0);
+    let mut gas = GasSolver::new(grid.clone(), Boundaries::periodic(), settings, alpha.clone());
+    gas.set_velocity(
+        XFaceField::from_fn(&grid, |x, y| x.sin() * y.cos()),
+        YFaceField::from_fn(&grid, |x, y| -x.cos() * y.sin()),
+    );
+    let coupling = Coupling::none(&grid);
+    let energy = |g: &GasSolver| -> f64 {
+        g.u.data.iter().take((n + 1) * n).map(|v| v * v).sum::<f64>() + g.v.data.iter().map(|v| v * v).sum::<f64>()
+    };
+    let e0 = energy(&gas);
+    let steps = (t_end / dt).round() as usize;
+    for _ in 0..steps {
+        gas.step(dt, &alpha, &coupling).unwrap();
+    }
+    let t = steps as f64 * dt;
+    let decay = (-2.0 * nu * t).exp();
+    let mut err2 = 0.0;
+    let mut norm2 = 0.0;
+    for j in 0..n {
+        for i in 0..n {
+            let (x, y) = grid.xface_center(i, j);
+            let ue = x.sin() * y.cos() * decay;
+            err2 += (gas.u.at(i, j) - ue).powi(2);
+            let (x, y) = grid.yface_center(i, j);
+            let ve = -x.cos() * y.sin() * decay;
+            err2 += (gas.v.at(i, j) - ve).powi(2);
+            norm2 += ue * ue + ve * ve;
+        }
+    }
+    // Energy over the faces (the seam rows counted on both sides cancel in the ratio).
+    let rate = -(energy(&gas) / e0).ln() / t;
+    ((err2 / norm2).sqrt(), rate)
+}
+
+#[test]
+fn taylor_green_decay_rate_and_second_order_convergence() {
+    let nu = 0.05;
+    // Δt ∝ h (CFL 0.25 on every grid), so the observed order is that of space and time
+    // together; both are second order.
+    let grids = [16usize, 32, 64];
+    let errs: Vec<(f64, f64)> = grids.iter().map(|&n| taylor_green(n, 0.25 * (2.0 * PI / n as f64), 1.0)).collect();
+    let o1 = (errs[0].0 / errs[1].0).log2();
+    let o2 = (errs[1].0 / errs[2].0).log2();
+    println!("errors {errs:?}, orders {o1:.3} {o2:.3}");
+    assert!(o2 >= 1.8 && o1 >= 1.8, "observed orders {o1:.3}, {o2:.3}");
+    // Kinetic energy decays as e^{−4νt}: rate 4ν = 0.2. The finest grid holds it to
+    // 0.5 % (its velocity error is ~1e-3 of the amplitude).
+    let rate = errs[2].1;
+    assert!((rate - 4.0 * nu).abs() < 0.005 * 4.0 * nu, "decay rate {rate} vs {}", 4.0 * nu);
+}
+
+/// Plane Poiseuille flow between no-slip walls at x = 0 and x = W, periodic in y,
+/// held at a superficial velocity U by G: v(x) = 6 U ξ (1 − ξ), ξ = x/W, and
+/// G = 12 μ U / W² + ρ g.
+#[test]
+fn plane_poiseuille_profile_and_pressure_gradient() {
+    let (w, h, nx, ny) = (0.01, 0.02, 32, 8);
+    let (rho, mu, u_mean, g) = (1.225, 1.7894e-5, 0.1, 9.81);
+    let grid = Grid::new(nx, ny, w, h);
+    let bcs = Boundaries { left: Boundary::NoSlipWall, right: Boundary::NoSlipWall, ..Boundaries::periodic() };
+    let settings = GasSettings {
+        density: rho,
+        viscosity: mu,
+        gravity: [0.0, -g],
+        mean_pressure_gradient: MeanPressureGradient::SuperficialVelocity(u_mean),
+        ..GasSettings::default()
+    };
+    let alpha = CellField::new(&grid, 1.0);
+    let mut gas = GasSolver::new(grid.clone(), bcs, settings, alpha.clone());
+    let coupling = Coupling::none(&grid);
+    let dt = 0.05;
+    for _ in 0..500 {
+        let r = gas.step(dt, &alpha, &coupling).unwrap();
+        assert!((r.superficial_velocity - u_mean).abs() < 1e-12 * u_mean);
+    }
+    let mut worst = 0.0f64;
+    for i in 0..nx {
+        let xi = (i as f64 + 0.5) / nx as f64;
+        let exact = 6.0 * u_mean * xi * (1.0 - xi);
+        for j in 0..ny {
+            worst = worst.max((gas.v.at(i, j) - exact).abs());
+        }
+        // No cross flow.
+        assert!(gas.u.at(i, 3).abs() < 1e-10);
+    }
+    // The wall treatment is second order: the error is O((Δx/W)²) ≈ 1e-3 of the peak.
+    let peak = 1.5 * u_mean;
+    println!("max profile error {:.3e} of the peak", worst / peak);
+    assert!(worst < 2e-3 * peak, "profile error {worst}");
+    let g_exact = 12.0 * mu * u_mean / (w * w) + rho * g;
+    assert!((gas.g_mean - g_exact).abs() < 2e-3 * g_exact, "G = {} vs {g_exact}", gas.g_mean);
+}
+
+/// A prescribed, moving α_g wave (total gas volume conserved): the discrete gas
+/// continuity equation holds in every cell to the solver tolerance, every step, with
+/// the residual computed here from the public fields, and ⟨α_g v⟩ equals its target.
+#[test]
+fn continuity_holds_with_a_prescribed_moving_volume_fraction() {
+    for scheme in [TimeScheme::FirstOrder, TimeScheme::SecondOrder] {
+        let (nx, ny) = (30, 60);
+        let grid = Grid::new(nx, ny, 0.05, 0.1);
+        let bcs = Boundaries::periodic();
+        let target = 5.0;
+        let settings = GasSettings {
+            time_scheme: scheme,
+            mean_pressure_gradient: MeanPressureGradient::SuperficialVelocity(target),
+            pressure_tolerance: 1e-12,
+            ..GasSettings::default()
+        };
+        let alpha_at = |t: f64| {
+            CellField::from_fn(&grid, |x, y| {
+                1.0 - 0.2 - 0.15 * (2.0 * PI * x / 0.05).sin() * (2.0 * PI * (y - 0.5 * t) / 0.1).sin()
+            })
+        };
+        let mut gas = GasSolver::new(grid.clone(), bcs, settings, alpha_at(0.0));
+        let mut coupling = Coupling::none(&grid);
+        // A drag toward solids moving down, so that K enters the projection.
+        coupling.k_x.data.iter_mut().for_each(|k| *k = 300.0);
+        coupling.k_y.data.iter_mut().for_each(|k| *k = 300.0);
+        coupling.us_y.data.iter_mut().for_each(|v| *v = -0.5);
+        let dt = 2e-4;
+        let mut hist = vec![alpha_at(0.0)];
+        for n in 1..=40 {
+            let next = alpha_at(n as f64 * dt);
+            let report = gas.step(dt, &next, &coupling).unwrap();
+            hist.push(next);
+            let (a0, a1, a2) = if scheme == TimeScheme::SecondOrder && n > 1 { (1.5, -2.0, 0.5) } else { (1.0, -1.0, 0.0) };
+            let cur = &hist[n];
+            let prev = &hist[n - 1];
+            let prev2 = &hist[n.saturating_sub(2)];
+            let mut worst = 0.0f64;
+            let mut scale = 0.0f64;
+            for j in 0..ny {
+                for i in 0..nx {
+                    let flux_x = |ii| face_alpha_x(cur, &grid, &bcs, ii, j) * gas.u.at(ii, j);
+                    let flux_y = |jj| face_alpha_y(cur, &grid, &bcs, i, jj) * gas.v.at(i, jj);
+                    let div = (flux_x(i + 1) - flux_x(i)) / grid.dx + (flux_y(j + 1) - flux_y(j)) / grid.dy;
+                    let dadt = (a0 * cur.at(i, j) + a1 * prev.at(i, j) + a2 * prev2.at(i, j)) / dt;
+                    worst = worst.max((div + dadt).abs());
+                    scale = scale.max(dadt.abs());
+                }
+            }
+            assert!(worst < 1e-8 * scale, "{scheme:?} step {n}: residual {worst:.3e}, scale {scale:.3e}");
+            assert!((report.superficial_velocity - target).abs() < 1e-12 * target);
+            // The superficial velocity from the public fields agrees.
+            let mut s = 0.0;
+            for j in 0..ny {
+                for i in 0..nx {
+                    s += face_alpha_y(cur, &grid, &bcs, i, j) * gas.v.at(i, j);
+                }
+            }
+            assert!((s / (nx * ny) as f64 - target).abs() < 1e-12 * target);
+        }
+    }
+}
+
+/// Developing flow in a channel: uniform inflow through the bottom, a pressure outlet
+/// at the top, no-slip side walls. What enters leaves, and far downstream the profile
+/// is the Poiseuille parabola (entrance length ≈ 0.05 Re W = 0.2 W at Re = 4).
+#[test]
+fn channel_with_inlet_and_outlet() {
+    let (w, h, nx, ny) = (0.01, 0.04, 20, 80);
+    let (rho, mu) = (1.0, 1e-3);
+    let u_in = 0.4; // Re = ρ U W / μ = 4
+    let grid = Grid::new(nx, ny, w, h);
+    let bcs = Boundaries {
+        left: Boundary::NoSlipWall,
+        right: Boundary::NoSlipWall,
+        bottom: Boundary::VelocityInlet { velocity: [0.0, u_in] },
+        top: Boundary::PressureOutlet { pressure: 0.0 },
+    };
+    let settings = GasSettings { density: rho, viscosity: mu, gravity: [0.0, 0.0], ..GasSettings::default() };
+    let alpha = CellField::new(&grid, 1.0);
+    let mut gas = GasSolver::new(grid.clone(), bcs, settings, alpha.clone());
+    let coupling = Coupling::none(&grid);
+    for _ in 0..400 {
+        gas.step(2e-3, &alpha, &coupling).unwrap();
+    }
+    let outflow: f64 = (0..nx).map(|i| gas.v.at(i, ny)).sum::<f64>() / nx as f64;
+    assert!((outflow - u_in).abs() < 1e-9 * u_in, "outflow {outflow}");
+    let j = ny - 10;
+    let mut worst = 0.0f64;
+    for i in 0..nx {
+        let xi = (i as f64 + 0.5) / nx as f64;
+        worst = worst.max((gas.v.at(i, j) - 6.0 * u_in * xi * (1.0 - xi)).abs());
+    }
+    assert!(worst < 0.01 * 1.5 * u_in, "profile error {worst}");
+}
