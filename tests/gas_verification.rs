@@ -3,7 +3,9 @@
 use ddpm::boundary::{Boundaries, Boundary};
 use ddpm::fields::{CellField, XFaceField, YFaceField};
 use ddpm::grid::Grid;
-use ddpm::models::gas::{Coupling, GasSettings, GasSolver, MeanPressureGradient, TimeScheme, face_alpha_x, face_alpha_y};
+use ddpm::models::gas::{
+    Coupling, GasSettings, GasSolver, MeanPressureGradient, TimeScheme, face_alpha_x, face_alpha_y,
+};
 use std::f64::consts::PI;
 
 /// Taylor–Green vortex u = U sin x cos y e^{−2νt}, v = −U cos x sin y e^{−2νt} on
@@ -22,14 +24,24 @@ fn taylor_green(n: usize, dt: f64, t_end: f64) -> (f64, f64) {
         ..GasSettings::default()
     };
     let alpha = CellField::new(&grid, 1.0);
-    let mut gas = GasSolver::new(grid.clone(), Boundaries::periodic(), settings, alpha.clone());
+    let mut gas = GasSolver::new(
+        grid.clone(),
+        Boundaries::periodic(),
+        settings,
+        alpha.clone(),
+    );
     gas.set_velocity(
         XFaceField::from_fn(&grid, |x, y| x.sin() * y.cos()),
         YFaceField::from_fn(&grid, |x, y| -x.cos() * y.sin()),
     );
     let coupling = Coupling::none(&grid);
     let energy = |g: &GasSolver| -> f64 {
-        g.u.data.iter().take((n + 1) * n).map(|v| v * v).sum::<f64>() + g.v.data.iter().map(|v| v * v).sum::<f64>()
+        g.u.data
+            .iter()
+            .take((n + 1) * n)
+            .map(|v| v * v)
+            .sum::<f64>()
+            + g.v.data.iter().map(|v| v * v).sum::<f64>()
     };
     let e0 = energy(&gas);
     let steps = (t_end / dt).round() as usize;
@@ -62,7 +74,10 @@ fn taylor_green_decay_rate_and_second_order_convergence() {
     // Δt ∝ h (CFL 0.25 on every grid), so the observed order is that of space and time
     // together; both are second order.
     let grids = [16usize, 32, 64];
-    let errs: Vec<(f64, f64)> = grids.iter().map(|&n| taylor_green(n, 0.25 * (2.0 * PI / n as f64), 1.0)).collect();
+    let errs: Vec<(f64, f64)> = grids
+        .iter()
+        .map(|&n| taylor_green(n, 0.25 * (2.0 * PI / n as f64), 1.0))
+        .collect();
     let o1 = (errs[0].0 / errs[1].0).log2();
     let o2 = (errs[1].0 / errs[2].0).log2();
     println!("errors {errs:?}, orders {o1:.3} {o2:.3}");
@@ -70,7 +85,11 @@ fn taylor_green_decay_rate_and_second_order_convergence() {
     // Kinetic energy decays as e^{−4νt}: rate 4ν = 0.2. The finest grid holds it to
     // 0.5 % (its velocity error is ~1e-3 of the amplitude).
     let rate = errs[2].1;
-    assert!((rate - 4.0 * nu).abs() < 0.005 * 4.0 * nu, "decay rate {rate} vs {}", 4.0 * nu);
+    assert!(
+        (rate - 4.0 * nu).abs() < 0.005 * 4.0 * nu,
+        "decay rate {rate} vs {}",
+        4.0 * nu
+    );
 }
 
 /// Plane Poiseuille flow between no-slip walls at x = 0 and x = W, periodic in y,
@@ -81,7 +100,11 @@ fn plane_poiseuille_profile_and_pressure_gradient() {
     let (w, h, nx, ny) = (0.01, 0.02, 32, 8);
     let (rho, mu, u_mean, g) = (1.225, 1.7894e-5, 0.1, 9.81);
     let grid = Grid::new(nx, ny, w, h);
-    let bcs = Boundaries { left: Boundary::NoSlipWall, right: Boundary::NoSlipWall, ..Boundaries::periodic() };
+    let bcs = Boundaries {
+        left: Boundary::NoSlipWall,
+        right: Boundary::NoSlipWall,
+        ..Boundaries::periodic()
+    };
     let settings = GasSettings {
         density: rho,
         viscosity: mu,
@@ -112,7 +135,11 @@ fn plane_poiseuille_profile_and_pressure_gradient() {
     println!("max profile error {:.3e} of the peak", worst / peak);
     assert!(worst < 2e-3 * peak, "profile error {worst}");
     let g_exact = 12.0 * mu * u_mean / (w * w) + rho * g;
-    assert!((gas.g_mean - g_exact).abs() < 2e-3 * g_exact, "G = {} vs {g_exact}", gas.g_mean);
+    assert!(
+        (gas.g_mean - g_exact).abs() < 2e-3 * g_exact,
+        "G = {} vs {g_exact}",
+        gas.g_mean
+    );
 }
 
 /// A prescribed, moving α_g wave (total gas volume conserved): the discrete gas
@@ -133,7 +160,8 @@ fn continuity_holds_with_a_prescribed_moving_volume_fraction() {
         };
         let alpha_at = |t: f64| {
             CellField::from_fn(&grid, |x, y| {
-                1.0 - 0.2 - 0.15 * (2.0 * PI * x / 0.05).sin() * (2.0 * PI * (y - 0.5 * t) / 0.1).sin()
+                1.0 - 0.2
+                    - 0.15 * (2.0 * PI * x / 0.05).sin() * (2.0 * PI * (y - 0.5 * t) / 0.1).sin()
             })
         };
         let mut gas = GasSolver::new(grid.clone(), bcs, settings, alpha_at(0.0));
@@ -148,23 +176,37 @@ fn continuity_holds_with_a_prescribed_moving_volume_fraction() {
             let next = alpha_at(n as f64 * dt);
             let report = gas.step(dt, &next, &coupling).unwrap();
             hist.push(next);
-            let (a0, a1, a2) = if scheme == TimeScheme::SecondOrder && n > 1 { (1.5, -2.0, 0.5) } else { (1.0, -1.0, 0.0) };
+            let (a0, a1, a2) = if scheme == TimeScheme::SecondOrder && n > 1 {
+                (1.5, -2.0, 0.5)
+            } else {
+                (1.0, -1.0, 0.0)
+            };
             let cur = &hist[n];
             let prev = &hist[n - 1];
             let prev2 = &hist[n.saturating_sub(2)];
+            // The pressure solve is converged to ‖r‖₂ ≤ tol · ‖flux magnitudes / h‖₂
+            // (tol = 1e-12); the max-norm residual is bounded by the 2-norm.
             let mut worst = 0.0f64;
-            let mut scale = 0.0f64;
+            let mut scale2 = 0.0f64;
             for j in 0..ny {
                 for i in 0..nx {
                     let flux_x = |ii| face_alpha_x(cur, &grid, &bcs, ii, j) * gas.u.at(ii, j);
                     let flux_y = |jj| face_alpha_y(cur, &grid, &bcs, i, jj) * gas.v.at(i, jj);
-                    let div = (flux_x(i + 1) - flux_x(i)) / grid.dx + (flux_y(j + 1) - flux_y(j)) / grid.dy;
+                    let div = (flux_x(i + 1) - flux_x(i)) / grid.dx
+                        + (flux_y(j + 1) - flux_y(j)) / grid.dy;
+                    let mag = (flux_x(i + 1).abs() + flux_x(i).abs()) / grid.dx
+                        + (flux_y(j + 1).abs() + flux_y(j).abs()) / grid.dy;
+                    scale2 += mag * mag;
                     let dadt = (a0 * cur.at(i, j) + a1 * prev.at(i, j) + a2 * prev2.at(i, j)) / dt;
                     worst = worst.max((div + dadt).abs());
-                    scale = scale.max(dadt.abs());
                 }
             }
-            assert!(worst < 1e-8 * scale, "{scheme:?} step {n}: residual {worst:.3e}, scale {scale:.3e}");
+            let scale = scale2.sqrt();
+            assert!(
+                worst < 1e-11 * scale,
+                "{scheme:?} step {n}: residual {worst:.3e}, scale {scale:.3e}"
+            );
+            assert!(report.continuity_residual < 1e-11 * scale);
             assert!((report.superficial_velocity - target).abs() < 1e-12 * target);
             // The superficial velocity from the public fields agrees.
             let mut s = 0.0;
@@ -190,10 +232,17 @@ fn channel_with_inlet_and_outlet() {
     let bcs = Boundaries {
         left: Boundary::NoSlipWall,
         right: Boundary::NoSlipWall,
-        bottom: Boundary::VelocityInlet { velocity: [0.0, u_in] },
+        bottom: Boundary::VelocityInlet {
+            velocity: [0.0, u_in],
+        },
         top: Boundary::PressureOutlet { pressure: 0.0 },
     };
-    let settings = GasSettings { density: rho, viscosity: mu, gravity: [0.0, 0.0], ..GasSettings::default() };
+    let settings = GasSettings {
+        density: rho,
+        viscosity: mu,
+        gravity: [0.0, 0.0],
+        ..GasSettings::default()
+    };
     let alpha = CellField::new(&grid, 1.0);
     let mut gas = GasSolver::new(grid.clone(), bcs, settings, alpha.clone());
     let coupling = Coupling::none(&grid);

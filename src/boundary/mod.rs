@@ -36,10 +36,14 @@ pub enum Boundary {
     /// Impermeable wall, zero shear stress.
     FreeSlipWall,
     /// Prescribed gas velocity (m/s), both components, on the side.
-    VelocityInlet { velocity: [f64; 2] },
+    VelocityInlet {
+        velocity: [f64; 2],
+    },
     /// Prescribed pressure (Pa, gauge) on the side; the flow leaves with zero
     /// normal gradient of the velocity.
-    PressureOutlet { pressure: f64 },
+    PressureOutlet {
+        pressure: f64,
+    },
 }
 
 /// How a tangential velocity component behaves across a side, for ghost values: the
@@ -60,7 +64,10 @@ impl Boundary {
     pub fn tangential_ghost(&self, axis: usize) -> GhostRule {
         match *self {
             Boundary::NoSlipWall => GhostRule { s: -1.0, t: 0.0 },
-            Boundary::VelocityInlet { velocity } => GhostRule { s: -1.0, t: 2.0 * velocity[axis] },
+            Boundary::VelocityInlet { velocity } => GhostRule {
+                s: -1.0,
+                t: 2.0 * velocity[axis],
+            },
             Boundary::FreeSlipWall | Boundary::PressureOutlet { .. } | Boundary::Periodic => {
                 GhostRule { s: 1.0, t: 0.0 }
             }
@@ -117,10 +124,18 @@ impl Boundaries {
     /// Checks that periodicity is paired; returns the offending side otherwise.
     pub fn check_pairing(&self) -> Result<(), Side> {
         if self.left.is_periodic() != self.right.is_periodic() {
-            return Err(if self.left.is_periodic() { Side::Right } else { Side::Left });
+            return Err(if self.left.is_periodic() {
+                Side::Right
+            } else {
+                Side::Left
+            });
         }
         if self.bottom.is_periodic() != self.top.is_periodic() {
-            return Err(if self.bottom.is_periodic() { Side::Top } else { Side::Bottom });
+            return Err(if self.bottom.is_periodic() {
+                Side::Top
+            } else {
+                Side::Bottom
+            });
         }
         Ok(())
     }
@@ -128,6 +143,8 @@ impl Boundaries {
     /// True if some side fixes the pressure level (then the pressure equation is not
     /// singular).
     pub fn fixes_pressure(&self) -> bool {
-        Side::ALL.iter().any(|&s| matches!(self.side(s), Boundary::PressureOutlet { .. }))
+        Side::ALL
+            .iter()
+            .any(|&s| matches!(self.side(s), Boundary::PressureOutlet { .. }))
     }
 }

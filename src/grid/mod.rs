@@ -28,7 +28,12 @@ impl Grid {
     /// A grid of `nx × ny` cells over a domain of `lx × ly` metres.
     pub fn new(nx: usize, ny: usize, lx: f64, ly: f64) -> Self {
         assert!(nx >= 2 && ny >= 2, "a grid needs at least 2 × 2 cells");
-        Grid { nx, ny, dx: lx / nx as f64, dy: ly / ny as f64 }
+        Grid {
+            nx,
+            ny,
+            dx: lx / nx as f64,
+            dy: ly / ny as f64,
+        }
     }
 
     pub fn lx(&self) -> f64 {

@@ -26,9 +26,10 @@
 //! - pressure–velocity coupling by an incremental projection: the predictor uses
 //!   p′ⁿ and Gⁿ; the correction u = u* + β (δG ŷ − ∇φ), β = α / (a₀αρ/Δt + K), makes the
 //!   discrete (1) hold in every cell: −∇·(αβ∇φ) = −∇·(αu*) − D_t α − δG ∂_y(αβ);
-//! - the mean gradient G: with φ = φ₀ + δG φ₁ (two solves with the same operator) δG is
-//!   the value for which the superficial velocity ⟨α v⟩ over all y-faces equals its
-//!   target exactly;
+//! - the mean gradient G: the superficial velocity ⟨α v⟩ over all y-faces is linear in
+//!   (φ, δG); its constraint borders the pressure equation symmetrically and both are
+//!   solved in one CG ([`PoissonSolver::solve_bordered`]); δG is then recomputed from
+//!   the constraint with the final φ, so that ⟨α v⟩ equals its target to round-off;
 //! - after the iterative predictor solve, one explicit conservative evaluation
 //!   u* ← u* + r / M (r the linear residual, M the mass-and-drag diagonal) makes the
 //!   discrete momentum balance hold to round-off whatever the solver tolerance: the
@@ -39,6 +40,8 @@
 //! normal velocity; an outlet face takes the predictor value of its inner neighbour and
 //! is corrected with φ = 0 on the boundary (the prescribed pressure). Tangential
 //! velocity uses ghost values: mirrored (no-slip, inlet) or copied (free-slip, outlet).
+
+use std::time::Instant;
 
 use serde::{Deserialize, Serialize};
 
@@ -98,7 +101,7 @@ impl Default for GasSettings {
             convection: Convection::BoundedQuick,
             time_scheme: TimeScheme::SecondOrder,
             mean_pressure_gradient: MeanPressureGradient::Off,
-            momentum_tolerance: 1e-8,
+            momentum_tolerance: 1e-7,
             pressure_tolerance: 1e-10,
             max_iterations: 200,
         }
@@ -138,6 +141,39 @@ pub struct GasStepReport {
     pub superficial_velocity: f64,
     /// max over cells of |D_t α + ∇·(α u)| after the step (1/s).
     pub continuity_residual: f64,
+    /// Wall time of the stages of this step.
+    pub timings: GasTimings,
+}
+
+/// Wall time (s) spent in the stages of one gas step.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct GasTimings {
+    /// Face volume fractions, mass fluxes, explicit fluxes and predictor assembly.
+    pub momentum_assembly: f64,
+    pub momentum_solve: f64,
+    /// Pressure operator, multigrid hierarchy and right-hand sides.
+    pub pressure_setup: f64,
+    pub pressure_solve: f64,
+    /// Velocity and pressure correction and checks.
+    pub correction: f64,
+}
+
+impl GasTimings {
+    pub fn total(&self) -> f64 {
+        self.momentum_assembly
+            + self.momentum_solve
+            + self.pressure_setup
+            + self.pressure_solve
+            + self.correction
+    }
+
+    pub fn add(&mut self, o: &GasTimings) {
+        self.momentum_assembly += o.momentum_assembly;
+        self.momentum_solve += o.momentum_solve;
+        self.pressure_setup += o.pressure_setup;
+        self.pressure_solve += o.pressure_solve;
+        self.correction += o.correction;
+    }
 }
 
 #[derive(Debug, thiserror::Error, PartialEq)]
@@ -145,7 +181,11 @@ pub enum GasError {
     #[error("the {what} solve did not converge (relative residual {residual:.3e})")]
     NotConverged { what: &'static str, residual: f64 },
     #[error("the gas {field} became non-finite at cell/face ({i}, {j})")]
-    NonFinite { field: &'static str, i: usize, j: usize },
+    NonFinite {
+        field: &'static str,
+        i: usize,
+        j: usize,
+    },
 }
 
 /// One velocity component seen in its own frame: `a` runs along the component, `b`
@@ -236,13 +276,15 @@ impl Frame {
     /// Normal-face position a + off, wrapped when periodic; None outside 0..=na.
     #[inline(always)]
     fn face_a(&self, a: usize, off: isize) -> Option<usize> {
-        let x = a as isize + off;
         if self.pa {
-            Some(x.rem_euclid(self.na as isize) as usize)
-        } else if x >= 0 && x <= self.na as isize {
-            Some(x as usize)
+            wrap(a, off, self.na, true)
         } else {
-            None
+            let x = a as isize + off;
+            if x >= 0 && x <= self.na as isize {
+                Some(x as usize)
+            } else {
+                None
+            }
         }
     }
 
@@ -261,11 +303,13 @@ impl Frame {
 
 #[inline(always)]
 fn wrap(x: usize, off: isize, n: usize, periodic: bool) -> Option<usize> {
+    // Offsets are small (|off| ≤ 2 < n), so one correction replaces a division.
     let y = x as isize + off;
-    if periodic {
-        Some(y.rem_euclid(n as isize) as usize)
-    } else if y >= 0 && y < n as isize {
+    let n = n as isize;
+    if y >= 0 && y < n {
         Some(y as usize)
+    } else if periodic {
+        Some(if y < 0 { y + n } else { y - n } as usize)
     } else {
         None
     }
@@ -314,8 +358,11 @@ struct Work {
     resid: Vec<f64>,
     bicg: BiCgStab,
     poisson: PoissonSolver,
-    phi0: Vec<f64>,
-    phi1: Vec<f64>,
+    /// The pressure increment φ of the last step (the next step's initial guess).
+    phi: Vec<f64>,
+    /// The border column c of the pressure equation with a superficial-velocity
+    /// constraint.
+    border: Vec<f64>,
     rhs: Vec<f64>,
     dt_alpha: Vec<f64>,
 }
@@ -323,7 +370,12 @@ struct Work {
 impl GasSolver {
     /// A gas at rest (velocity zero, boundary values applied) with the volume fraction
     /// `alpha` as its initial α_g.
-    pub fn new(grid: Grid, boundaries: Boundaries, settings: GasSettings, alpha: CellField) -> Self {
+    pub fn new(
+        grid: Grid,
+        boundaries: Boundaries,
+        settings: GasSettings,
+        alpha: CellField,
+    ) -> Self {
         let g = &grid;
         let nu = |f: &Frame| f.nua() * f.nb;
         let (fx_, fy_) = (Frame::x(g, &boundaries), Frame::y(g, &boundaries));
@@ -346,9 +398,14 @@ impl GasSolver {
             sol: Vec::new(),
             resid: Vec::new(),
             bicg: BiCgStab::default(),
-            poisson: PoissonSolver::new(g.nx, g.ny, settings.pressure_tolerance, settings.max_iterations),
-            phi0: vec![0.0; g.n_cells()],
-            phi1: vec![0.0; g.n_cells()],
+            poisson: PoissonSolver::new(
+                g.nx,
+                g.ny,
+                settings.pressure_tolerance,
+                settings.max_iterations,
+            ),
+            phi: vec![0.0; g.n_cells()],
+            border: vec![0.0; g.n_cells()],
             rhs: vec![0.0; g.n_cells()],
             dt_alpha: vec![0.0; g.n_cells()],
         };
@@ -356,7 +413,9 @@ impl GasSolver {
             MeanPressureGradient::Off => 0.0,
             MeanPressureGradient::Fixed(gm) => gm,
             // Start from the weight of the gas column; the first step corrects it.
-            MeanPressureGradient::SuperficialVelocity(_) => -settings.density * settings.gravity[1] * alpha.mean(),
+            MeanPressureGradient::SuperficialVelocity(_) => {
+                -settings.density * settings.gravity[1] * alpha.mean()
+            }
         };
         let mut s = GasSolver {
             u: XFaceField::new(g, 0.0),
@@ -375,10 +434,13 @@ impl GasSolver {
             settings,
         };
         // The pressure level is fixed by an outlet; start the field there.
-        if let Some(p_out) = Side::ALL.iter().find_map(|&side| match s.boundaries.side(side) {
-            Boundary::PressureOutlet { pressure } => Some(*pressure),
-            _ => None,
-        }) {
+        if let Some(p_out) = Side::ALL
+            .iter()
+            .find_map(|&side| match s.boundaries.side(side) {
+                Boundary::PressureOutlet { pressure } => Some(*pressure),
+                _ => None,
+            })
+        {
             s.p.data.iter_mut().for_each(|v| *v = p_out);
         }
         s.apply_boundary_values();
@@ -440,7 +502,11 @@ impl GasSolver {
     /// (all nx × (ny + 1) faces otherwise), with α from the current state.
     pub fn superficial_velocity(&self) -> f64 {
         let g = &self.grid;
-        let rows = if self.boundaries.periodic_y() { g.ny } else { g.ny + 1 };
+        let rows = if self.boundaries.periodic_y() {
+            g.ny
+        } else {
+            g.ny + 1
+        };
         let mut sum = 0.0;
         for j in 0..rows {
             for i in 0..g.nx {
@@ -451,26 +517,45 @@ impl GasSolver {
     }
 
     /// Advances the gas from tⁿ to tⁿ⁺¹ = tⁿ + Δt, given α_g at tⁿ⁺¹ and the coupling.
-    pub fn step(&mut self, dt: f64, alpha_next: &CellField, coupling: &Coupling) -> Result<GasStepReport, GasError> {
-        let order2 = self.settings.time_scheme == TimeScheme::SecondOrder && self.steps > 0 && dt == self.last_dt;
-        let (a0, a1, a2) = if order2 { (1.5, -2.0, 0.5) } else { (1.0, -1.0, 0.0) };
+    pub fn step(
+        &mut self,
+        dt: f64,
+        alpha_next: &CellField,
+        coupling: &Coupling,
+    ) -> Result<GasStepReport, GasError> {
+        let order2 = self.settings.time_scheme == TimeScheme::SecondOrder
+            && self.steps > 0
+            && dt == self.last_dt;
+        let (a0, a1, a2) = if order2 {
+            (1.5, -2.0, 0.5)
+        } else {
+            (1.0, -1.0, 0.0)
+        };
         let g = self.grid.clone();
         let bc = self.boundaries;
         let rho = self.settings.density;
         let w = &mut self.work;
+        let mut timings = GasTimings::default();
+        let mut clock = Instant::now();
+        let mut lap = |slot: &mut f64| {
+            let now = Instant::now();
+            *slot += (now - clock).as_secs_f64();
+            clock = now;
+        };
 
-        // Face and node volume fractions at n+1, n, n−1.
-        for (k, a) in [alpha_next, &self.alpha, &self.alpha_prev].into_iter().enumerate() {
-            for j in 0..g.ny {
-                for i in 0..=g.nx {
-                    w.ax[k].set(i, j, face_alpha_x(a, &g, &bc, i, j));
-                }
-            }
-            for j in 0..=g.ny {
-                for i in 0..g.nx {
-                    w.ay[k].set(i, j, face_alpha_y(a, &g, &bc, i, j));
-                }
-            }
+        // Face and node volume fractions at n+1, n, n−1; the older two are the newer
+        // two of the last step, rotated.
+        if self.steps > 0 {
+            w.ax.rotate_right(1);
+            w.ay.rotate_right(1);
+        }
+        let fresh = if self.steps > 0 { 1 } else { 3 };
+        for (k, a) in [alpha_next, &self.alpha, &self.alpha_prev]
+            .into_iter()
+            .enumerate()
+            .take(fresh)
+        {
+            fill_face_alpha(a, &g, &bc, &mut w.ax[k], &mut w.ay[k]);
         }
         node_alpha(alpha_next, &g, &bc, &mut w.a_corner);
         // Extrapolated (advecting) velocity and mass fluxes ρ α u.
@@ -489,16 +574,49 @@ impl GasSolver {
         let mut iters = [0usize; 2];
         for fr in frames {
             let c = fr.comp;
-            let (un, up, uext, ustar, beta, kk, us): (&[f64], &[f64], &[f64], &mut [f64], &mut [f64], &[f64], &[f64]) =
-                if c == 0 {
-                    (&self.u.data, &self.u_prev.data, &w.u_ext.data, &mut w.u_star.data, &mut w.beta_x.data, &coupling.k_x.data, &coupling.us_x.data)
-                } else {
-                    (&self.v.data, &self.v_prev.data, &w.v_ext.data, &mut w.v_star.data, &mut w.beta_y.data, &coupling.k_y.data, &coupling.us_y.data)
-                };
-            let (al, fn_, ft, wext) = if c == 0 {
-                ([&w.ax[0].data[..], &w.ax[1].data, &w.ax[2].data], &w.fx.data[..], &w.fy.data[..], &w.v_ext.data[..])
+            let (un, up, uext, ustar, beta, kk, us): (
+                &[f64],
+                &[f64],
+                &[f64],
+                &mut [f64],
+                &mut [f64],
+                &[f64],
+                &[f64],
+            ) = if c == 0 {
+                (
+                    &self.u.data,
+                    &self.u_prev.data,
+                    &w.u_ext.data,
+                    &mut w.u_star.data,
+                    &mut w.beta_x.data,
+                    &coupling.k_x.data,
+                    &coupling.us_x.data,
+                )
             } else {
-                ([&w.ay[0].data[..], &w.ay[1].data, &w.ay[2].data], &w.fy.data[..], &w.fx.data[..], &w.u_ext.data[..])
+                (
+                    &self.v.data,
+                    &self.v_prev.data,
+                    &w.v_ext.data,
+                    &mut w.v_star.data,
+                    &mut w.beta_y.data,
+                    &coupling.k_y.data,
+                    &coupling.us_y.data,
+                )
+            };
+            let (al, fn_, ft, wext) = if c == 0 {
+                (
+                    [&w.ax[0].data[..], &w.ax[1].data, &w.ax[2].data],
+                    &w.fx.data[..],
+                    &w.fy.data[..],
+                    &w.v_ext.data[..],
+                )
+            } else {
+                (
+                    [&w.ay[0].data[..], &w.ay[1].data, &w.ay[2].data],
+                    &w.fy.data[..],
+                    &w.fx.data[..],
+                    &w.u_ext.data[..],
+                )
             };
             let inputs = FrameInputs {
                 un,
@@ -514,9 +632,26 @@ impl GasSolver {
                 k: kk,
                 us,
             };
-            explicit_fluxes(&fr, &inputs, &self.settings, &mut w.flux_cell, &mut w.flux_corner);
+            explicit_fluxes(
+                &fr,
+                &inputs,
+                &self.settings,
+                &mut w.flux_cell,
+                &mut w.flux_corner,
+            );
             let st = &mut w.stencil[c];
-            assemble(&fr, &inputs, &self.settings, dt, (a0, a1, a2), self.g_mean, &w.flux_cell, &w.flux_corner, st);
+            assemble(
+                &fr,
+                &inputs,
+                &self.settings,
+                dt,
+                (a0, a1, a2),
+                self.g_mean,
+                &w.flux_cell,
+                &w.flux_corner,
+                st,
+            );
+            lap(&mut timings.momentum_assembly);
             let nrow = st.n();
             w.sol.resize(nrow, 0.0);
             w.resid.resize(nrow, 0.0);
@@ -526,11 +661,20 @@ impl GasSolver {
                     w.sol[a + nua * b] = uext[fr.n(a, b)];
                 }
             }
-            let stats = w.bicg.solve(st, &mut w.sol, self.settings.momentum_tolerance, self.settings.max_iterations);
+            let stats = w.bicg.solve(
+                st,
+                &mut w.sol,
+                self.settings.momentum_tolerance,
+                self.settings.max_iterations,
+            );
             if !stats.converged {
-                return Err(GasError::NotConverged { what: if c == 0 { "x-momentum" } else { "y-momentum" }, residual: stats.relative_residual });
+                return Err(GasError::NotConverged {
+                    what: if c == 0 { "x-momentum" } else { "y-momentum" },
+                    residual: stats.relative_residual,
+                });
             }
             iters[c] = stats.iterations;
+            lap(&mut timings.momentum_solve);
             // Conservative evaluation: u ← u + r / M, M the mass-and-drag diagonal.
             st.apply(&w.sol, &mut w.resid);
             for b in 0..fr.nb {
@@ -539,7 +683,11 @@ impl GasSolver {
                     let f = fr.n(a, b);
                     let boundary = !fr.pa && (a == 0 || a == fr.na);
                     let m = a0 * rho * al[0][f] / dt + kk[f];
-                    ustar[f] = if boundary { w.sol[row] } else { w.sol[row] + (st.b[row] - w.resid[row]) / m };
+                    ustar[f] = if boundary {
+                        w.sol[row]
+                    } else {
+                        w.sol[row] + (st.b[row] - w.resid[row]) / m
+                    };
                     beta[f] = if boundary { 0.0 } else { al[0][f] / m };
                 }
             }
@@ -562,7 +710,9 @@ impl GasSolver {
 
         // Pressure equation.
         for k in 0..g.n_cells() {
-            w.dt_alpha[k] = (a0 * alpha_next.data[k] + a1 * self.alpha.data[k] + a2 * self.alpha_prev.data[k]) / dt;
+            w.dt_alpha[k] =
+                (a0 * alpha_next.data[k] + a1 * self.alpha.data[k] + a2 * self.alpha_prev.data[k])
+                    / dt;
         }
         {
             let op = w.poisson.operator_mut();
@@ -593,19 +743,29 @@ impl GasSolver {
             }
         }
         w.poisson.set_operator();
+        // Right-hand side, and the scale of the fluxes it is the divergence of: the
+        // pressure tolerance is relative to ‖(|αu*|/Δx + |αv*|/Δy)‖, so that an
+        // already nearly divergence-free predictor is not driven to a tighter absolute
+        // error than a strongly compressed one.
+        let mut flux_scale = 0.0;
         for j in 0..g.ny {
             for i in 0..g.nx {
-                let div = (w.ax[0].at(i + 1, j) * w.u_star.at(i + 1, j) - w.ax[0].at(i, j) * w.u_star.at(i, j)) / g.dx
-                    + (w.ay[0].at(i, j + 1) * w.v_star.at(i, j + 1) - w.ay[0].at(i, j) * w.v_star.at(i, j)) / g.dy;
+                let (fe, fw) = (
+                    w.ax[0].at(i + 1, j) * w.u_star.at(i + 1, j),
+                    w.ax[0].at(i, j) * w.u_star.at(i, j),
+                );
+                let (fnn, fs) = (
+                    w.ay[0].at(i, j + 1) * w.v_star.at(i, j + 1),
+                    w.ay[0].at(i, j) * w.v_star.at(i, j),
+                );
+                let div = (fe - fw) / g.dx + (fnn - fs) / g.dy;
+                let mag = (fe.abs() + fw.abs()) / g.dx + (fnn.abs() + fs.abs()) / g.dy;
+                flux_scale += mag * mag;
                 w.rhs[g.cell(i, j)] = -(div + w.dt_alpha[g.cell(i, j)]);
             }
         }
-        let stats0 = w.poisson.solve(&mut w.rhs, &mut w.phi0);
-        if !stats0.converged {
-            return Err(GasError::NotConverged { what: "pressure", residual: stats0.relative_residual });
-        }
-        let mut p_iters = stats0.iterations;
-        let mut p_res = stats0.relative_residual;
+        let flux_scale = Some(flux_scale.sqrt()).filter(|s| *s > 0.0);
+        lap(&mut timings.pressure_setup);
         let target = match self.settings.mean_pressure_gradient {
             MeanPressureGradient::SuperficialVelocity(t) if bc.periodic_y() => Some(t),
             _ => None,
@@ -614,44 +774,54 @@ impl GasSolver {
             MeanPressureGradient::Fixed(gm) if bc.periodic_y() => gm - self.g_mean,
             _ => 0.0,
         };
-        let need_phi1 = target.is_some() || dg != 0.0;
-        if need_phi1 {
+        // The response of the continuity equation to δG: c = −∂_y(αβ) per cell.
+        if target.is_some() || dg != 0.0 {
             for j in 0..g.ny {
                 for i in 0..g.nx {
-                    let d = (w.ay[0].at(i, j + 1) * w.beta_y.at(i, j + 1) - w.ay[0].at(i, j) * w.beta_y.at(i, j)) / g.dy;
-                    w.rhs[g.cell(i, j)] = -d;
+                    let d = (w.ay[0].at(i, j + 1) * w.beta_y.at(i, j + 1)
+                        - w.ay[0].at(i, j) * w.beta_y.at(i, j))
+                        / g.dy;
+                    w.border[g.cell(i, j)] = -d;
                 }
             }
-            let stats1 = w.poisson.solve(&mut w.rhs, &mut w.phi1);
-            if !stats1.converged {
-                return Err(GasError::NotConverged { what: "mean-gradient pressure", residual: stats1.relative_residual });
-            }
-            p_iters += stats1.iterations;
-            p_res = p_res.max(stats1.relative_residual);
         }
-        if let Some(t) = target {
-            // ⟨αv⟩ = S* − ⟨αβ∂yφ₀⟩ + δG (⟨αβ⟩ − ⟨αβ∂yφ₁⟩) = target.
-            let (mut s_star, mut s0, mut s_ab, mut s1) = (0.0, 0.0, 0.0, 0.0);
-            for j in 0..g.ny {
-                let jm = if j == 0 { g.ny - 1 } else { j - 1 };
-                for i in 0..g.nx {
-                    let f = g.yface(i, j);
-                    let ab = w.ay[0].data[f] * w.beta_y.data[f];
-                    s_star += w.ay[0].data[f] * w.v_star.data[f];
-                    s0 += ab * (w.phi0[g.cell(i, j)] - w.phi0[g.cell(i, jm)]) / g.dy;
-                    s1 += ab * (w.phi1[g.cell(i, j)] - w.phi1[g.cell(i, jm)]) / g.dy;
-                    s_ab += ab;
-                }
-            }
+        let stats = if let Some(t) = target {
+            // ⟨αv⟩ = S* − ⟨αβ ∂_yφ⟩ + δG ⟨αβ⟩ = U, with Σ_f αβ ∂_yφ = cᵀφ: the
+            // constraint row −cᵀφ + δG Σαβ = N (U − S*) borders the pressure equation.
+            let (s_star, s_ab) = superficial_sums(&g, &w.ay[0], &w.v_star, &w.beta_y);
             let nf = (g.nx * g.ny) as f64;
-            dg = (t - s_star / nf + s0 / nf) / (s_ab / nf - s1 / nf);
-        }
-        if need_phi1 {
+            dg = 0.0;
+            let stats = w.poisson.solve_bordered(
+                &mut w.rhs,
+                &mut w.phi,
+                Some((&w.border, s_ab, nf * (t - s_star / nf))),
+                &mut dg,
+                flux_scale,
+            );
+            // δG from the constraint row with the final φ: ⟨αv⟩ = U to round-off.
+            let mut s_phi = 0.0;
             for k in 0..g.n_cells() {
-                w.phi0[k] += dg * w.phi1[k];
+                s_phi += w.border[k] * w.phi[k];
             }
+            dg = (nf * t - s_star + s_phi) / s_ab;
+            stats
+        } else {
+            if dg != 0.0 {
+                for k in 0..g.n_cells() {
+                    w.rhs[k] += dg * w.border[k];
+                }
+            }
+            w.poisson.solve(&mut w.rhs, &mut w.phi, flux_scale)
+        };
+        if !stats.converged {
+            return Err(GasError::NotConverged {
+                what: "pressure",
+                residual: stats.relative_residual,
+            });
         }
-        let phi = &w.phi0;
+        let (p_iters, p_res) = (stats.iterations, stats.relative_residual);
+        lap(&mut timings.pressure_solve);
+        let phi = &w.phi;
 
         // Correction.
         for j in 0..g.ny {
@@ -659,7 +829,8 @@ impl GasSolver {
                 let f = g.xface(i, j);
                 let val = if bc.periodic_x() || (i > 0 && i < g.nx) {
                     let (ie, iw) = (i % g.nx, if i == 0 { g.nx - 1 } else { i - 1 });
-                    w.u_star.data[f] - w.beta_x.data[f] * (phi[g.cell(ie, j)] - phi[g.cell(iw, j)]) / g.dx
+                    w.u_star.data[f]
+                        - w.beta_x.data[f] * (phi[g.cell(ie, j)] - phi[g.cell(iw, j)]) / g.dx
                 } else if i == 0 && is_outlet(&bc.left) {
                     w.u_star.data[f] - w.beta_x.data[f] * 2.0 * phi[g.cell(0, j)] / g.dx
                 } else if i == g.nx && is_outlet(&bc.right) {
@@ -676,7 +847,8 @@ impl GasSolver {
                 let f = g.yface(i, j);
                 let val = if bc.periodic_y() || (j > 0 && j < g.ny) {
                     let (jn, js) = (j % g.ny, if j == 0 { g.ny - 1 } else { j - 1 });
-                    w.v_star.data[f] + w.beta_y.data[f] * (dg - (phi[g.cell(i, jn)] - phi[g.cell(i, js)]) / g.dy)
+                    w.v_star.data[f]
+                        + w.beta_y.data[f] * (dg - (phi[g.cell(i, jn)] - phi[g.cell(i, js)]) / g.dy)
                 } else if j == 0 && is_outlet(&bc.bottom) {
                     w.v_star.data[f] - w.beta_y.data[f] * 2.0 * phi[g.cell(i, 0)] / g.dy
                 } else if j == g.ny && is_outlet(&bc.top) {
@@ -697,13 +869,22 @@ impl GasSolver {
         self.steps += 1;
         self.last_dt = dt;
 
-        for (name, field) in [("x-velocity", &self.u.data), ("y-velocity", &self.v.data), ("pressure", &self.p.data)] {
+        for (name, field) in [
+            ("x-velocity", &self.u.data),
+            ("y-velocity", &self.v.data),
+            ("pressure", &self.p.data),
+        ] {
             if let Some(k) = field.iter().position(|x| !x.is_finite()) {
                 let sx = if name == "x-velocity" { g.nx + 1 } else { g.nx };
-                return Err(GasError::NonFinite { field: name, i: k % sx, j: k / sx });
+                return Err(GasError::NonFinite {
+                    field: name,
+                    i: k % sx,
+                    j: k / sx,
+                });
             }
         }
         let continuity_residual = self.continuity_residual();
+        lap(&mut timings.correction);
         Ok(GasStepReport {
             momentum_iterations: iters,
             pressure_iterations: p_iters,
@@ -711,6 +892,7 @@ impl GasSolver {
             mean_gradient: self.g_mean,
             superficial_velocity: self.superficial_velocity(),
             continuity_residual,
+            timings,
         })
     }
 
@@ -722,8 +904,12 @@ impl GasSolver {
         let mut worst = 0.0f64;
         for j in 0..g.ny {
             for i in 0..g.nx {
-                let div = (w.ax[0].at(i + 1, j) * self.u.at(i + 1, j) - w.ax[0].at(i, j) * self.u.at(i, j)) / g.dx
-                    + (w.ay[0].at(i, j + 1) * self.v.at(i, j + 1) - w.ay[0].at(i, j) * self.v.at(i, j)) / g.dy;
+                let div = (w.ax[0].at(i + 1, j) * self.u.at(i + 1, j)
+                    - w.ax[0].at(i, j) * self.u.at(i, j))
+                    / g.dx
+                    + (w.ay[0].at(i, j + 1) * self.v.at(i, j + 1)
+                        - w.ay[0].at(i, j) * self.v.at(i, j))
+                        / g.dy;
                 worst = worst.max((div + dt_alpha[g.cell(i, j)]).abs());
             }
         }
@@ -741,13 +927,21 @@ impl GasSolver {
         for j in 0..g.ny {
             let i_end = if bc.periodic_x() { g.nx } else { g.nx + 1 };
             for i in 0..i_end {
-                let wgt = if !bc.periodic_x() && (i == 0 || i == g.nx) { 0.5 } else { 1.0 };
+                let wgt = if !bc.periodic_x() && (i == 0 || i == g.nx) {
+                    0.5
+                } else {
+                    1.0
+                };
                 m[0] += wgt * rho * face_alpha_x(&self.alpha, g, bc, i, j) * self.u.at(i, j) * vol;
             }
         }
         let j_end = if bc.periodic_y() { g.ny } else { g.ny + 1 };
         for j in 0..j_end {
-            let wgt = if !bc.periodic_y() && (j == 0 || j == g.ny) { 0.5 } else { 1.0 };
+            let wgt = if !bc.periodic_y() && (j == 0 || j == g.ny) {
+                0.5
+            } else {
+                1.0
+            };
             for i in 0..g.nx {
                 m[1] += wgt * rho * face_alpha_y(&self.alpha, g, bc, i, j) * self.v.at(i, j) * vol;
             }
@@ -756,14 +950,68 @@ impl GasSolver {
     }
 }
 
+/// (Σ α v*, Σ α β) over the nx × ny y-faces of a y-periodic grid.
+fn superficial_sums(g: &Grid, ay: &YFaceField, v: &YFaceField, beta: &YFaceField) -> (f64, f64) {
+    let n = g.nx * g.ny;
+    let s_star = ay.data[..n]
+        .iter()
+        .zip(&v.data[..n])
+        .map(|(a, v)| a * v)
+        .sum();
+    let s_ab = ay.data[..n]
+        .iter()
+        .zip(&beta.data[..n])
+        .map(|(a, b)| a * b)
+        .sum();
+    (s_star, s_ab)
+}
+
 fn is_outlet(b: &Boundary) -> bool {
     matches!(b, Boundary::PressureOutlet { .. })
+}
+
+/// α on every x- and y-face.
+fn fill_face_alpha(
+    a: &CellField,
+    g: &Grid,
+    bc: &Boundaries,
+    ax: &mut XFaceField,
+    ay: &mut YFaceField,
+) {
+    for j in 0..g.ny {
+        let row = &a.data[g.nx * j..g.nx * (j + 1)];
+        let out = &mut ax.data[(g.nx + 1) * j..(g.nx + 1) * (j + 1)];
+        for i in 1..g.nx {
+            out[i] = 0.5 * (row[i - 1] + row[i]);
+        }
+        out[0] = face_alpha_x(a, g, bc, 0, j);
+        out[g.nx] = face_alpha_x(a, g, bc, g.nx, j);
+    }
+    for j in 0..=g.ny {
+        if j == 0 || j == g.ny {
+            for i in 0..g.nx {
+                ay.data[g.nx * j + i] = face_alpha_y(a, g, bc, i, j);
+            }
+        } else {
+            let (lo, hi) = (
+                &a.data[g.nx * (j - 1)..g.nx * j],
+                &a.data[g.nx * j..g.nx * (j + 1)],
+            );
+            for i in 0..g.nx {
+                ay.data[g.nx * j + i] = 0.5 * (lo[i] + hi[i]);
+            }
+        }
+    }
 }
 
 /// α on x-face (i, j): mean of the two cells, or the inner cell on a boundary.
 pub fn face_alpha_x(a: &CellField, g: &Grid, bc: &Boundaries, i: usize, j: usize) -> f64 {
     if i == 0 || i == g.nx {
-        if bc.periodic_x() { 0.5 * (a.at(0, j) + a.at(g.nx - 1, j)) } else { a.at(if i == 0 { 0 } else { g.nx - 1 }, j) }
+        if bc.periodic_x() {
+            0.5 * (a.at(0, j) + a.at(g.nx - 1, j))
+        } else {
+            a.at(if i == 0 { 0 } else { g.nx - 1 }, j)
+        }
     } else {
         0.5 * (a.at(i - 1, j) + a.at(i, j))
     }
@@ -772,13 +1020,18 @@ pub fn face_alpha_x(a: &CellField, g: &Grid, bc: &Boundaries, i: usize, j: usize
 /// α on y-face (i, j): mean of the two cells, or the inner cell on a boundary.
 pub fn face_alpha_y(a: &CellField, g: &Grid, bc: &Boundaries, i: usize, j: usize) -> f64 {
     if j == 0 || j == g.ny {
-        if bc.periodic_y() { 0.5 * (a.at(i, 0) + a.at(i, g.ny - 1)) } else { a.at(i, if j == 0 { 0 } else { g.ny - 1 }) }
+        if bc.periodic_y() {
+            0.5 * (a.at(i, 0) + a.at(i, g.ny - 1))
+        } else {
+            a.at(i, if j == 0 { 0 } else { g.ny - 1 })
+        }
     } else {
         0.5 * (a.at(i, j - 1) + a.at(i, j))
     }
 }
 
 /// α on every grid node: the mean of the (up to four) cells around it.
+#[inline(never)]
 fn node_alpha(a: &CellField, g: &Grid, bc: &Boundaries, out: &mut [f64]) {
     for j in 0..=g.ny {
         for i in 0..=g.nx {
@@ -786,7 +1039,10 @@ fn node_alpha(a: &CellField, g: &Grid, bc: &Boundaries, out: &mut [f64]) {
             let mut n = 0.0;
             for di in [-1isize, 0] {
                 for dj in [-1isize, 0] {
-                    if let (Some(ci), Some(cj)) = (wrap(i, di, g.nx, bc.periodic_x()), wrap(j, dj, g.ny, bc.periodic_y())) {
+                    if let (Some(ci), Some(cj)) = (
+                        wrap(i, di, g.nx, bc.periodic_x()),
+                        wrap(j, dj, g.ny, bc.periodic_y()),
+                    ) {
                         sum += a.at(ci, cj);
                         n += 1.0;
                     }
@@ -836,7 +1092,14 @@ fn flux_across(fr: &Frame, inp: &FrameInputs, a: usize, b: usize) -> f64 {
 
 /// Explicit fluxes (per unit area, outward in +a / +b) of the deferred convection
 /// correction and of the explicit viscous stress, at cell centres and nodes.
-fn explicit_fluxes(fr: &Frame, inp: &FrameInputs, set: &GasSettings, fc: &mut [f64], fk: &mut [f64]) {
+#[inline(never)]
+fn explicit_fluxes(
+    fr: &Frame,
+    inp: &FrameInputs,
+    set: &GasSettings,
+    fc: &mut [f64],
+    fk: &mut [f64],
+) {
     let mu = set.viscosity;
     let conv = set.convection;
     let u = inp.uext;
@@ -850,9 +1113,13 @@ fn explicit_fluxes(fr: &Frame, inp: &FrameInputs, set: &GasSettings, fc: &mut [f
             let corr = if conv == Convection::Upwind {
                 0.0
             } else if flux >= 0.0 {
-                fr.face_a(a, -1).map_or(0.0, |am| flux * conv.correction(u[fr.n(am, b)], u[f0], u[f1]))
+                fr.face_a(a, -1).map_or(0.0, |am| {
+                    flux * conv.correction(u[fr.n(am, b)], u[f0], u[f1])
+                })
             } else {
-                fr.face_a(a, 2).map_or(0.0, |a2| flux * conv.correction(u[fr.n(a2, b)], u[f1], u[f0]))
+                fr.face_a(a, 2).map_or(0.0, |a2| {
+                    flux * conv.correction(u[fr.n(a2, b)], u[f1], u[f0])
+                })
             };
             let dudn = (u[f1] - u[f0]) / fr.ha;
             // Tangential faces b and b+1 of this cell (row nb is stored for walls and,
@@ -877,9 +1144,13 @@ fn explicit_fluxes(fr: &Frame, inp: &FrameInputs, set: &GasSettings, fc: &mut [f
                 let flux = flux_across(fr, inp, a, bw);
                 let (bm, bc) = (fr.row_b(bw, -1).unwrap(), bw);
                 if flux >= 0.0 {
-                    fr.row_b(bw, -2).map_or(0.0, |b2| flux * conv.correction(u[fr.n(a, b2)], u[fr.n(a, bm)], u[fr.n(a, bc)]))
+                    fr.row_b(bw, -2).map_or(0.0, |b2| {
+                        flux * conv.correction(u[fr.n(a, b2)], u[fr.n(a, bm)], u[fr.n(a, bc)])
+                    })
                 } else {
-                    fr.row_b(bw, 1).map_or(0.0, |b1| flux * conv.correction(u[fr.n(a, b1)], u[fr.n(a, bc)], u[fr.n(a, bm)]))
+                    fr.row_b(bw, 1).map_or(0.0, |b1| {
+                        flux * conv.correction(u[fr.n(a, b1)], u[fr.n(a, bc)], u[fr.n(a, bm)])
+                    })
                 }
             };
             let bt = if fr.pb { b % fr.nb } else { b };
@@ -894,6 +1165,7 @@ fn explicit_fluxes(fr: &Frame, inp: &FrameInputs, set: &GasSettings, fc: &mut [f
 
 /// Assembles the predictor system of one component.
 #[allow(clippy::too_many_arguments)]
+#[inline(never)]
 fn assemble(
     fr: &Frame,
     inp: &FrameInputs,
@@ -926,22 +1198,28 @@ fn assemble(
             let mut ap = a0 * rho * inp.al[0][f] / dt + inp.k[f];
             let ca = fr.cell_a(a, 0).unwrap();
             let cw = fr.cell_a(a, -1).unwrap();
-            let mut rhs = -(a1 * rho * inp.al[1][f] * inp.un[f] + a2 * rho * inp.al[2][f] * inp.up[f]) / dt
-                - inp.al[0][f] * (inp.p[fr.c(ca, b)] - inp.p[fr.c(cw, b)]) / ha
-                + inp.al[0][f] * rho * set.gravity[comp]
-                + inp.k[f] * inp.us[f];
+            let mut rhs =
+                -(a1 * rho * inp.al[1][f] * inp.un[f] + a2 * rho * inp.al[2][f] * inp.up[f]) / dt
+                    - inp.al[0][f] * (inp.p[fr.c(ca, b)] - inp.p[fr.c(cw, b)]) / ha
+                    + inp.al[0][f] * rho * set.gravity[comp]
+                    + inp.k[f] * inp.us[f];
             if comp == 1 {
                 rhs += inp.al[0][f] * g_mean;
             }
             // Explicit fluxes: along (cells ca, cw) and across (nodes b+1, b).
             let kb1 = if fr.pb { (b + 1) % fr.nb } else { b + 1 };
-            rhs -= (fc[fr.c(ca, b)] - fc[fr.c(cw, b)]) / ha + (fk[fr.k(a, kb1)] - fk[fr.k(a, b)]) / hb;
+            rhs -=
+                (fc[fr.c(ca, b)] - fc[fr.c(cw, b)]) / ha + (fk[fr.k(a, kb1)] - fk[fr.k(a, b)]) / hb;
             // Along: east face at cell ca (neighbour face a+1), west at cw (face a−1).
             let east = fr.face_a(a, 1).unwrap();
             let west = fr.face_a(a, -1).unwrap();
             let east = if fr.pa { east % fr.na } else { east };
             for (dir, cell, nbface, sign) in [(E, ca, east, 1.0), (W, cw, west, -1.0)] {
-                let cellface = if sign > 0.0 { a } else { fr.face_a(a, -1).unwrap() };
+                let cellface = if sign > 0.0 {
+                    a
+                } else {
+                    fr.face_a(a, -1).unwrap()
+                };
                 let fout = sign * flux_along(fr, inp, cellface, b) / ha;
                 let dcoef = inp.a_cell[fr.c(cell, b)] * mu / (ha * ha);
                 ap += fout.max(0.0) + dcoef;
@@ -949,7 +1227,10 @@ fn assemble(
                 st.nb[dir][row] = (nbface + nua * b) as u32;
             }
             // Across: north node b+1 (row b+1), south node b (row b−1).
-            for (dir, node, off, sign, side) in [(N, b + 1, 1isize, 1.0, fr.b_hi), (S, b, -1isize, -1.0, fr.b_lo)] {
+            for (dir, node, off, sign, side) in [
+                (N, b + 1, 1isize, 1.0, fr.b_hi),
+                (S, b, -1isize, -1.0, fr.b_lo),
+            ] {
                 let node_w = if fr.pb { node % fr.nb } else { node };
                 let fout = sign * flux_across(fr, inp, a, node_w) / hb;
                 let dcoef = inp.a_corner[fr.k(a, node)] * mu / (hb * hb);

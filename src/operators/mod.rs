@@ -84,7 +84,10 @@ mod tests {
             for k in -400..=400 {
                 let r = k as f64 / 40.0;
                 let psi = scheme.psi(r);
-                assert!(psi >= 0.0 && psi <= 2.0 && psi <= 2.0 * r.max(0.0) + 1e-15, "{scheme:?} r={r}");
+                assert!(
+                    psi >= 0.0 && psi <= 2.0 && psi <= 2.0 * r.max(0.0) + 1e-15,
+                    "{scheme:?} r={r}"
+                );
             }
             // Second-order schemes pass through ψ(1) = 1.
             assert!((scheme.psi(1.0) - 1.0).abs() < 1e-15, "{scheme:?}");

@@ -20,7 +20,7 @@
 //! (the Galerkin product with piecewise-constant transfer, which is twice too stiff,
 //! scaled to the geometric one). Smoothing is symmetric Gauss–Seidel (forward before,
 //! backward after the coarse correction), so the V-cycle is a symmetric preconditioner
-//! and CG applies. The coarsest level (≤ 256 cells) is solved by a dense Cholesky
+//! and CG applies. The coarsest level (≤ 64 cells) is solved by a dense Cholesky
 //! factorisation.
 
 /// A 5-point symmetric operator on an `nx × ny` cell grid.
@@ -35,11 +35,32 @@ pub struct Poisson5 {
     pub cy: Vec<f64>,
     /// Diagonal addition (Dirichlet faces), `nx × ny`.
     pub d: Vec<f64>,
+    /// 1 / (Σ c_f + d), filled by [`Poisson5::update_diagonal`] (0 for an empty row).
+    inv_diag: Vec<f64>,
 }
 
 impl Poisson5 {
     pub fn zeros(nx: usize, ny: usize) -> Self {
-        Poisson5 { nx, ny, cx: vec![0.0; (nx + 1) * ny], cy: vec![0.0; nx * (ny + 1)], d: vec![0.0; nx * ny] }
+        Poisson5 {
+            nx,
+            ny,
+            cx: vec![0.0; (nx + 1) * ny],
+            cy: vec![0.0; nx * (ny + 1)],
+            d: vec![0.0; nx * ny],
+            inv_diag: vec![0.0; nx * ny],
+        }
+    }
+
+    /// Recomputes the inverse diagonal used by the smoother after the coefficients
+    /// changed.
+    pub fn update_diagonal(&mut self) {
+        for j in 0..self.ny {
+            for i in 0..self.nx {
+                let (cw, ce, cs, cn) = self.coeffs(i, j);
+                let diag = cw + ce + cs + cn + self.d[i + self.nx * j];
+                self.inv_diag[i + self.nx * j] = if diag > 0.0 { 1.0 / diag } else { 0.0 };
+            }
+        }
     }
 
     pub fn n(&self) -> usize {
@@ -68,53 +89,99 @@ impl Poisson5 {
         for j in 0..ny {
             let jm = if j == 0 { ny - 1 } else { j - 1 };
             let jp = if j + 1 == ny { 0 } else { j + 1 };
-            for i in 0..nx {
-                let im = if i == 0 { nx - 1 } else { i - 1 };
-                let ip = if i + 1 == nx { 0 } else { i + 1 };
-                let (cw, ce, cs, cn) = self.coeffs(i, j);
-                let p = i + nx * j;
-                let xp = x[p];
-                y[p] = cw * (xp - x[im + nx * j])
-                    + ce * (xp - x[ip + nx * j])
-                    + cs * (xp - x[i + nx * jm])
-                    + cn * (xp - x[i + nx * jp])
-                    + self.d[p] * xp;
+            let r = self.rows(x, j, jm, jp);
+            let yr = &mut y[nx * j..nx * (j + 1)];
+            let cell = |i: usize, im: usize, ip: usize| {
+                let xp = r.x[i];
+                r.cx[i] * (xp - r.x[im])
+                    + r.cx[i + 1] * (xp - r.x[ip])
+                    + r.cs[i] * (xp - r.xs[i])
+                    + r.cn[i] * (xp - r.xn[i])
+                    + r.d[i] * xp
+            };
+            yr[0] = cell(0, nx - 1, 1);
+            for i in 1..nx - 1 {
+                yr[i] = cell(i, i - 1, i + 1);
             }
+            yr[nx - 1] = cell(nx - 1, nx - 2, 0);
         }
     }
 
-    /// One Gauss–Seidel update of cell (i, j) for L x = b.
+    /// The row slices of cell row j and its neighbours (bounds checked once here).
     #[inline(always)]
-    fn relax(&self, x: &mut [f64], b: &[f64], i: usize, j: usize) {
+    fn rows<'a>(&'a self, x: &'a [f64], j: usize, jm: usize, jp: usize) -> Rows<'a> {
+        let nx = self.nx;
+        Rows {
+            x: &x[nx * j..nx * (j + 1)],
+            xs: &x[nx * jm..nx * (jm + 1)],
+            xn: &x[nx * jp..nx * (jp + 1)],
+            cx: &self.cx[(nx + 1) * j..(nx + 1) * (j + 1)],
+            cs: &self.cy[nx * j..nx * (j + 1)],
+            cn: &self.cy[nx * (j + 1)..nx * (j + 2)],
+            d: &self.d[nx * j..nx * (j + 1)],
+        }
+    }
+
+    /// Gauss–Seidel over cell row j for L x = b, forward or backward in i; `s` is a
+    /// scratch row.
+    fn relax_row(&self, x: &mut [f64], b: &[f64], s: &mut [f64], j: usize, forward: bool) {
         let (nx, ny) = (self.nx, self.ny);
         let jm = if j == 0 { ny - 1 } else { j - 1 };
         let jp = if j + 1 == ny { 0 } else { j + 1 };
-        let im = if i == 0 { nx - 1 } else { i - 1 };
-        let ip = if i + 1 == nx { 0 } else { i + 1 };
-        let (cw, ce, cs, cn) = self.coeffs(i, j);
-        let p = i + nx * j;
-        let diag = cw + ce + cs + cn + self.d[p];
-        if diag > 0.0 {
-            x[p] = (b[p] + cw * x[im + nx * j] + ce * x[ip + nx * j] + cs * x[i + nx * jm] + cn * x[i + nx * jp])
-                / diag;
+        let (cx, cs, cn) = (
+            &self.cx[(nx + 1) * j..(nx + 1) * (j + 1)],
+            &self.cy[nx * j..nx * (j + 1)],
+            &self.cy[nx * (j + 1)..nx * (j + 2)],
+        );
+        let inv = &self.inv_diag[nx * j..nx * (j + 1)];
+        let br = &b[nx * j..nx * (j + 1)];
+        // The vertical neighbours (rows jm, jp ≠ j, as ny ≥ 2) do not change during
+        // this row's update: gather them first, then run the recurrence along the row.
+        {
+            let (xs, xn) = (&x[nx * jm..nx * (jm + 1)], &x[nx * jp..nx * (jp + 1)]);
+            for i in 0..nx {
+                s[i] = br[i] + cs[i] * xs[i] + cn[i] * xn[i];
+            }
+        }
+        let row = &mut x[nx * j..nx * (j + 1)];
+        let s = &s[..nx];
+        if forward {
+            row[0] = (s[0] + cx[0] * row[nx - 1] + cx[1] * row[1]) * inv[0];
+            for i in 1..nx - 1 {
+                row[i] = (s[i] + cx[i] * row[i - 1] + cx[i + 1] * row[i + 1]) * inv[i];
+            }
+            row[nx - 1] = (s[nx - 1] + cx[nx - 1] * row[nx - 2] + cx[nx] * row[0]) * inv[nx - 1];
+        } else {
+            row[nx - 1] = (s[nx - 1] + cx[nx - 1] * row[nx - 2] + cx[nx] * row[0]) * inv[nx - 1];
+            for i in (1..nx - 1).rev() {
+                row[i] = (s[i] + cx[i] * row[i - 1] + cx[i + 1] * row[i + 1]) * inv[i];
+            }
+            row[0] = (s[0] + cx[0] * row[nx - 1] + cx[1] * row[1]) * inv[0];
         }
     }
 
-    fn sweep_forward(&self, x: &mut [f64], b: &[f64]) {
+    fn sweep_forward(&self, x: &mut [f64], b: &[f64], s: &mut [f64]) {
         for j in 0..self.ny {
-            for i in 0..self.nx {
-                self.relax(x, b, i, j);
-            }
+            self.relax_row(x, b, s, j, true);
         }
     }
 
-    fn sweep_backward(&self, x: &mut [f64], b: &[f64]) {
+    fn sweep_backward(&self, x: &mut [f64], b: &[f64], s: &mut [f64]) {
         for j in (0..self.ny).rev() {
-            for i in (0..self.nx).rev() {
-                self.relax(x, b, i, j);
-            }
+            self.relax_row(x, b, s, j, false);
         }
     }
+}
+
+/// Row slices used by the kernels.
+struct Rows<'a> {
+    x: &'a [f64],
+    xs: &'a [f64],
+    xn: &'a [f64],
+    cx: &'a [f64],
+    cs: &'a [f64],
+    cn: &'a [f64],
+    d: &'a [f64],
 }
 
 /// Aggregation map of one axis: fine index → coarse index.
@@ -132,13 +199,14 @@ struct Level {
     x: Vec<f64>,
     b: Vec<f64>,
     r: Vec<f64>,
+    scratch: Vec<f64>,
 }
 
 /// Statistics of one linear solve.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct SolveStats {
     pub iterations: usize,
-    /// Final ‖b − L x‖₂ / ‖b‖₂ (0 when b = 0).
+    /// Final ‖b − L x‖₂ over the solve's scale (0 when b = 0).
     pub relative_residual: f64,
     pub converged: bool,
 }
@@ -158,7 +226,7 @@ pub struct PoissonSolver {
     q: Vec<f64>,
 }
 
-const COARSEST_CELLS: usize = 256;
+const COARSEST_CELLS: usize = 64;
 
 impl PoissonSolver {
     /// A solver for `nx × ny` cells; call [`PoissonSolver::set_operator`] before solving.
@@ -182,7 +250,14 @@ impl PoissonSolver {
                 }
                 map
             };
-            levels.push(Level { op, to_coarse, x: vec![0.0; n], b: vec![0.0; n], r: vec![0.0; n] });
+            levels.push(Level {
+                op,
+                to_coarse,
+                x: vec![0.0; n],
+                b: vec![0.0; n],
+                r: vec![0.0; n],
+                scratch: vec![0.0; n1],
+            });
             if coarsest {
                 break;
             }
@@ -215,6 +290,7 @@ impl PoissonSolver {
     /// Builds the coarse levels and the coarsest factorisation from the finest operator.
     pub fn set_operator(&mut self) {
         self.singular = self.levels[0].op.is_singular();
+        self.levels[0].op.update_diagonal();
         for l in 1..self.levels.len() {
             let (fine, coarse) = self.levels.split_at_mut(l);
             let f = &fine[l - 1];
@@ -248,6 +324,7 @@ impl PoissonSolver {
                     }
                 }
             }
+            c.update_diagonal();
         }
         self.factor_coarsest();
     }
@@ -326,8 +403,8 @@ impl PoissonSolver {
         {
             let lev = &mut self.levels[l];
             lev.x.iter_mut().for_each(|v| *v = 0.0);
-            lev.op.sweep_forward(&mut lev.x, &lev.b);
-            lev.op.sweep_forward(&mut lev.x, &lev.b);
+            lev.op.sweep_forward(&mut lev.x, &lev.b, &mut lev.scratch);
+            lev.op.sweep_forward(&mut lev.x, &lev.b, &mut lev.scratch);
             lev.op.apply(&lev.x, &mut lev.r);
             for (r, b) in lev.r.iter_mut().zip(&lev.b) {
                 *r = b - *r;
@@ -348,8 +425,8 @@ impl PoissonSolver {
             for (p, &cp) in f.to_coarse.iter().enumerate() {
                 f.x[p] += c.x[cp];
             }
-            f.op.sweep_backward(&mut f.x, &f.b);
-            f.op.sweep_backward(&mut f.x, &f.b);
+            f.op.sweep_backward(&mut f.x, &f.b, &mut f.scratch);
+            f.op.sweep_backward(&mut f.x, &f.b, &mut f.scratch);
         }
     }
 
@@ -364,50 +441,121 @@ impl PoissonSolver {
     }
 
     /// Solves L x = b with x as the initial guess; b is projected onto zero mean when
-    /// the operator is singular.
-    pub fn solve(&mut self, b: &mut [f64], x: &mut [f64]) -> SolveStats {
+    /// the operator is singular. Converged when ‖b − L x‖₂ ≤ tolerance · scale, where
+    /// `scale` is the caller's magnitude of the terms that make up b (for the pressure
+    /// equation, the norm of the face fluxes whose divergence b is); `None` means ‖b‖₂.
+    pub fn solve(&mut self, b: &mut [f64], x: &mut [f64], scale: Option<f64>) -> SolveStats {
+        let mut g = 0.0;
+        self.solve_bordered(b, x, None, &mut g, scale)
+    }
+
+    /// Solves the bordered system
+    ///
+    /// ```text
+    /// [ L    −c ] [x]   [b]
+    /// [ −cᵀ   σ ] [g] = [t]
+    /// ```
+    ///
+    /// with `border = (c, σ, t)` (symmetric; positive definite when its Schur
+    /// complement σ − cᵀL⁻¹c is positive), or L x = b without one. This is how a
+    /// scalar constraint on x (the superficial velocity, with g the mean pressure
+    /// gradient) is solved together with the pressure in one CG. The preconditioner is
+    /// block diagonal: the V-cycle for x, 1/σ for g. With a border the convergence test
+    /// includes the constraint row, weighted by ‖c‖/σ (what its residual does to the
+    /// x rows once g is corrected). When L is singular, c must have zero mean.
+    pub fn solve_bordered(
+        &mut self,
+        b: &mut [f64],
+        x: &mut [f64],
+        border: Option<(&[f64], f64, f64)>,
+        g: &mut f64,
+        scale: Option<f64>,
+    ) -> SolveStats {
         if self.singular {
             remove_mean(b);
             remove_mean(x);
         }
-        let bnorm = dot(b, b).sqrt();
-        if bnorm == 0.0 {
+        let (c, sigma, t) = border.unwrap_or((&[], 1.0, 0.0));
+        let bordered = border.is_some();
+        let cnorm = if bordered { dot(c, c).sqrt() } else { 0.0 };
+        let weight = cnorm / sigma;
+        let bnorm = scale.unwrap_or_else(|| (dot(b, b) + (t * weight).powi(2)).sqrt());
+        if !bordered && (bnorm == 0.0 || dot(b, b) == 0.0) {
             x.iter_mut().for_each(|v| *v = 0.0);
-            return SolveStats { iterations: 0, relative_residual: 0.0, converged: true };
+            return SolveStats {
+                iterations: 0,
+                relative_residual: 0.0,
+                converged: true,
+            };
         }
+        if !bordered {
+            *g = 0.0;
+        }
+        // Residual r = rhs − A [x; g].
         let mut r = std::mem::take(&mut self.r);
         self.levels[0].op.apply(x, &mut r);
-        for (ri, bi) in r.iter_mut().zip(b.iter()) {
-            *ri = bi - *ri;
+        for k in 0..r.len() {
+            r[k] = b[k] - r[k] + if bordered { c[k] * *g } else { 0.0 };
         }
         self.r = r;
-        let mut rel = dot(&self.r, &self.r).sqrt() / bnorm;
-        if rel <= self.tolerance {
-            return SolveStats { iterations: 0, relative_residual: rel, converged: true };
+        let mut rg = if bordered {
+            t + dot(c, x) - sigma * *g
+        } else {
+            0.0
+        };
+        let norm = |r: &[f64], rg: f64| (dot(r, r) + (rg * weight).powi(2)).sqrt();
+        let mut rel = norm(&self.r, rg) / bnorm;
+        if rel <= self.tolerance || bnorm == 0.0 {
+            return SolveStats {
+                iterations: 0,
+                relative_residual: rel,
+                converged: true,
+            };
         }
         self.precondition();
+        let mut zg = rg / sigma;
         self.p.copy_from_slice(&self.z);
-        let mut rz = dot(&self.r, &self.z);
+        let mut pg = zg;
+        let mut rz = dot(&self.r, &self.z) + rg * zg;
         for it in 1..=self.max_iterations {
             self.levels[0].op.apply(&self.p, &mut self.q);
-            let alpha = rz / dot(&self.p, &self.q);
+            let mut qg = 0.0;
+            if bordered {
+                for k in 0..self.q.len() {
+                    self.q[k] -= c[k] * pg;
+                }
+                qg = -dot(c, &self.p) + sigma * pg;
+            }
+            let alpha = rz / (dot(&self.p, &self.q) + pg * qg);
             for k in 0..x.len() {
                 x[k] += alpha * self.p[k];
                 self.r[k] -= alpha * self.q[k];
             }
-            rel = dot(&self.r, &self.r).sqrt() / bnorm;
+            *g += alpha * pg;
+            rg -= alpha * qg;
+            rel = norm(&self.r, rg) / bnorm;
             if rel <= self.tolerance {
-                return SolveStats { iterations: it, relative_residual: rel, converged: true };
+                return SolveStats {
+                    iterations: it,
+                    relative_residual: rel,
+                    converged: true,
+                };
             }
             self.precondition();
-            let rz_new = dot(&self.r, &self.z);
+            zg = rg / sigma;
+            let rz_new = dot(&self.r, &self.z) + rg * zg;
             let beta = rz_new / rz;
             rz = rz_new;
             for k in 0..x.len() {
                 self.p[k] = self.z[k] + beta * self.p[k];
             }
+            pg = zg + beta * pg;
         }
-        SolveStats { iterations: self.max_iterations, relative_residual: rel, converged: false }
+        SolveStats {
+            iterations: self.max_iterations,
+            relative_residual: rel,
+            converged: false,
+        }
     }
 }
 
@@ -462,16 +610,28 @@ mod tests {
         fill(s.operator_mut(), px, py, dirichlet);
         s.set_operator();
         let n = nx * ny;
-        let mut b: Vec<f64> = (0..n).map(|k| ((k * 37 % 101) as f64 - 50.0) / 50.0).collect();
+        let mut b: Vec<f64> = (0..n)
+            .map(|k| ((k * 37 % 101) as f64 - 50.0) / 50.0)
+            .collect();
         let mut x = vec![0.0; n];
-        let stats = s.solve(&mut b, &mut x);
+        let stats = s.solve(&mut b, &mut x, None);
         // Independent check of the residual with the operator itself.
         let mut lx = vec![0.0; n];
         s.operator().apply(&x, &mut lx);
-        let res: f64 = lx.iter().zip(&b).map(|(a, c)| (a - c) * (a - c)).sum::<f64>().sqrt();
+        let res: f64 = lx
+            .iter()
+            .zip(&b)
+            .map(|(a, c)| (a - c) * (a - c))
+            .sum::<f64>()
+            .sqrt();
         let bn = dot(&b, &b).sqrt();
         assert!(stats.converged, "{stats:?}");
-        assert!(res / bn < 2e-10, "true residual {} vs reported {}", res / bn, stats.relative_residual);
+        assert!(
+            res / bn < 2e-10,
+            "true residual {} vs reported {}",
+            res / bn,
+            stats.relative_residual
+        );
         stats
     }
 
@@ -491,6 +651,41 @@ mod tests {
     }
 
     #[test]
+    fn bordered_system_matches_two_solves() {
+        // The bordered solve gives the same (x, g) as the Schur-complement route with
+        // two separate solves: x = x0 + g x1, L x0 = b, L x1 = c,
+        // g = (t + cᵀx0) / (σ − cᵀx1).
+        let (nx, ny) = (24, 40);
+        let mut s = PoissonSolver::new(nx, ny, 1e-12, 300);
+        fill(s.operator_mut(), true, true, false);
+        s.set_operator();
+        let n = nx * ny;
+        let mut c: Vec<f64> = (0..n)
+            .map(|k| ((k * 13 % 29) as f64 - 14.0) / 7.0)
+            .collect();
+        remove_mean(&mut c);
+        let b0: Vec<f64> = (0..n)
+            .map(|k| ((k * 37 % 101) as f64 - 50.0) / 50.0)
+            .collect();
+        let (sigma, t) = (4.0 * dot(&c, &c), 3.0);
+        let (mut x0, mut x1) = (vec![0.0; n], vec![0.0; n]);
+        let mut b = b0.clone();
+        s.solve(&mut b, &mut x0, None);
+        let mut cc = c.clone();
+        s.solve(&mut cc, &mut x1, None);
+        let g_ref = (t + dot(&c, &x0)) / (sigma - dot(&c, &x1));
+        let mut x = vec![0.0; n];
+        let mut g = 0.0;
+        let mut b = b0.clone();
+        let stats = s.solve_bordered(&mut b, &mut x, Some((&c, sigma, t)), &mut g, None);
+        assert!(stats.converged, "{stats:?}");
+        assert!((g - g_ref).abs() < 1e-9 * g_ref.abs(), "{g} vs {g_ref}");
+        let err = (0..n).fold(0.0f64, |m, k| m.max((x[k] - x0[k] - g_ref * x1[k]).abs()));
+        let xmax = x.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        assert!(err < 1e-9 * xmax, "{err}");
+    }
+
+    #[test]
     fn constant_coefficient_periodic_mode_is_exact() {
         // L φ for φ = cos(2π i/n) with unit coefficients has eigenvalue 2 − 2cos(2π/n).
         let (nx, ny) = (32, 24);
@@ -506,8 +701,11 @@ mod tests {
         let exact: Vec<f64> = (0..nx * ny).map(|p| ((p % nx) as f64 * k).cos()).collect();
         let mut b: Vec<f64> = exact.iter().map(|v| lambda * v).collect();
         let mut x = vec![0.0; nx * ny];
-        s.solve(&mut b, &mut x);
-        let err = x.iter().zip(&exact).fold(0.0f64, |m, (a, e)| m.max((a - e).abs()));
+        s.solve(&mut b, &mut x, None);
+        let err = x
+            .iter()
+            .zip(&exact)
+            .fold(0.0f64, |m, (a, e)| m.max((a - e).abs()));
         assert!(err < 1e-9, "max error {err}");
     }
 }

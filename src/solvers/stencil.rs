@@ -64,13 +64,26 @@ impl BiCgStab {
     /// Solves `a x = a.b` from the initial guess in `x`, to `‖r‖ ≤ tol ‖b‖`.
     pub fn solve(&mut self, a: &Stencil5, x: &mut [f64], tol: f64, max_iter: usize) -> SolveStats {
         let n = a.n();
-        for w in [&mut self.r, &mut self.r0, &mut self.p, &mut self.v, &mut self.s, &mut self.t, &mut self.y, &mut self.z] {
+        for w in [
+            &mut self.r,
+            &mut self.r0,
+            &mut self.p,
+            &mut self.v,
+            &mut self.s,
+            &mut self.t,
+            &mut self.y,
+            &mut self.z,
+        ] {
             w.resize(n, 0.0);
         }
         let bnorm = dot(&a.b, &a.b).sqrt();
         if bnorm == 0.0 {
             x.iter_mut().for_each(|v| *v = 0.0);
-            return SolveStats { iterations: 0, relative_residual: 0.0, converged: true };
+            return SolveStats {
+                iterations: 0,
+                relative_residual: 0.0,
+                converged: true,
+            };
         }
         a.apply(x, &mut self.r);
         for k in 0..n {
@@ -78,7 +91,11 @@ impl BiCgStab {
         }
         let mut rel = dot(&self.r, &self.r).sqrt() / bnorm;
         if rel <= tol {
-            return SolveStats { iterations: 0, relative_residual: rel, converged: true };
+            return SolveStats {
+                iterations: 0,
+                relative_residual: rel,
+                converged: true,
+            };
         }
         self.r0.copy_from_slice(&self.r);
         self.p.iter_mut().for_each(|v| *v = 0.0);
@@ -87,7 +104,11 @@ impl BiCgStab {
         for it in 1..=max_iter {
             let rho_new = dot(&self.r0, &self.r);
             if rho_new == 0.0 || omega == 0.0 {
-                return SolveStats { iterations: it, relative_residual: rel, converged: false };
+                return SolveStats {
+                    iterations: it,
+                    relative_residual: rel,
+                    converged: false,
+                };
             }
             let beta = (rho_new / rho) * (alpha / omega);
             rho = rho_new;
@@ -105,7 +126,11 @@ impl BiCgStab {
                 for k in 0..n {
                     x[k] += alpha * self.y[k];
                 }
-                return SolveStats { iterations: it, relative_residual: snorm / bnorm, converged: true };
+                return SolveStats {
+                    iterations: it,
+                    relative_residual: snorm / bnorm,
+                    converged: true,
+                };
             }
             for k in 0..n {
                 self.z[k] = self.s[k] / a.ap[k];
@@ -118,10 +143,18 @@ impl BiCgStab {
             }
             rel = dot(&self.r, &self.r).sqrt() / bnorm;
             if rel <= tol {
-                return SolveStats { iterations: it, relative_residual: rel, converged: true };
+                return SolveStats {
+                    iterations: it,
+                    relative_residual: rel,
+                    converged: true,
+                };
             }
         }
-        SolveStats { iterations: max_iter, relative_residual: rel, converged: false }
+        SolveStats {
+            iterations: max_iter,
+            relative_residual: rel,
+            converged: false,
+        }
     }
 }
 
@@ -149,7 +182,10 @@ mod tests {
         assert!(stats.converged);
         let mut ax = vec![0.0; n];
         a.apply(&x, &mut ax);
-        let err = ax.iter().zip(&a.b).fold(0.0f64, |m, (u, v)| m.max((u - v).abs()));
+        let err = ax
+            .iter()
+            .zip(&a.b)
+            .fold(0.0f64, |m, (u, v)| m.max((u - v).abs()));
         assert!(err < 1e-10, "{err}");
     }
 }
