@@ -3,8 +3,11 @@
 //! ARCHITECTURE.md for the layers; each module documents the equations it discretises.
 
 pub mod boundary;
+pub mod cli;
 pub mod fields;
 pub mod grid;
+pub mod io;
 pub mod models;
 pub mod operators;
+pub mod simulation;
 pub mod solvers;

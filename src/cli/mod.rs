@@ -1,0 +1,290 @@
+//! The `ddpm` command line.
+
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::time::Instant;
+
+use clap::{Parser, Subcommand};
+use indicatif::{ProgressBar, ProgressStyle};
+use serde_json::json;
+
+use crate::io::case::{self, Case, CaseError};
+use crate::io::output::{prepare_folder, write_atomic};
+use crate::io::setup;
+use crate::models::Monitor;
+use crate::simulation::verification::{self, Check};
+use crate::simulation::{MonitorTable, Observer, Progress, Schedule, Simulation};
+
+/// Gas–solid flow simulation: the improved dense discrete phase model and the
+/// two-fluid model.
+#[derive(Debug, Parser)]
+#[command(name = "ddpm", version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Option<Command>,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Run a case (a case file, or the name of a built-in case; default: the default case).
+    Run(RunArgs),
+    /// Validate a case file without running it.
+    Check {
+        /// Case file or built-in case name.
+        case: String,
+        /// Override a key of the case: --set time.end=0.5 (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+    },
+    /// List the built-in cases.
+    Cases,
+    /// Print a built-in case file (to start a new case from).
+    Case {
+        /// Built-in case name.
+        name: String,
+    },
+}
+
+#[derive(Debug, Default, clap::Args)]
+struct RunArgs {
+    /// Case file or built-in case name.
+    case: Option<String>,
+    /// Output folder (default: runs/<case name>, or runs/<case name>-2, -3, … if taken).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Replace an existing output folder of an earlier run.
+    #[arg(long)]
+    force: bool,
+    /// Override a key of the case: --set time.end=0.5 (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    set: Vec<String>,
+    /// Worker threads (default: all cores); results do not depend on it.
+    #[arg(long)]
+    threads: Option<usize>,
+}
+
+/// Exit status of refused input (case files, arguments, output folders).
+const BAD_INPUT: u8 = 2;
+
+pub fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match cli.command.unwrap_or(Command::Run(RunArgs::default())) {
+        Command::Run(args) => run(args),
+        Command::Check { case, set } => match load(&case, &set) {
+            Ok(c) => {
+                println!(
+                    "{}: ok — case `{}`, {} × {} cells, {} steps of {} s",
+                    source_name(&case),
+                    c.name,
+                    c.grid.nx,
+                    c.grid.ny,
+                    (c.end / c.dt).round(),
+                    c.dt
+                );
+                ExitCode::SUCCESS
+            }
+            Err(e) => refuse(&e),
+        },
+        Command::Cases => {
+            for b in case::builtin() {
+                println!("{:<22} {}", b.name, b.summary);
+            }
+            ExitCode::SUCCESS
+        }
+        Command::Case { name } => match case::find_builtin(&name) {
+            Some(b) => {
+                print!("{}", b.text);
+                ExitCode::SUCCESS
+            }
+            None => {
+                eprintln!("error: no built-in case `{name}`; `ddpm cases` lists them");
+                ExitCode::from(BAD_INPUT)
+            }
+        },
+    }
+}
+
+fn refuse(e: &CaseError) -> ExitCode {
+    eprintln!("error: {e}");
+    ExitCode::from(BAD_INPUT)
+}
+
+fn source_name(arg: &str) -> String {
+    if Path::new(arg).exists() || case::find_builtin(arg).is_none() { arg.to_string() } else { format!("built-in case {arg}") }
+}
+
+/// Reads a case from a file, or a built-in case by name.
+fn load(arg: &str, set: &[String]) -> Result<Case, CaseError> {
+    let path = Path::new(arg);
+    if path.exists() {
+        return Case::from_file(path, set);
+    }
+    match case::find_builtin(arg) {
+        Some(b) => Case::from_str(b.text, &format!("{}.toml (built-in)", b.name), set),
+        None => Err(CaseError {
+            file: arg.to_string(),
+            line: None,
+            column: None,
+            key: None,
+            message: "no such case file, and no built-in case of that name (`ddpm cases` lists them)".into(),
+        }),
+    }
+}
+
+/// The progress bar and the periodic monitor file.
+struct Terminal {
+    bar: ProgressBar,
+    monitors_path: PathBuf,
+    last_write: Instant,
+}
+
+impl Observer for Terminal {
+    fn step(&mut self, p: &Progress) {
+        self.bar.set_position(p.step);
+    }
+
+    fn monitor(&mut self, p: &Progress, table: &MonitorTable) {
+        self.bar.set_message(monitor_line(p.time, p.latest));
+        if self.last_write.elapsed().as_secs_f64() > 5.0 {
+            // A failed interim write is not fatal; the final write reports errors.
+            let _ = write_atomic(&self.monitors_path, table.to_csv().as_bytes());
+            self.last_write = Instant::now();
+        }
+    }
+}
+
+fn monitor_line(t: f64, m: &[Monitor]) -> String {
+    let get = |n: &str| m.iter().find(|x| x.name == n).map_or(f64::NAN, |x| x.value);
+    format!(
+        "t = {t:.4} s  G = {:.4} Pa/m  <αv> = {:.4} m/s",
+        get("mean_pressure_gradient_pa_m"),
+        get("superficial_velocity_m_s")
+    )
+}
+
+/// `base` if it is free (or `force` is given), else the first free `base-N`.
+fn free_folder(base: &Path, force: bool) -> PathBuf {
+    if force || !base.exists() {
+        return base.to_path_buf();
+    }
+    let name = base.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_default();
+    (2..).map(|k| base.with_file_name(format!("{name}-{k}"))).find(|p| !p.exists()).expect("some name is free")
+}
+
+fn run(args: RunArgs) -> ExitCode {
+    let arg = args.case.clone().unwrap_or_else(|| case::builtin()[0].name.to_string());
+    let case = match load(&arg, &args.set) {
+        Ok(c) => c,
+        Err(e) => return refuse(&e),
+    };
+    if let Some(n) = args.threads {
+        if n == 0 {
+            eprintln!("error: --threads must be at least 1");
+            return ExitCode::from(BAD_INPUT);
+        }
+        // Only fails if a pool exists already, which it cannot here.
+        let _ = rayon::ThreadPoolBuilder::new().num_threads(n).build_global();
+    }
+    // An explicit --out is used as given (refused if it exists, unless --force); the
+    // default runs/<name> moves on to runs/<name>-2, -3, … rather than touch an
+    // earlier run.
+    let out = match &args.out {
+        Some(dir) => dir.clone(),
+        None => free_folder(&Path::new("runs").join(&case.name), args.force),
+    };
+    if let Err(e) = prepare_folder(&out, args.force) {
+        eprintln!("error: {e}");
+        return ExitCode::from(BAD_INPUT);
+    }
+    if let Err(e) = write_atomic(&out.join("case.toml"), case.source.as_bytes()) {
+        eprintln!("error: cannot write {}: {e}", out.join("case.toml").display());
+        return ExitCode::FAILURE;
+    }
+    println!("ddpm {}: case `{}` — {}", env!("CARGO_PKG_VERSION"), case.name, case.description);
+    println!(
+        "  {} × {} cells of {:.4e} × {:.4e} m, Δt = {} s to t = {} s; output in {}",
+        case.grid.nx,
+        case.grid.ny,
+        case.grid.dx,
+        case.grid.dy,
+        case.dt,
+        case.end,
+        out.display()
+    );
+
+    let (model, analytic) = setup::model(&case);
+    let mut sim = Simulation::new(model, case.dt, case.end, Schedule::EveryTime(case.monitor_interval));
+    let bar = if std::io::stderr().is_terminal() { ProgressBar::new(sim.total_steps()) } else { ProgressBar::hidden() };
+    bar.set_style(
+        ProgressStyle::with_template("{spinner} [{elapsed_precise}] {bar:30} {pos}/{len} steps, ETA {eta}  {msg}")
+            .expect("valid template"),
+    );
+    let monitors_path = out.join("monitors.csv");
+    let mut term = Terminal { bar, monitors_path: monitors_path.clone(), last_write: Instant::now() };
+    let result = sim.run(&mut term);
+    term.bar.finish_and_clear();
+    if let Err(e) = write_atomic(&monitors_path, sim.monitors.to_csv().as_bytes()) {
+        eprintln!("error: cannot write {}: {e}", monitors_path.display());
+        return ExitCode::FAILURE;
+    }
+    if let Err(e) = result {
+        eprintln!("error: the run stopped at {e}");
+        eprintln!("  monitors up to the failure are in {}", monitors_path.display());
+        return ExitCode::FAILURE;
+    }
+
+    let checks = verification::checks(analytic, &sim.model.gas, sim.time);
+    print_summary(&sim, &checks);
+    let t = &sim.totals;
+    let finals: serde_json::Map<String, serde_json::Value> =
+        sim.latest().iter().map(|m| (m.name.to_string(), json!(m.value))).collect();
+    let summary = json!({
+        "case": case.name,
+        "description": case.description,
+        "code_version": env!("CARGO_PKG_VERSION"),
+        "steps": t.steps,
+        "simulated_seconds": sim.time,
+        "wall_seconds": t.wall_seconds,
+        "ms_per_step": 1e3 * t.wall_seconds / t.steps.max(1) as f64,
+        "final": finals,
+        "checks": checks.iter().map(|c| json!({
+            "quantity": c.quantity, "measured": c.measured, "analytic": c.analytic, "relative_error": c.relative_error()
+        })).collect::<Vec<_>>(),
+    });
+    let text = serde_json::to_string_pretty(&summary).expect("serialisable") + "\n";
+    if let Err(e) = write_atomic(&out.join("summary.json"), text.as_bytes()) {
+        eprintln!("error: cannot write summary.json: {e}");
+        return ExitCode::FAILURE;
+    }
+    println!("  wrote {}/{{case.toml, monitors.csv, summary.json}}", out.display());
+    ExitCode::SUCCESS
+}
+
+fn print_summary<M: crate::models::Model>(sim: &Simulation<M>, checks: &[Check]) {
+    let t = &sim.totals;
+    let per = |x: f64| 1e3 * x / t.steps.max(1) as f64;
+    println!(
+        "\n  {} steps to t = {:.6} s in {:.2} s of wall time ({:.3} ms/step: momentum {:.3} + {:.3} solve, pressure {:.3} + {:.3} solve, correction {:.3})",
+        t.steps,
+        sim.time,
+        t.wall_seconds,
+        per(t.wall_seconds),
+        per(t.gas.momentum_assembly),
+        per(t.gas.momentum_solve),
+        per(t.gas.pressure_setup),
+        per(t.gas.pressure_solve),
+        per(t.gas.correction)
+    );
+    println!("\n  {:<32} {:>14}", "monitor (final)", "value");
+    for m in sim.latest() {
+        println!("  {:<32} {:>14.6e}", m.name, m.value);
+    }
+    if !checks.is_empty() {
+        println!("\n  {:<34} {:>14} {:>14} {:>10}", "analytic comparison", "measured", "analytic", "rel. err.");
+        for c in checks {
+            let rel = if c.analytic == 0.0 { "—".to_string() } else { format!("{:.2e}", c.relative_error()) };
+            println!("  {:<34} {:>14.6e} {:>14.6e} {:>10}", c.quantity, c.measured, c.analytic, rel);
+        }
+    }
+}

@@ -1,0 +1,6 @@
+//! Input and output: case files, model setup from a case, output folders and files
+//! written atomically.
+
+pub mod case;
+pub mod output;
+pub mod setup;

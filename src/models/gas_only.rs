@@ -1,0 +1,75 @@
+//! The gas phase alone: α_g = 1 and no solids. Used for the verification cases of the
+//! gas solver and for single-phase flows.
+
+use super::gas::{Coupling, GasSolver};
+use super::{Model, ModelError, Monitor, StepReport};
+use crate::fields::CellField;
+
+/// Single-phase gas flow.
+#[derive(Debug, Clone)]
+pub struct GasOnly {
+    pub gas: GasSolver,
+    alpha: CellField,
+    coupling: Coupling,
+    last: StepReport,
+    continuity_residual: f64,
+}
+
+impl GasOnly {
+    pub fn new(gas: GasSolver) -> Self {
+        let alpha = CellField::new(&gas.grid, 1.0);
+        let coupling = Coupling::none(&gas.grid);
+        GasOnly { gas, alpha, coupling, last: StepReport::default(), continuity_residual: 0.0 }
+    }
+}
+
+impl Model for GasOnly {
+    fn step(&mut self, dt: f64) -> Result<StepReport, ModelError> {
+        let r = self.gas.step(dt, &self.alpha, &self.coupling)?;
+        self.continuity_residual = r.continuity_residual;
+        self.last = StepReport {
+            pressure_iterations: r.pressure_iterations,
+            momentum_iterations: r.momentum_iterations[0] + r.momentum_iterations[1],
+            gas_timings: r.timings,
+        };
+        Ok(self.last)
+    }
+
+    fn monitors(&self) -> Vec<Monitor> {
+        gas_monitors(&self.gas, self.continuity_residual, &self.last)
+    }
+}
+
+/// The gas monitors shared by every model.
+pub fn gas_monitors(gas: &GasSolver, continuity_residual: f64, last: &StepReport) -> Vec<Monitor> {
+    let g = &gas.grid;
+    let rho = gas.settings.density;
+    let vol = g.cell_volume();
+    // Kinetic energy per unit depth: ½ ρ α |u|² with u² and v² on their own faces.
+    let nxu = if gas.boundaries.periodic_x() { g.nx } else { g.nx + 1 };
+    let nyv = if gas.boundaries.periodic_y() { g.ny } else { g.ny + 1 };
+    let mut ke = 0.0;
+    for j in 0..g.ny {
+        for i in 0..nxu {
+            ke += 0.5 * rho * gas.u.at(i, j).powi(2) * vol;
+        }
+    }
+    for j in 0..nyv {
+        for i in 0..g.nx {
+            ke += 0.5 * rho * gas.v.at(i, j).powi(2) * vol;
+        }
+    }
+    let vmax = gas.v.data.iter().fold(f64::NEG_INFINITY, |m, v| m.max(*v));
+    let vmin = gas.v.data.iter().fold(f64::INFINITY, |m, v| m.min(*v));
+    vec![
+        Monitor { name: "mean_pressure_gradient_pa_m", value: gas.g_mean },
+        Monitor { name: "superficial_velocity_m_s", value: gas.superficial_velocity() },
+        Monitor { name: "gas_kinetic_energy_j_m", value: ke },
+        Monitor { name: "gas_v_max_m_s", value: vmax },
+        Monitor { name: "gas_v_min_m_s", value: vmin },
+        Monitor { name: "gas_u_max_abs_m_s", value: gas.u.max_abs() },
+        Monitor { name: "continuity_residual_1_s", value: continuity_residual },
+        Monitor { name: "pressure_iterations", value: last.pressure_iterations as f64 },
+        Monitor { name: "momentum_iterations", value: last.momentum_iterations as f64 },
+    ]
+}

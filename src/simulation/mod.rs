@@ -1,0 +1,192 @@
+//! The simulation: owns the clock, the time-step policy, the stop rule and the
+//! monitor schedule, and drives a [`Model`]. It writes nothing itself: an
+//! [`Observer`] (the command line's progress bar and writers) is told of every step
+//! and every monitor row.
+
+pub mod verification;
+
+use std::time::Instant;
+
+use crate::models::gas::GasTimings;
+use crate::models::{Model, ModelError, Monitor};
+
+/// When something happens during a run.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Schedule {
+    /// Every n steps.
+    EverySteps(u64),
+    /// Every so many seconds of simulated time (rounded to whole steps).
+    EveryTime(f64),
+}
+
+impl Schedule {
+    /// The period in steps for a time step `dt` (at least 1).
+    pub fn period_steps(&self, dt: f64) -> u64 {
+        match *self {
+            Schedule::EverySteps(n) => n.max(1),
+            Schedule::EveryTime(t) => ((t / dt).round() as u64).max(1),
+        }
+    }
+}
+
+/// Told of the progress of a run.
+pub trait Observer {
+    /// After every step.
+    fn step(&mut self, _sim: &Progress) {}
+    /// After a monitor row was added to `table`.
+    fn monitor(&mut self, _sim: &Progress, _table: &MonitorTable) {}
+}
+
+/// Where a run is.
+#[derive(Debug, Clone)]
+pub struct Progress<'a> {
+    pub step: u64,
+    pub total_steps: u64,
+    pub time: f64,
+    pub end: f64,
+    pub latest: &'a [Monitor],
+}
+
+/// A run that stopped on a failed step.
+#[derive(Debug, thiserror::Error)]
+#[error("step {step} (t = {time:.6} s): {source}")]
+pub struct RunError {
+    pub step: u64,
+    pub time: f64,
+    #[source]
+    pub source: ModelError,
+}
+
+/// The totals of a run.
+#[derive(Debug, Clone, Default)]
+pub struct RunTotals {
+    pub steps: u64,
+    pub wall_seconds: f64,
+    pub gas: GasTimings,
+    pub pressure_iterations: u64,
+    pub momentum_iterations: u64,
+}
+
+/// A model, its clock and its monitors.
+pub struct Simulation<M: Model> {
+    pub model: M,
+    pub time: f64,
+    pub step: u64,
+    pub dt: f64,
+    pub end: f64,
+    pub monitor_schedule: Schedule,
+    pub monitors: MonitorTable,
+    latest: Vec<Monitor>,
+    pub totals: RunTotals,
+}
+
+impl<M: Model> Simulation<M> {
+    pub fn new(model: M, dt: f64, end: f64, monitor_schedule: Schedule) -> Self {
+        let latest = model.monitors();
+        let mut header = vec!["time_s".to_string(), "dt_s".to_string()];
+        header.extend(latest.iter().map(|m| m.name.to_string()));
+        let mut sim = Simulation {
+            model,
+            time: 0.0,
+            step: 0,
+            dt,
+            end,
+            monitor_schedule,
+            monitors: MonitorTable::new(header),
+            latest,
+            totals: RunTotals::default(),
+        };
+        sim.record();
+        sim
+    }
+
+    /// Number of steps from t = 0 to the end time (the last step lands on it).
+    pub fn total_steps(&self) -> u64 {
+        (self.end / self.dt).round().max(1.0) as u64
+    }
+
+    pub fn latest(&self) -> &[Monitor] {
+        &self.latest
+    }
+
+    fn record(&mut self) {
+        let mut row = vec![self.time, self.dt];
+        row.extend(self.latest.iter().map(|m| m.value));
+        self.monitors.push(row);
+    }
+
+    /// Runs to the end time.
+    pub fn run(&mut self, observer: &mut dyn Observer) -> Result<(), RunError> {
+        let total = self.total_steps();
+        let period = self.monitor_schedule.period_steps(self.dt);
+        let start = Instant::now();
+        while self.step < total {
+            let report = self.model.step(self.dt).map_err(|source| RunError { step: self.step + 1, time: self.time + self.dt, source })?;
+            self.step += 1;
+            // The time of step n is n Δt exactly, not a running sum.
+            self.time = self.step as f64 * self.dt;
+            self.totals.steps += 1;
+            self.totals.gas.add(&report.gas_timings);
+            self.totals.pressure_iterations += report.pressure_iterations as u64;
+            self.totals.momentum_iterations += report.momentum_iterations as u64;
+            let on_monitor = self.step % period == 0 || self.step == total;
+            if on_monitor {
+                self.latest = self.model.monitors();
+                self.record();
+            }
+            let progress = Progress { step: self.step, total_steps: total, time: self.time, end: self.end, latest: &self.latest };
+            observer.step(&progress);
+            if on_monitor {
+                observer.monitor(&progress, &self.monitors);
+            }
+        }
+        self.totals.wall_seconds += start.elapsed().as_secs_f64();
+        Ok(())
+    }
+}
+
+/// A table of monitor rows, written as CSV with a header.
+#[derive(Debug, Clone, Default)]
+pub struct MonitorTable {
+    pub header: Vec<String>,
+    pub rows: Vec<Vec<f64>>,
+}
+
+impl MonitorTable {
+    pub fn new(header: Vec<String>) -> Self {
+        MonitorTable { header, rows: Vec::new() }
+    }
+
+    pub fn push(&mut self, row: Vec<f64>) {
+        debug_assert_eq!(row.len(), self.header.len());
+        self.rows.push(row);
+    }
+
+    /// The CSV text; values in Rust's shortest round-trip form.
+    pub fn to_csv(&self) -> String {
+        let mut s = self.header.join(",");
+        s.push('\n');
+        for row in &self.rows {
+            let cells: Vec<String> = row.iter().map(|v| format!("{v:e}")).collect();
+            s.push_str(&cells.join(","));
+            s.push('\n');
+        }
+        s
+    }
+}
+
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn csv_round_trips_values_exactly() {
+        let mut t = MonitorTable::new(vec!["time_s".into(), "x".into()]);
+        t.push(vec![0.1, 1.0 / 3.0]);
+        let text = t.to_csv();
+        let line = text.lines().nth(1).unwrap();
+        let vals: Vec<f64> = line.split(',').map(|v| v.parse().unwrap()).collect();
+        assert_eq!(vals, vec![0.1, 1.0 / 3.0]);
+    }
+}
