@@ -15,19 +15,35 @@ fn ddpm() -> Command {
 fn bad_case_files_are_refused_with_file_line_and_key() {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/bad_cases");
     let mut n = 0;
-    let mut entries: Vec<_> = fs::read_dir(&dir).unwrap().map(|e| e.unwrap().path()).collect();
+    let mut entries: Vec<_> = fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
     entries.sort();
-    for path in entries.iter().filter(|p| p.extension().is_some_and(|e| e == "toml")) {
+    for path in entries
+        .iter()
+        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+    {
         let expected = fs::read_to_string(path.with_extension("expected")).unwrap();
         let out = ddpm().arg("check").arg(path).output().unwrap();
         let stderr = String::from_utf8_lossy(&out.stderr);
         assert_eq!(out.status.code(), Some(2), "{}: {stderr}", path.display());
         for line in expected.lines().filter(|l| !l.is_empty()) {
-            assert!(stderr.contains(line), "{}: expected `{line}` in:\n{stderr}", path.display());
+            assert!(
+                stderr.contains(line),
+                "{}: expected `{line}` in:\n{stderr}",
+                path.display()
+            );
         }
         // The same refusal stops `run` before anything is written.
         let tmp = tempfile::tempdir().unwrap();
-        let out = ddpm().arg("run").arg(path).arg("--out").arg(tmp.path().join("o")).output().unwrap();
+        let out = ddpm()
+            .arg("run")
+            .arg(path)
+            .arg("--out")
+            .arg(tmp.path().join("o"))
+            .output()
+            .unwrap();
         assert_eq!(out.status.code(), Some(2));
         assert!(!tmp.path().join("o").exists());
         n += 1;
@@ -37,13 +53,36 @@ fn bad_case_files_are_refused_with_file_line_and_key() {
 
 #[test]
 fn overrides_are_validated_and_named() {
-    let out = ddpm().args(["check", "taylor-green", "--set", "grid.nx=-3"]).output().unwrap();
+    let out = ddpm()
+        .args(["check", "taylor-green", "--set", "grid.nx=-3"])
+        .output()
+        .unwrap();
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2));
-    assert!(stderr.contains("key `grid.nx`") && stderr.contains("(as set on the command line)"), "{stderr}");
-    let out = ddpm().args(["check", "taylor-green", "--set", "time.end=0.01", "--set", "gas.convection=upwind"]).output().unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let out = ddpm().args(["check", "taylor-green", "--set", "grid.bogus=1"]).output().unwrap();
+    assert!(
+        stderr.contains("key `grid.nx`") && stderr.contains("(as set on the command line)"),
+        "{stderr}"
+    );
+    let out = ddpm()
+        .args([
+            "check",
+            "taylor-green",
+            "--set",
+            "time.end=0.01",
+            "--set",
+            "gas.convection=upwind",
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let out = ddpm()
+        .args(["check", "taylor-green", "--set", "grid.bogus=1"])
+        .output()
+        .unwrap();
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("unknown field `bogus`"));
     let out = ddpm().args(["check", "no-such-case"]).output().unwrap();
@@ -54,19 +93,43 @@ fn overrides_are_validated_and_named() {
 fn built_in_cases_are_listed_printed_and_valid() {
     let list = ddpm().arg("cases").output().unwrap();
     let list = String::from_utf8_lossy(&list.stdout).to_string();
-    let names: Vec<&str> = list.lines().map(|l| l.split_whitespace().next().unwrap()).collect();
+    let names: Vec<&str> = list
+        .lines()
+        .map(|l| l.split_whitespace().next().unwrap())
+        .collect();
     assert!(names.len() >= 3);
     for name in names {
         let printed = ddpm().args(["case", name]).output().unwrap();
         assert!(printed.status.success());
         // The embedded case is the shipped file, and it validates.
-        let file = Path::new(env!("CARGO_MANIFEST_DIR")).join("cases").join(name).join("case.toml");
-        assert_eq!(String::from_utf8_lossy(&printed.stdout), fs::read_to_string(&file).unwrap());
-        assert!(file.with_file_name("README.md").exists(), "{name} has no README");
+        let file = Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("cases")
+            .join(name)
+            .join("case.toml");
+        assert_eq!(
+            String::from_utf8_lossy(&printed.stdout),
+            fs::read_to_string(&file).unwrap()
+        );
+        assert!(
+            file.with_file_name("README.md").exists(),
+            "{name} has no README"
+        );
         let check = ddpm().arg("check").arg(&file).output().unwrap();
-        assert!(check.status.success(), "{name}: {}", String::from_utf8_lossy(&check.stderr));
+        assert!(
+            check.status.success(),
+            "{name}: {}",
+            String::from_utf8_lossy(&check.stderr)
+        );
     }
-    assert_eq!(ddpm().args(["case", "nope"]).output().unwrap().status.code(), Some(2));
+    assert_eq!(
+        ddpm()
+            .args(["case", "nope"])
+            .output()
+            .unwrap()
+            .status
+            .code(),
+        Some(2)
+    );
 }
 
 /// A short run writes its outputs, refuses to overwrite them, and replaces them only
@@ -77,7 +140,17 @@ fn run_writes_outputs_and_protects_them() {
     let out_dir = tmp.path().join("tg");
     let run = |extra: &[&str]| {
         ddpm()
-            .args(["run", "taylor-green", "--set", "time.end=0.01", "--set", "grid.nx=16", "--set", "grid.ny=16", "--out"])
+            .args([
+                "run",
+                "taylor-green",
+                "--set",
+                "time.end=0.01",
+                "--set",
+                "grid.nx=16",
+                "--set",
+                "grid.ny=16",
+                "--out",
+            ])
             .arg(&out_dir)
             .args(extra)
             .output()
@@ -85,17 +158,26 @@ fn run_writes_outputs_and_protects_them() {
     };
     let first = run(&[]);
     let stdout = String::from_utf8_lossy(&first.stdout);
-    assert!(first.status.success(), "{}", String::from_utf8_lossy(&first.stderr));
+    assert!(
+        first.status.success(),
+        "{}",
+        String::from_utf8_lossy(&first.stderr)
+    );
     assert!(stdout.contains("kinetic-energy decay rate"), "{stdout}");
     for f in ["case.toml", "monitors.csv", "summary.json"] {
         assert!(out_dir.join(f).is_file(), "{f} missing");
     }
-    let summary: serde_json::Value = serde_json::from_str(&fs::read_to_string(out_dir.join("summary.json")).unwrap()).unwrap();
+    let summary: serde_json::Value =
+        serde_json::from_str(&fs::read_to_string(out_dir.join("summary.json")).unwrap()).unwrap();
     assert_eq!(summary["steps"], 10);
     let csv = fs::read_to_string(out_dir.join("monitors.csv")).unwrap();
     assert!(csv.starts_with("time_s,dt_s,"));
     // The case copy holds the overrides.
-    assert!(fs::read_to_string(out_dir.join("case.toml")).unwrap().contains("nx = 16"));
+    assert!(
+        fs::read_to_string(out_dir.join("case.toml"))
+            .unwrap()
+            .contains("nx = 16")
+    );
     let second = run(&[]);
     assert_eq!(second.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&second.stderr).contains("exists"));

@@ -111,7 +111,11 @@ fn refuse(e: &CaseError) -> ExitCode {
 }
 
 fn source_name(arg: &str) -> String {
-    if Path::new(arg).exists() || case::find_builtin(arg).is_none() { arg.to_string() } else { format!("built-in case {arg}") }
+    if Path::new(arg).exists() || case::find_builtin(arg).is_none() {
+        arg.to_string()
+    } else {
+        format!("built-in case {arg}")
+    }
 }
 
 /// Reads a case from a file, or a built-in case by name.
@@ -127,7 +131,9 @@ fn load(arg: &str, set: &[String]) -> Result<Case, CaseError> {
             line: None,
             column: None,
             key: None,
-            message: "no such case file, and no built-in case of that name (`ddpm cases` lists them)".into(),
+            message:
+                "no such case file, and no built-in case of that name (`ddpm cases` lists them)"
+                    .into(),
         }),
     }
 }
@@ -168,12 +174,21 @@ fn free_folder(base: &Path, force: bool) -> PathBuf {
     if force || !base.exists() {
         return base.to_path_buf();
     }
-    let name = base.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_default();
-    (2..).map(|k| base.with_file_name(format!("{name}-{k}"))).find(|p| !p.exists()).expect("some name is free")
+    let name = base
+        .file_name()
+        .map(|n| n.to_string_lossy().to_string())
+        .unwrap_or_default();
+    (2..)
+        .map(|k| base.with_file_name(format!("{name}-{k}")))
+        .find(|p| !p.exists())
+        .expect("some name is free")
 }
 
 fn run(args: RunArgs) -> ExitCode {
-    let arg = args.case.clone().unwrap_or_else(|| case::builtin()[0].name.to_string());
+    let arg = args
+        .case
+        .clone()
+        .unwrap_or_else(|| case::builtin()[0].name.to_string());
     let case = match load(&arg, &args.set) {
         Ok(c) => c,
         Err(e) => return refuse(&e),
@@ -184,7 +199,9 @@ fn run(args: RunArgs) -> ExitCode {
             return ExitCode::from(BAD_INPUT);
         }
         // Only fails if a pool exists already, which it cannot here.
-        let _ = rayon::ThreadPoolBuilder::new().num_threads(n).build_global();
+        let _ = rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build_global();
     }
     // An explicit --out is used as given (refused if it exists, unless --force); the
     // default runs/<name> moves on to runs/<name>-2, -3, … rather than touch an
@@ -198,10 +215,18 @@ fn run(args: RunArgs) -> ExitCode {
         return ExitCode::from(BAD_INPUT);
     }
     if let Err(e) = write_atomic(&out.join("case.toml"), case.source.as_bytes()) {
-        eprintln!("error: cannot write {}: {e}", out.join("case.toml").display());
+        eprintln!(
+            "error: cannot write {}: {e}",
+            out.join("case.toml").display()
+        );
         return ExitCode::FAILURE;
     }
-    println!("ddpm {}: case `{}` — {}", env!("CARGO_PKG_VERSION"), case.name, case.description);
+    println!(
+        "ddpm {}: case `{}` — {}",
+        env!("CARGO_PKG_VERSION"),
+        case.name,
+        case.description
+    );
     println!(
         "  {} × {} cells of {:.4e} × {:.4e} m, Δt = {} s to t = {} s; output in {}",
         case.grid.nx,
@@ -214,14 +239,29 @@ fn run(args: RunArgs) -> ExitCode {
     );
 
     let (model, analytic) = setup::model(&case);
-    let mut sim = Simulation::new(model, case.dt, case.end, Schedule::EveryTime(case.monitor_interval));
-    let bar = if std::io::stderr().is_terminal() { ProgressBar::new(sim.total_steps()) } else { ProgressBar::hidden() };
+    let mut sim = Simulation::new(
+        model,
+        case.dt,
+        case.end,
+        Schedule::EveryTime(case.monitor_interval),
+    );
+    let bar = if std::io::stderr().is_terminal() {
+        ProgressBar::new(sim.total_steps())
+    } else {
+        ProgressBar::hidden()
+    };
     bar.set_style(
-        ProgressStyle::with_template("{spinner} [{elapsed_precise}] {bar:30} {pos}/{len} steps, ETA {eta}  {msg}")
-            .expect("valid template"),
+        ProgressStyle::with_template(
+            "{spinner} [{elapsed_precise}] {bar:30} {pos}/{len} steps, ETA {eta}  {msg}",
+        )
+        .expect("valid template"),
     );
     let monitors_path = out.join("monitors.csv");
-    let mut term = Terminal { bar, monitors_path: monitors_path.clone(), last_write: Instant::now() };
+    let mut term = Terminal {
+        bar,
+        monitors_path: monitors_path.clone(),
+        last_write: Instant::now(),
+    };
     let result = sim.run(&mut term);
     term.bar.finish_and_clear();
     if let Err(e) = write_atomic(&monitors_path, sim.monitors.to_csv().as_bytes()) {
@@ -230,15 +270,21 @@ fn run(args: RunArgs) -> ExitCode {
     }
     if let Err(e) = result {
         eprintln!("error: the run stopped at {e}");
-        eprintln!("  monitors up to the failure are in {}", monitors_path.display());
+        eprintln!(
+            "  monitors up to the failure are in {}",
+            monitors_path.display()
+        );
         return ExitCode::FAILURE;
     }
 
     let checks = verification::checks(analytic, &sim.model.gas, sim.time);
     print_summary(&sim, &checks);
     let t = &sim.totals;
-    let finals: serde_json::Map<String, serde_json::Value> =
-        sim.latest().iter().map(|m| (m.name.to_string(), json!(m.value))).collect();
+    let finals: serde_json::Map<String, serde_json::Value> = sim
+        .latest()
+        .iter()
+        .map(|m| (m.name.to_string(), json!(m.value)))
+        .collect();
     let summary = json!({
         "case": case.name,
         "description": case.description,
@@ -257,7 +303,10 @@ fn run(args: RunArgs) -> ExitCode {
         eprintln!("error: cannot write summary.json: {e}");
         return ExitCode::FAILURE;
     }
-    println!("  wrote {}/{{case.toml, monitors.csv, summary.json}}", out.display());
+    println!(
+        "  wrote {}/{{case.toml, monitors.csv, summary.json}}",
+        out.display()
+    );
     ExitCode::SUCCESS
 }
 
@@ -281,10 +330,20 @@ fn print_summary<M: crate::models::Model>(sim: &Simulation<M>, checks: &[Check])
         println!("  {:<32} {:>14.6e}", m.name, m.value);
     }
     if !checks.is_empty() {
-        println!("\n  {:<34} {:>14} {:>14} {:>10}", "analytic comparison", "measured", "analytic", "rel. err.");
+        println!(
+            "\n  {:<34} {:>14} {:>14} {:>10}",
+            "analytic comparison", "measured", "analytic", "rel. err."
+        );
         for c in checks {
-            let rel = if c.analytic == 0.0 { "—".to_string() } else { format!("{:.2e}", c.relative_error()) };
-            println!("  {:<34} {:>14.6e} {:>14.6e} {:>10}", c.quantity, c.measured, c.analytic, rel);
+            let rel = if c.analytic == 0.0 {
+                "—".to_string()
+            } else {
+                format!("{:.2e}", c.relative_error())
+            };
+            println!(
+                "  {:<34} {:>14.6e} {:>14.6e} {:>10}",
+                c.quantity, c.measured, c.analytic, rel
+            );
         }
     }
 }

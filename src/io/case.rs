@@ -51,7 +51,8 @@ impl std::error::Error for CaseError {}
 /// stray keys can hide in it), with serde's "unknown variant, expected one of" error.
 fn choice<'de, D: Deserializer<'de>, T: DeserializeOwned>(d: D) -> Result<T, D::Error> {
     let s = String::deserialize(d)?;
-    T::deserialize(s.as_str().into_deserializer()).map_err(|e: serde::de::value::Error| serde::de::Error::custom(e))
+    T::deserialize(s.as_str().into_deserializer())
+        .map_err(|e: serde::de::value::Error| serde::de::Error::custom(e))
 }
 
 fn default_choice<'de, D: Deserializer<'de>, T: DeserializeOwned>(d: D) -> Result<T, D::Error> {
@@ -156,7 +157,9 @@ fn default_gravity() -> [f64; 2] {
 
 impl Default for PhysicsSpec {
     fn default() -> Self {
-        PhysicsSpec { gravity: default_gravity() }
+        PhysicsSpec {
+            gravity: default_gravity(),
+        }
     }
 }
 
@@ -224,7 +227,10 @@ fn default_initial() -> InitialVelocity {
 
 impl Default for InitialSpec {
     fn default() -> Self {
-        InitialSpec { gas: default_initial(), velocity: None }
+        InitialSpec {
+            gas: default_initial(),
+            velocity: None,
+        }
     }
 }
 
@@ -288,7 +294,9 @@ fn default_monitor_interval() -> f64 {
 
 impl Default for OutputSpec {
     fn default() -> Self {
-        OutputSpec { monitor_interval: default_monitor_interval() }
+        OutputSpec {
+            monitor_interval: default_monitor_interval(),
+        }
     }
 }
 
@@ -329,10 +337,17 @@ impl Case {
     /// Parses and validates case text; `file` names it in errors.
     pub fn from_str(text: &str, file: &str, overrides: &[String]) -> Result<Case, CaseError> {
         let text = apply_overrides(text, file, overrides)?;
-        let err_at = |span: Option<std::ops::Range<usize>>, key: Option<String>, message: String| {
-            let (line, column) = span.map(|s| line_col(&text, s.start)).unzip();
-            CaseError { file: file.to_string(), line, column, key, message }
-        };
+        let err_at =
+            |span: Option<std::ops::Range<usize>>, key: Option<String>, message: String| {
+                let (line, column) = span.map(|s| line_col(&text, s.start)).unzip();
+                CaseError {
+                    file: file.to_string(),
+                    line,
+                    column,
+                    key,
+                    message,
+                }
+            };
         let doc = toml_edit::Document::parse(text.as_str())
             .map_err(|e| err_at(e.span(), None, e.message().to_string()))?;
         let raw: CaseFile = toml::from_str(&text).map_err(|e| {
@@ -342,7 +357,10 @@ impl Case {
         validate(raw, &text).map_err(|(key, message)| {
             let span = span_of(doc.as_table(), &key);
             let mut message = message;
-            if overrides.iter().any(|o| o.split('=').next().map(str::trim) == Some(key.as_str())) {
+            if overrides
+                .iter()
+                .any(|o| o.split('=').next().map(str::trim) == Some(key.as_str()))
+            {
                 message.push_str(" (as set on the command line)");
             }
             err_at(span, Some(key), message)
@@ -359,16 +377,35 @@ fn bad<T>(key: &str, msg: String) -> Result<T, Invalid> {
 
 fn validate(raw: CaseFile, text: &str) -> Result<Case, Invalid> {
     let positive = |key: &str, v: f64, unit: &str| -> Result<(), Invalid> {
-        if v.is_finite() && v > 0.0 { Ok(()) } else { bad(key, format!("must be a positive number of {unit}, got {v}")) }
+        if v.is_finite() && v > 0.0 {
+            Ok(())
+        } else {
+            bad(key, format!("must be a positive number of {unit}, got {v}"))
+        }
     };
     let finite = |key: &str, v: f64| -> Result<(), Invalid> {
-        if v.is_finite() { Ok(()) } else { bad(key, format!("must be finite, got {v}")) }
+        if v.is_finite() {
+            Ok(())
+        } else {
+            bad(key, format!("must be finite, got {v}"))
+        }
     };
     if raw.case.name.trim().is_empty() {
         return bad("case.name", "must not be empty".into());
     }
-    if !raw.case.name.chars().all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_' || c == '.') {
-        return bad("case.name", format!("`{}` may hold only letters, digits, '-', '_' and '.' (it names the output folder)", raw.case.name));
+    if !raw
+        .case
+        .name
+        .chars()
+        .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_' || c == '.')
+    {
+        return bad(
+            "case.name",
+            format!(
+                "`{}` may hold only letters, digits, '-', '_' and '.' (it names the output folder)",
+                raw.case.name
+            ),
+        );
     }
 
     // Grid.
@@ -377,12 +414,18 @@ fn validate(raw: CaseFile, text: &str) -> Result<Case, Invalid> {
     positive("grid.ly", gs.ly, "metres")?;
     let count = |key: &str, n: Option<i64>, length: f64| -> Result<usize, Invalid> {
         match (n, gs.cell_size) {
-            (Some(_), Some(_)) => bad(key, "give either grid.nx and grid.ny or grid.cell_size, not both".into()),
+            (Some(_), Some(_)) => bad(
+                key,
+                "give either grid.nx and grid.ny or grid.cell_size, not both".into(),
+            ),
             (Some(n), None) => {
                 if n < 2 {
                     bad(key, format!("must be at least 2 cells, got {n}"))
                 } else if n > 100_000 {
-                    bad(key, format!("{n} cells is more than this 2D grid supports (100000)"))
+                    bad(
+                        key,
+                        format!("{n} cells is more than this 2D grid supports (100000)"),
+                    )
                 } else {
                     Ok(n as usize)
                 }
@@ -392,9 +435,17 @@ fn validate(raw: CaseFile, text: &str) -> Result<Case, Invalid> {
                 let cells = length / h;
                 let n = cells.round();
                 if (cells - n).abs() > 1e-6 * cells.max(1.0) {
-                    bad("grid.cell_size", format!("a domain of {length} m is not a whole number of {h} m cells ({cells:.4}); adjust the domain or give nx and ny"))
+                    bad(
+                        "grid.cell_size",
+                        format!(
+                            "a domain of {length} m is not a whole number of {h} m cells ({cells:.4}); adjust the domain or give nx and ny"
+                        ),
+                    )
                 } else if n < 2.0 {
-                    bad("grid.cell_size", format!("{h} m cells give fewer than 2 cells across {length} m"))
+                    bad(
+                        "grid.cell_size",
+                        format!("{h} m cells give fewer than 2 cells across {length} m"),
+                    )
                 } else {
                     Ok(n as usize)
                 }
@@ -409,9 +460,14 @@ fn validate(raw: CaseFile, text: &str) -> Result<Case, Invalid> {
     // Boundaries.
     let b = &raw.boundaries;
     let mut sides = [Boundary::Periodic; 4];
-    for (k, (side, spec)) in [(Side::Left, &b.left), (Side::Right, &b.right), (Side::Bottom, &b.bottom), (Side::Top, &b.top)]
-        .into_iter()
-        .enumerate()
+    for (k, (side, spec)) in [
+        (Side::Left, &b.left),
+        (Side::Right, &b.right),
+        (Side::Bottom, &b.bottom),
+        (Side::Top, &b.top),
+    ]
+    .into_iter()
+    .enumerate()
     {
         let key = |sub: &str| format!("boundaries.{}{}", side.name(), sub);
         let kind_name = match spec.kind {
@@ -422,10 +478,16 @@ fn validate(raw: CaseFile, text: &str) -> Result<Case, Invalid> {
             BoundaryKind::PressureOutlet => "pressure-outlet",
         };
         if spec.velocity.is_some() && spec.kind != BoundaryKind::VelocityInlet {
-            return bad(&key(".velocity"), format!("only a velocity-inlet takes a velocity (this side is {kind_name})"));
+            return bad(
+                &key(".velocity"),
+                format!("only a velocity-inlet takes a velocity (this side is {kind_name})"),
+            );
         }
         if spec.pressure.is_some() && spec.kind != BoundaryKind::PressureOutlet {
-            return bad(&key(".pressure"), format!("only a pressure-outlet takes a pressure (this side is {kind_name})"));
+            return bad(
+                &key(".pressure"),
+                format!("only a pressure-outlet takes a pressure (this side is {kind_name})"),
+            );
         }
         sides[k] = match spec.kind {
             BoundaryKind::Periodic => Boundary::Periodic,
@@ -433,7 +495,10 @@ fn validate(raw: CaseFile, text: &str) -> Result<Case, Invalid> {
             BoundaryKind::FreeSlipWall => Boundary::FreeSlipWall,
             BoundaryKind::VelocityInlet => {
                 let Some(v) = spec.velocity else {
-                    return bad(&key(""), "a velocity-inlet needs `velocity = [u, v]` (m/s)".into());
+                    return bad(
+                        &key(""),
+                        "a velocity-inlet needs `velocity = [u, v]` (m/s)".into(),
+                    );
                 };
                 finite(&key(".velocity"), v[0])?;
                 finite(&key(".velocity"), v[1])?;
@@ -446,7 +511,12 @@ fn validate(raw: CaseFile, text: &str) -> Result<Case, Invalid> {
             }
         };
     }
-    let boundaries = Boundaries { left: sides[0], right: sides[1], bottom: sides[2], top: sides[3] };
+    let boundaries = Boundaries {
+        left: sides[0],
+        right: sides[1],
+        bottom: sides[2],
+        top: sides[3],
+    };
     if let Err(side) = boundaries.check_pairing() {
         let other = match side {
             Side::Left => "right",
@@ -454,11 +524,19 @@ fn validate(raw: CaseFile, text: &str) -> Result<Case, Invalid> {
             Side::Bottom => "top",
             Side::Top => "bottom",
         };
-        return bad(&format!("boundaries.{}", side.name()), format!("must be periodic because boundaries.{other} is"));
+        return bad(
+            &format!("boundaries.{}", side.name()),
+            format!("must be periodic because boundaries.{other} is"),
+        );
     }
-    let has_inlet = Side::ALL.iter().any(|&s| matches!(boundaries.side(s), Boundary::VelocityInlet { .. }));
+    let has_inlet = Side::ALL
+        .iter()
+        .any(|&s| matches!(boundaries.side(s), Boundary::VelocityInlet { .. }));
     if has_inlet && !boundaries.fixes_pressure() {
-        return bad("boundaries", "a velocity inlet needs a pressure outlet for the gas to leave by".into());
+        return bad(
+            "boundaries",
+            "a velocity inlet needs a pressure outlet for the gas to leave by".into(),
+        );
     }
 
     // Physics and gas.
@@ -469,7 +547,11 @@ fn validate(raw: CaseFile, text: &str) -> Result<Case, Invalid> {
     positive("gas.viscosity", g.viscosity, "Pa·s")?;
     let mean = match (g.superficial_velocity, g.mean_pressure_gradient) {
         (Some(_), Some(_)) => {
-            return bad("gas.mean_pressure_gradient", "give either gas.superficial_velocity or gas.mean_pressure_gradient, not both".into());
+            return bad(
+                "gas.mean_pressure_gradient",
+                "give either gas.superficial_velocity or gas.mean_pressure_gradient, not both"
+                    .into(),
+            );
         }
         (Some(u), None) => {
             finite("gas.superficial_velocity", u)?;
@@ -482,8 +564,16 @@ fn validate(raw: CaseFile, text: &str) -> Result<Case, Invalid> {
         (None, None) => MeanPressureGradient::Off,
     };
     if mean != MeanPressureGradient::Off && !boundaries.periodic_y() {
-        let key = if g.superficial_velocity.is_some() { "gas.superficial_velocity" } else { "gas.mean_pressure_gradient" };
-        return bad(key, "a mean pressure gradient needs a domain periodic in y (bottom and top periodic)".into());
+        let key = if g.superficial_velocity.is_some() {
+            "gas.superficial_velocity"
+        } else {
+            "gas.mean_pressure_gradient"
+        };
+        return bad(
+            key,
+            "a mean pressure gradient needs a domain periodic in y (bottom and top periodic)"
+                .into(),
+        );
     }
 
     // Time, solver, output.
@@ -491,27 +581,51 @@ fn validate(raw: CaseFile, text: &str) -> Result<Case, Invalid> {
     positive("time.dt", t.dt, "seconds")?;
     positive("time.end", t.end, "seconds")?;
     if t.end < t.dt {
-        return bad("time.end", format!("{} s is shorter than one time step ({} s)", t.end, t.dt));
+        return bad(
+            "time.end",
+            format!("{} s is shorter than one time step ({} s)", t.end, t.dt),
+        );
     }
     if t.end / t.dt > 1e9 {
-        return bad("time.end", format!("{:.3e} steps are more than a run may take (1e9)", t.end / t.dt));
+        return bad(
+            "time.end",
+            format!(
+                "{:.3e} steps are more than a run may take (1e9)",
+                t.end / t.dt
+            ),
+        );
     }
     let s = &raw.solver;
-    for (key, v) in [("solver.momentum_tolerance", s.momentum_tolerance), ("solver.pressure_tolerance", s.pressure_tolerance)] {
+    for (key, v) in [
+        ("solver.momentum_tolerance", s.momentum_tolerance),
+        ("solver.pressure_tolerance", s.pressure_tolerance),
+    ] {
         if !(v > 0.0 && v < 1.0) {
             return bad(key, format!("must lie in (0, 1), got {v}"));
         }
     }
     if s.max_iterations < 1 {
-        return bad("solver.max_iterations", format!("must be at least 1, got {}", s.max_iterations));
+        return bad(
+            "solver.max_iterations",
+            format!("must be at least 1, got {}", s.max_iterations),
+        );
     }
-    positive("output.monitor_interval", raw.output.monitor_interval, "seconds")?;
+    positive(
+        "output.monitor_interval",
+        raw.output.monitor_interval,
+        "seconds",
+    )?;
     if let Some(v) = raw.initial.velocity {
         finite("initial.velocity", v[0])?;
         finite("initial.velocity", v[1])?;
     }
-    if raw.initial.gas == InitialVelocity::TaylorGreen && !(boundaries.periodic_x() && boundaries.periodic_y()) {
-        return bad("initial.gas", "the taylor-green initial field needs a fully periodic domain".into());
+    if raw.initial.gas == InitialVelocity::TaylorGreen
+        && !(boundaries.periodic_x() && boundaries.periodic_y())
+    {
+        return bad(
+            "initial.gas",
+            "the taylor-green initial field needs a fully periodic domain".into(),
+        );
     }
 
     let gas = GasSettings {
@@ -549,27 +663,50 @@ fn apply_overrides(text: &str, file: &str, overrides: &[String]) -> Result<Strin
     if overrides.is_empty() {
         return Ok(text.to_string());
     }
-    let err = |key: Option<String>, message: String| CaseError { file: file.to_string(), line: None, column: None, key, message };
+    let err = |key: Option<String>, message: String| CaseError {
+        file: file.to_string(),
+        line: None,
+        column: None,
+        key,
+        message,
+    };
     let mut doc: toml_edit::DocumentMut = text.parse().map_err(|e: toml_edit::TomlError| {
         let (line, column) = e.span().map(|s| line_col(text, s.start)).unzip();
-        CaseError { file: file.to_string(), line, column, key: None, message: e.message().to_string() }
+        CaseError {
+            file: file.to_string(),
+            line,
+            column,
+            key: None,
+            message: e.message().to_string(),
+        }
     })?;
     for o in overrides {
         let Some((key, value)) = o.split_once('=') else {
-            return Err(err(None, format!("--set `{o}` is not of the form key=value")));
+            return Err(err(
+                None,
+                format!("--set `{o}` is not of the form key=value"),
+            ));
         };
         let key = key.trim();
         let parts: Vec<&str> = key.split('.').map(str::trim).collect();
         if parts.iter().any(|p| p.is_empty()) {
-            return Err(err(Some(key.to_string()), format!("--set `{o}`: the key is not a dotted path like grid.nx")));
+            return Err(err(
+                Some(key.to_string()),
+                format!("--set `{o}`: the key is not a dotted path like grid.nx"),
+            ));
         }
-        let value: toml_edit::Value =
-            value.trim().parse().unwrap_or_else(|_| toml_edit::Value::from(value.trim().to_string()));
+        let value: toml_edit::Value = value
+            .trim()
+            .parse()
+            .unwrap_or_else(|_| toml_edit::Value::from(value.trim().to_string()));
         let mut item = doc.as_item_mut();
         for (k, part) in parts.iter().enumerate() {
             let last = k + 1 == parts.len();
             let Some(table) = item.as_table_like_mut() else {
-                return Err(err(Some(key.to_string()), format!("--set `{o}`: `{}` is not a table", parts[..k].join("."))));
+                return Err(err(
+                    Some(key.to_string()),
+                    format!("--set `{o}`: `{}` is not a table", parts[..k].join(".")),
+                ));
             };
             if last {
                 table.insert(part, toml_edit::Item::Value(value.clone()));
@@ -598,7 +735,9 @@ fn span_of(root: &toml_edit::Table, path: &str) -> Option<std::ops::Range<usize>
     let mut span = None;
     for part in path.split('.') {
         let part = part.split('[').next().unwrap_or(part);
-        let Some((key, item)) = table.get_key_value(part) else { break };
+        let Some((key, item)) = table.get_key_value(part) else {
+            break;
+        };
         span = key.span().or_else(|| item.span()).or(span);
         match item.as_table_like() {
             Some(t) => table = t,
@@ -612,17 +751,21 @@ fn span_of(root: &toml_edit::Table, path: &str) -> Option<std::ops::Range<usize>
 fn key_path_at(root: &toml_edit::Table, offset: usize) -> Option<String> {
     fn walk(t: &dyn toml_edit::TableLike, offset: usize, path: &mut Vec<String>) -> bool {
         for (k, item) in t.iter() {
-            let Some((key, _)) = t.get_key_value(k) else { continue };
+            let Some((key, _)) = t.get_key_value(k) else {
+                continue;
+            };
             let in_key = key.span().is_some_and(|s| s.contains(&offset));
-            let in_item = item.span().is_some_and(|s| s.contains(&offset) || s.end == offset);
+            let in_item = item
+                .span()
+                .is_some_and(|s| s.contains(&offset) || s.end == offset);
             path.push(k.to_string());
             if in_key {
                 return true;
             }
-            if let Some(sub) = item.as_table_like() {
-                if walk(sub, offset, path) {
-                    return true;
-                }
+            if let Some(sub) = item.as_table_like()
+                && walk(sub, offset, path)
+            {
+                return true;
             }
             if in_item {
                 return true;
@@ -647,16 +790,29 @@ pub struct Builtin {
 
 macro_rules! builtin {
     ($name:literal, $summary:literal) => {
-        Builtin { name: $name, summary: $summary, text: include_str!(concat!("../../cases/", $name, "/case.toml")) }
+        Builtin {
+            name: $name,
+            summary: $summary,
+            text: include_str!(concat!("../../cases/", $name, "/case.toml")),
+        }
     };
 }
 
 /// The built-in cases; the first is the default of `ddpm run`.
 pub fn builtin() -> &'static [Builtin] {
     const CASES: &[Builtin] = &[
-        builtin!("taylor-green", "Taylor–Green vortex decay on a periodic square; compares with the analytic decay"),
-        builtin!("poiseuille", "plane Poiseuille flow between walls held at a superficial velocity; analytic profile and G"),
-        builtin!("channel-inlet-outlet", "developing laminar flow from a velocity inlet to a pressure outlet"),
+        builtin!(
+            "taylor-green",
+            "Taylor–Green vortex decay on a periodic square; compares with the analytic decay"
+        ),
+        builtin!(
+            "poiseuille",
+            "plane Poiseuille flow between walls held at a superficial velocity; analytic profile and G"
+        ),
+        builtin!(
+            "channel-inlet-outlet",
+            "developing laminar flow from a velocity inlet to a pressure outlet"
+        ),
     ];
     CASES
 }

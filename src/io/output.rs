@@ -11,8 +11,13 @@ use std::path::{Path, PathBuf};
 
 /// Writes `bytes` to `path` atomically (temporary file in the same folder, then rename).
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> io::Result<()> {
-    let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
-    let name = path.file_name().ok_or_else(|| io::Error::new(io::ErrorKind::InvalidInput, "no file name"))?;
+    let dir = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    let name = path
+        .file_name()
+        .ok_or_else(|| io::Error::new(io::ErrorKind::InvalidInput, "no file name"))?;
     let tmp = dir.join(format!(".{}.tmp", name.to_string_lossy()));
     {
         let mut f = fs::File::create(&tmp)?;
@@ -27,7 +32,9 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> io::Result<()> {
 pub enum OutputError {
     #[error("output folder {0} exists; pass --force to replace it or --out to choose another")]
     Exists(PathBuf),
-    #[error("output folder {0} exists and does not hold a ddpm run (no case.toml); not replacing it")]
+    #[error(
+        "output folder {0} exists and does not hold a ddpm run (no case.toml); not replacing it"
+    )]
     Foreign(PathBuf),
     #[error("cannot prepare output folder {path}: {source}")]
     Io { path: PathBuf, source: io::Error },
@@ -36,7 +43,10 @@ pub enum OutputError {
 /// Creates the output folder `dir`. An existing non-empty folder is an error unless
 /// `force`, and with `force` it is cleared only if it holds a previous run.
 pub fn prepare_folder(dir: &Path, force: bool) -> Result<(), OutputError> {
-    let io_err = |source| OutputError::Io { path: dir.to_path_buf(), source };
+    let io_err = |source| OutputError::Io {
+        path: dir.to_path_buf(),
+        source,
+    };
     if dir.exists() {
         let empty = fs::read_dir(dir).map_err(io_err)?.next().is_none();
         if !empty {
@@ -62,8 +72,14 @@ mod tests {
         let dir = tmp.path().join("run");
         prepare_folder(&dir, false).unwrap();
         fs::write(dir.join("notes.txt"), "mine").unwrap();
-        assert!(matches!(prepare_folder(&dir, false), Err(OutputError::Exists(_))));
-        assert!(matches!(prepare_folder(&dir, true), Err(OutputError::Foreign(_))));
+        assert!(matches!(
+            prepare_folder(&dir, false),
+            Err(OutputError::Exists(_))
+        ));
+        assert!(matches!(
+            prepare_folder(&dir, true),
+            Err(OutputError::Foreign(_))
+        ));
         assert!(dir.join("notes.txt").exists());
         fs::write(dir.join("case.toml"), "").unwrap();
         prepare_folder(&dir, true).unwrap();

@@ -1,11 +1,11 @@
 //! From a validated [`Case`] to a runnable model with its initial state.
 
+use crate::fields::CellField;
 use crate::fields::{XFaceField, YFaceField};
 use crate::io::case::{Case, InitialVelocity, ModelKind};
 use crate::models::gas::{GasSolver, MeanPressureGradient};
 use crate::models::gas_only::GasOnly;
 use crate::simulation::verification::{self, Analytic};
-use crate::fields::CellField;
 use std::f64::consts::PI;
 
 /// The gas solver of a case, at its initial state.
@@ -28,7 +28,9 @@ pub fn gas_solver(case: &Case) -> GasSolver {
             let (kx, ky) = (2.0 * PI / lx, 2.0 * PI / ly);
             gas.set_velocity(
                 XFaceField::from_fn(&grid, |x, y| amp * (kx * x).sin() * (ky * y).cos()),
-                YFaceField::from_fn(&grid, |x, y| -amp * (kx / ky) * (kx * x).cos() * (ky * y).sin()),
+                YFaceField::from_fn(&grid, |x, y| {
+                    -amp * (kx / ky) * (kx * x).cos() * (ky * y).sin()
+                }),
             );
         }
     }
@@ -39,8 +41,12 @@ pub fn gas_solver(case: &Case) -> GasSolver {
 pub fn model(case: &Case) -> (GasOnly, Analytic) {
     let gas = gas_solver(case);
     let analytic = match (case.initial.gas, case.gas.mean_pressure_gradient) {
-        (InitialVelocity::TaylorGreen, _) => Analytic::TaylorGreen { e0: verification::face_energy(&gas) },
-        (_, MeanPressureGradient::SuperficialVelocity(u)) if verification::is_vertical_channel(&gas) => {
+        (InitialVelocity::TaylorGreen, _) => Analytic::TaylorGreen {
+            e0: verification::face_energy(&gas),
+        },
+        (_, MeanPressureGradient::SuperficialVelocity(u))
+            if verification::is_vertical_channel(&gas) =>
+        {
             Analytic::Poiseuille { u_mean: u }
         }
         _ => Analytic::None,

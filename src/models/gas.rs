@@ -572,6 +572,7 @@ impl GasSolver {
         // Momentum predictor, one component at a time.
         let frames = [Frame::x(&g, &bc), Frame::y(&g, &bc)];
         let mut iters = [0usize; 2];
+        #[allow(clippy::type_complexity)]
         for fr in frames {
             let c = fr.comp;
             let (un, up, uext, ustar, beta, kk, us): (

@@ -19,7 +19,13 @@ impl GasOnly {
     pub fn new(gas: GasSolver) -> Self {
         let alpha = CellField::new(&gas.grid, 1.0);
         let coupling = Coupling::none(&gas.grid);
-        GasOnly { gas, alpha, coupling, last: StepReport::default(), continuity_residual: 0.0 }
+        GasOnly {
+            gas,
+            alpha,
+            coupling,
+            last: StepReport::default(),
+            continuity_residual: 0.0,
+        }
     }
 }
 
@@ -46,8 +52,16 @@ pub fn gas_monitors(gas: &GasSolver, continuity_residual: f64, last: &StepReport
     let rho = gas.settings.density;
     let vol = g.cell_volume();
     // Kinetic energy per unit depth: ½ ρ α |u|² with u² and v² on their own faces.
-    let nxu = if gas.boundaries.periodic_x() { g.nx } else { g.nx + 1 };
-    let nyv = if gas.boundaries.periodic_y() { g.ny } else { g.ny + 1 };
+    let nxu = if gas.boundaries.periodic_x() {
+        g.nx
+    } else {
+        g.nx + 1
+    };
+    let nyv = if gas.boundaries.periodic_y() {
+        g.ny
+    } else {
+        g.ny + 1
+    };
     let mut ke = 0.0;
     for j in 0..g.ny {
         for i in 0..nxu {
@@ -62,14 +76,41 @@ pub fn gas_monitors(gas: &GasSolver, continuity_residual: f64, last: &StepReport
     let vmax = gas.v.data.iter().fold(f64::NEG_INFINITY, |m, v| m.max(*v));
     let vmin = gas.v.data.iter().fold(f64::INFINITY, |m, v| m.min(*v));
     vec![
-        Monitor { name: "mean_pressure_gradient_pa_m", value: gas.g_mean },
-        Monitor { name: "superficial_velocity_m_s", value: gas.superficial_velocity() },
-        Monitor { name: "gas_kinetic_energy_j_m", value: ke },
-        Monitor { name: "gas_v_max_m_s", value: vmax },
-        Monitor { name: "gas_v_min_m_s", value: vmin },
-        Monitor { name: "gas_u_max_abs_m_s", value: gas.u.max_abs() },
-        Monitor { name: "continuity_residual_1_s", value: continuity_residual },
-        Monitor { name: "pressure_iterations", value: last.pressure_iterations as f64 },
-        Monitor { name: "momentum_iterations", value: last.momentum_iterations as f64 },
+        Monitor {
+            name: "mean_pressure_gradient_pa_m",
+            value: gas.g_mean,
+        },
+        Monitor {
+            name: "superficial_velocity_m_s",
+            value: gas.superficial_velocity(),
+        },
+        Monitor {
+            name: "gas_kinetic_energy_j_m",
+            value: ke,
+        },
+        Monitor {
+            name: "gas_v_max_m_s",
+            value: vmax,
+        },
+        Monitor {
+            name: "gas_v_min_m_s",
+            value: vmin,
+        },
+        Monitor {
+            name: "gas_u_max_abs_m_s",
+            value: gas.u.max_abs(),
+        },
+        Monitor {
+            name: "continuity_residual_1_s",
+            value: continuity_residual,
+        },
+        Monitor {
+            name: "pressure_iterations",
+            value: last.pressure_iterations as f64,
+        },
+        Monitor {
+            name: "momentum_iterations",
+            value: last.momentum_iterations as f64,
+        },
     ]
 }

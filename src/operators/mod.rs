@@ -67,7 +67,6 @@ impl Convection {
 #[cfg(test)]
 mod tests {
     use super::Convection::*;
-    use super::*;
 
     #[test]
     fn quick_reproduces_its_three_point_formula() {
@@ -85,7 +84,7 @@ mod tests {
                 let r = k as f64 / 40.0;
                 let psi = scheme.psi(r);
                 assert!(
-                    psi >= 0.0 && psi <= 2.0 && psi <= 2.0 * r.max(0.0) + 1e-15,
+                    (0.0..=2.0).contains(&psi) && psi <= 2.0 * r.max(0.0) + 1e-15,
                     "{scheme:?} r={r}"
                 );
             }

@@ -121,7 +121,11 @@ impl<M: Model> Simulation<M> {
         let period = self.monitor_schedule.period_steps(self.dt);
         let start = Instant::now();
         while self.step < total {
-            let report = self.model.step(self.dt).map_err(|source| RunError { step: self.step + 1, time: self.time + self.dt, source })?;
+            let report = self.model.step(self.dt).map_err(|source| RunError {
+                step: self.step + 1,
+                time: self.time + self.dt,
+                source,
+            })?;
             self.step += 1;
             // The time of step n is n Δt exactly, not a running sum.
             self.time = self.step as f64 * self.dt;
@@ -129,12 +133,18 @@ impl<M: Model> Simulation<M> {
             self.totals.gas.add(&report.gas_timings);
             self.totals.pressure_iterations += report.pressure_iterations as u64;
             self.totals.momentum_iterations += report.momentum_iterations as u64;
-            let on_monitor = self.step % period == 0 || self.step == total;
+            let on_monitor = self.step.is_multiple_of(period) || self.step == total;
             if on_monitor {
                 self.latest = self.model.monitors();
                 self.record();
             }
-            let progress = Progress { step: self.step, total_steps: total, time: self.time, end: self.end, latest: &self.latest };
+            let progress = Progress {
+                step: self.step,
+                total_steps: total,
+                time: self.time,
+                end: self.end,
+                latest: &self.latest,
+            };
             observer.step(&progress);
             if on_monitor {
                 observer.monitor(&progress, &self.monitors);
@@ -154,7 +164,10 @@ pub struct MonitorTable {
 
 impl MonitorTable {
     pub fn new(header: Vec<String>) -> Self {
-        MonitorTable { header, rows: Vec::new() }
+        MonitorTable {
+            header,
+            rows: Vec::new(),
+        }
     }
 
     pub fn push(&mut self, row: Vec<f64>) {
@@ -174,7 +187,6 @@ impl MonitorTable {
         s
     }
 }
-
 
 #[cfg(test)]
 mod tests {

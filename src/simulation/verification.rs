@@ -11,10 +11,14 @@ use crate::models::gas::GasSolver;
 pub enum Analytic {
     None,
     /// Decaying Taylor–Green vortex on a fully periodic box, initial kinetic energy e0.
-    TaylorGreen { e0: f64 },
+    TaylorGreen {
+        e0: f64,
+    },
     /// Plane Poiseuille flow between no-slip walls at x = 0 and lx, periodic in y, held
     /// at a superficial velocity.
-    Poiseuille { u_mean: f64 },
+    Poiseuille {
+        u_mean: f64,
+    },
 }
 
 /// One comparison.
@@ -56,12 +60,17 @@ pub fn checks(analytic: Analytic, gas: &GasSolver, t: f64) -> Vec<Check> {
             }
             let k2 = (2.0 * PI / g.lx()).powi(2) + (2.0 * PI / g.ly()).powi(2);
             let rate = -(face_energy(gas) / e0).ln() / t;
-            vec![Check { quantity: "kinetic-energy decay rate (1/s)".into(), measured: rate, analytic: 2.0 * nu * k2 }]
+            vec![Check {
+                quantity: "kinetic-energy decay rate (1/s)".into(),
+                measured: rate,
+                analytic: 2.0 * nu * k2,
+            }]
         }
         Analytic::Poiseuille { u_mean } => {
             let w = g.lx();
             let mu = gas.settings.viscosity;
-            let g_exact = 12.0 * mu * u_mean / (w * w) - gas.settings.density * gas.settings.gravity[1];
+            let g_exact =
+                12.0 * mu * u_mean / (w * w) - gas.settings.density * gas.settings.gravity[1];
             let mut peak = f64::NEG_INFINITY;
             let mut worst = 0.0f64;
             for i in 0..g.nx {
@@ -73,9 +82,21 @@ pub fn checks(analytic: Analytic, gas: &GasSolver, t: f64) -> Vec<Check> {
                 }
             }
             vec![
-                Check { quantity: "mean pressure gradient G (Pa/m)".into(), measured: gas.g_mean, analytic: g_exact },
-                Check { quantity: "peak velocity (m/s)".into(), measured: peak, analytic: 1.5 * u_mean },
-                Check { quantity: "max profile deviation / peak".into(), measured: worst / (1.5 * u_mean), analytic: 0.0 },
+                Check {
+                    quantity: "mean pressure gradient G (Pa/m)".into(),
+                    measured: gas.g_mean,
+                    analytic: g_exact,
+                },
+                Check {
+                    quantity: "peak velocity (m/s)".into(),
+                    measured: peak,
+                    analytic: 1.5 * u_mean,
+                },
+                Check {
+                    quantity: "max profile deviation / peak".into(),
+                    measured: worst / (1.5 * u_mean),
+                    analytic: 0.0,
+                },
             ]
         }
     }

@@ -211,6 +211,15 @@ pub struct SolveStats {
     pub converged: bool,
 }
 
+/// The preconditioner of the conjugate gradients.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Preconditioner {
+    /// One symmetric V-cycle of the aggregation multigrid (the default).
+    Multigrid,
+    /// The inverse diagonal (for comparison in benchmarks and tests).
+    Jacobi,
+}
+
 /// Multigrid-preconditioned conjugate-gradient solver for a [`Poisson5`] operator whose
 /// sparsity (grid and periodicity) is fixed and whose coefficients change every step.
 #[derive(Debug, Clone)]
@@ -220,6 +229,7 @@ pub struct PoissonSolver {
     singular: bool,
     pub tolerance: f64,
     pub max_iterations: usize,
+    pub preconditioner: Preconditioner,
     r: Vec<f64>,
     z: Vec<f64>,
     p: Vec<f64>,
@@ -271,6 +281,7 @@ impl PoissonSolver {
             singular: true,
             tolerance,
             max_iterations,
+            preconditioner: Preconditioner::Multigrid,
             r: vec![0.0; n],
             z: vec![0.0; n],
             p: vec![0.0; n],
@@ -430,8 +441,18 @@ impl PoissonSolver {
         }
     }
 
-    /// z = M⁻¹ r (one V-cycle).
+    /// z = M⁻¹ r.
     fn precondition(&mut self) {
+        if self.preconditioner == Preconditioner::Jacobi {
+            let inv = &self.levels[0].op.inv_diag;
+            for k in 0..self.z.len() {
+                self.z[k] = self.r[k] * inv[k];
+            }
+            if self.singular {
+                remove_mean(&mut self.z);
+            }
+            return;
+        }
         self.levels[0].b.copy_from_slice(&self.r);
         self.vcycle(0);
         self.z.copy_from_slice(&self.levels[0].x);
