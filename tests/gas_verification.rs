@@ -11,14 +11,28 @@ use std::f64::consts::PI;
 /// Taylor–Green vortex u = U sin x cos y e^{−2νt}, v = −U cos x sin y e^{−2νt} on
 /// [0, 2π]²; returns (L2 velocity error at T, kinetic-energy decay rate).
 fn taylor_green(n: usize, dt: f64, t_end: f64) -> (f64, f64) {
-    let (rho, mu) = (1.0, 0.05);
+    let (gas, _, rate) = taylor_green_run(n, dt, t_end, 0.05, 1.0, TimeScheme::SecondOrder);
+    (gas, rate)
+}
+
+/// Runs the vortex; returns (L2 error against the exact solution, the final u field,
+/// the kinetic-energy decay rate).
+fn taylor_green_run(
+    n: usize,
+    dt: f64,
+    t_end: f64,
+    mu: f64,
+    amp: f64,
+    scheme: TimeScheme,
+) -> (f64, Vec<f64>, f64) {
+    let rho = 1.0;
     let nu = mu / rho;
     let grid = Grid::new(n, n, 2.0 * PI, 2.0 * PI);
     let settings = GasSettings {
         density: rho,
         viscosity: mu,
         gravity: [0.0, 0.0],
-        time_scheme: TimeScheme::SecondOrder,
+        time_scheme: scheme,
         pressure_tolerance: 1e-12,
         momentum_tolerance: 1e-12,
         ..GasSettings::default()
@@ -31,8 +45,8 @@ fn taylor_green(n: usize, dt: f64, t_end: f64) -> (f64, f64) {
         alpha.clone(),
     );
     gas.set_velocity(
-        XFaceField::from_fn(&grid, |x, y| x.sin() * y.cos()),
-        YFaceField::from_fn(&grid, |x, y| -x.cos() * y.sin()),
+        XFaceField::from_fn(&grid, |x, y| amp * x.sin() * y.cos()),
+        YFaceField::from_fn(&grid, |x, y| -amp * x.cos() * y.sin()),
     );
     let coupling = Coupling::none(&grid);
     let energy = |g: &GasSolver| -> f64 {
@@ -55,17 +69,94 @@ fn taylor_green(n: usize, dt: f64, t_end: f64) -> (f64, f64) {
     for j in 0..n {
         for i in 0..n {
             let (x, y) = grid.xface_center(i, j);
-            let ue = x.sin() * y.cos() * decay;
+            let ue = amp * x.sin() * y.cos() * decay;
             err2 += (gas.u.at(i, j) - ue).powi(2);
             let (x, y) = grid.yface_center(i, j);
-            let ve = -x.cos() * y.sin() * decay;
+            let ve = -amp * x.cos() * y.sin() * decay;
             err2 += (gas.v.at(i, j) - ve).powi(2);
             norm2 += ue * ue + ve * ve;
         }
     }
     // Energy over the faces (the seam rows counted on both sides cancel in the ratio).
     let rate = -(energy(&gas) / e0).ln() / t;
-    ((err2 / norm2).sqrt(), rate)
+    ((err2 / norm2).sqrt(), gas.u.data.clone(), rate)
+}
+
+/// The temporal order of the two implicit schemes, from the Taylor–Green vortex on a
+/// fixed grid at Re = 2e-3 (amplitude 1e-3), so that the viscous decay dominates and
+/// the limiter of the convection scheme never acts (λΔt = 0.05 … 0.0125). The
+/// reference is the exact solution of the space-discrete equations: the vortex is an
+/// eigenmode of the MAC Laplacian with eigenvalue λ_h = 2 (2 − 2 cos h)/h², so its
+/// amplitude decays as e^{−ν λ_h t}; the amplitude error must fall as Δt^p.
+#[test]
+fn time_schemes_are_first_and_second_order() {
+    let (n, mu, t_end) = (32usize, 0.5, 1.0);
+    let h = 2.0 * PI / n as f64;
+    let lambda_h = 2.0 * (2.0 - 2.0 * h.cos()) / (h * h);
+    let exact = (-mu * lambda_h * t_end).exp();
+    let grid = Grid::new(n, n, 2.0 * PI, 2.0 * PI);
+    let u0 = XFaceField::from_fn(&grid, |x, y| x.sin() * y.cos());
+    let amplitude = |u: &[f64]| {
+        let (mut uu, mut u0u0) = (0.0, 0.0);
+        for j in 0..n {
+            for i in 0..n {
+                uu += u[i + (n + 1) * j] * u0.at(i, j);
+                u0u0 += u0.at(i, j) * u0.at(i, j);
+            }
+        }
+        uu / u0u0
+    };
+    for (scheme, lo, hi) in [
+        (TimeScheme::FirstOrder, 0.9, 1.1),
+        (TimeScheme::SecondOrder, 1.85, 2.2),
+    ] {
+        let errs: Vec<f64> = [0.05, 0.025, 0.0125]
+            .iter()
+            .map(|&dt| {
+                (amplitude(&taylor_green_run(n, dt, t_end, mu, 1e-3, scheme).1) / 1e-3 - exact)
+                    .abs()
+            })
+            .collect();
+        let (o1, o2) = ((errs[0] / errs[1]).log2(), (errs[1] / errs[2]).log2());
+        println!("{scheme:?}: amplitude errors {errs:?}, temporal orders {o1:.3} {o2:.3}");
+        assert!(
+            o1 > lo && o1 < hi && o2 > lo && o2 < hi,
+            "{scheme:?}: observed temporal orders {o1:.3}, {o2:.3}"
+        );
+    }
+}
+
+/// Between free-slip walls a uniform stream feels no shear: it stays uniform, and the
+/// mean pressure gradient carries exactly the weight of the gas.
+#[test]
+fn free_slip_walls_carry_a_plug_flow() {
+    let grid = Grid::new(16, 12, 0.02, 0.03);
+    let bcs = Boundaries {
+        left: Boundary::FreeSlipWall,
+        right: Boundary::FreeSlipWall,
+        ..Boundaries::periodic()
+    };
+    let settings = GasSettings {
+        mean_pressure_gradient: MeanPressureGradient::SuperficialVelocity(0.3),
+        ..GasSettings::default()
+    };
+    let alpha = CellField::new(&grid, 1.0);
+    let mut gas = GasSolver::new(grid.clone(), bcs, settings, alpha.clone());
+    gas.set_velocity(XFaceField::new(&grid, 0.0), YFaceField::new(&grid, 0.3));
+    for _ in 0..50 {
+        gas.step(1e-3, &alpha, &Coupling::none(&grid)).unwrap();
+    }
+    assert!(
+        gas.v.data.iter().all(|v| (v - 0.3).abs() < 1e-12),
+        "not uniform"
+    );
+    assert!(gas.u.max_abs() < 1e-12);
+    let weight = 1.225 * 9.81;
+    assert!(
+        (gas.g_mean - weight).abs() < 1e-9 * weight,
+        "G = {}",
+        gas.g_mean
+    );
 }
 
 #[test]
@@ -258,4 +349,93 @@ fn channel_with_inlet_and_outlet() {
         worst = worst.max((gas.v.at(i, j) - 6.0 * u_in * xi * (1.0 - xi)).abs());
     }
     assert!(worst < 0.01 * 1.5 * u_in, "profile error {worst}");
+}
+
+/// The discrete momentum balance of the gas holds to round-off in a periodic domain
+/// (convective and viscous fluxes telescope): over one BDF1 step,
+/// Σ_f V (ρα^{n+1}u^{n+1} − ρα^n u^n)/Δt = Σ_f V [−α ∂p/∂n + αρg + α G ŷ + K (u_s − u)]^{n+1},
+/// whatever the linear-solver tolerances.
+#[test]
+fn gas_momentum_changes_only_by_the_forces() {
+    let (nx, ny) = (24, 40);
+    let grid = Grid::new(nx, ny, 0.04, 0.08);
+    let bcs = Boundaries::periodic();
+    let settings = GasSettings {
+        time_scheme: TimeScheme::FirstOrder,
+        mean_pressure_gradient: MeanPressureGradient::SuperficialVelocity(2.0),
+        // Loose on purpose: the balance must not depend on them.
+        momentum_tolerance: 1e-3,
+        pressure_tolerance: 1e-6,
+        ..GasSettings::default()
+    };
+    let alpha_at = |t: f64| {
+        CellField::from_fn(&grid, |x, y| {
+            0.75 - 0.2 * (2.0 * PI * x / 0.04).cos() * (2.0 * PI * (y - t) / 0.08).sin()
+        })
+    };
+    let mut gas = GasSolver::new(grid.clone(), bcs, settings, alpha_at(0.0));
+    gas.set_velocity(
+        XFaceField::from_fn(&grid, |_, y| 0.3 * (2.0 * PI * y / 0.08).sin()),
+        YFaceField::from_fn(&grid, |x, _| 2.0 + 0.5 * (2.0 * PI * x / 0.04).cos()),
+    );
+    let mut c = Coupling::none(&grid);
+    c.k_x = XFaceField::from_fn(&grid, |x, y| 500.0 + 400.0 * (x * 100.0 + y * 37.0).sin());
+    c.k_y = YFaceField::from_fn(&grid, |x, y| 500.0 + 400.0 * (x * 53.0 - y * 71.0).cos());
+    c.us_x = XFaceField::from_fn(&grid, |_, y| 0.1 * (y * 90.0).cos());
+    c.us_y = YFaceField::from_fn(&grid, |x, _| -0.4 + 0.2 * (x * 150.0).sin());
+    let dt = 5e-4;
+    let rho = gas.settings.density;
+    let g = gas.settings.gravity;
+    let vol = grid.cell_volume();
+    let mut alpha_old = alpha_at(0.0);
+    for n in 1..=5 {
+        let alpha_new = alpha_at(n as f64 * dt);
+        let (u0, v0) = (gas.u.clone(), gas.v.clone());
+        gas.step(dt, &alpha_new, &c).unwrap();
+        let p = |i: usize, j: usize| gas.p.at(i % nx, j % ny);
+        let (mut lhs, mut rhs, mut scale) = ([0.0; 2], [0.0; 2], 0.0f64);
+        for j in 0..ny {
+            for i in 0..nx {
+                let (a1, a0) = (
+                    face_alpha_x(&alpha_new, &grid, &bcs, i, j),
+                    face_alpha_x(&alpha_old, &grid, &bcs, i, j),
+                );
+                let u = gas.u.at(i, j);
+                lhs[0] += vol * rho * (a1 * u - a0 * u0.at(i, j)) / dt;
+                let dpdx = (p(i + nx, j) - p(i + nx - 1, j)) / grid.dx;
+                let terms = [
+                    -a1 * dpdx,
+                    a1 * rho * g[0],
+                    c.k_x.at(i, j) * (c.us_x.at(i, j) - u),
+                ];
+                rhs[0] += vol * terms.iter().sum::<f64>();
+                scale = scale.max(vol * rho * a1 * u.abs() / dt);
+                let (a1, a0) = (
+                    face_alpha_y(&alpha_new, &grid, &bcs, i, j),
+                    face_alpha_y(&alpha_old, &grid, &bcs, i, j),
+                );
+                let v = gas.v.at(i, j);
+                lhs[1] += vol * rho * (a1 * v - a0 * v0.at(i, j)) / dt;
+                let dpdy = (p(i, j + ny) - p(i, j + ny - 1)) / grid.dy;
+                let terms = [
+                    -a1 * dpdy,
+                    a1 * rho * g[1],
+                    a1 * gas.g_mean,
+                    c.k_y.at(i, j) * (c.us_y.at(i, j) - v),
+                ];
+                rhs[1] += vol * terms.iter().sum::<f64>();
+                scale = scale.max(vol * rho * a1 * v.abs() / dt);
+            }
+        }
+        for d in 0..2 {
+            // Round-off of sums of ~2000 terms of size `scale`.
+            assert!(
+                (lhs[d] - rhs[d]).abs() < 1e-11 * scale * (nx * ny) as f64,
+                "step {n}, component {d}: {} vs {}",
+                lhs[d],
+                rhs[d]
+            );
+        }
+        alpha_old = alpha_new;
+    }
 }
