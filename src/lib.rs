@@ -6,11 +6,13 @@
 #![allow(clippy::needless_range_loop, clippy::manual_clamp)]
 
 pub mod boundary;
+pub mod closures;
 pub mod cli;
 pub mod fields;
 pub mod grid;
 pub mod io;
 pub mod models;
 pub mod operators;
+pub mod parcels;
 pub mod simulation;
 pub mod solvers;

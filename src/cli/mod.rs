@@ -277,7 +277,7 @@ fn run(args: RunArgs) -> ExitCode {
         return ExitCode::FAILURE;
     }
 
-    let checks = verification::checks(analytic, &sim.model.gas, sim.time);
+    let checks = verification::checks(analytic, sim.model.gas(), sim.time);
     print_summary(&sim, &checks);
     let t = &sim.totals;
     let finals: serde_json::Map<String, serde_json::Value> = sim
@@ -293,6 +293,7 @@ fn run(args: RunArgs) -> ExitCode {
         "simulated_seconds": sim.time,
         "wall_seconds": t.wall_seconds,
         "ms_per_step": 1e3 * t.wall_seconds / t.steps.max(1) as f64,
+        "parcel_steps_per_second": t.parcel_steps as f64 / t.wall_seconds.max(1e-300),
         "final": finals,
         "checks": checks.iter().map(|c| json!({
             "quantity": c.quantity, "measured": c.measured, "analytic": c.analytic, "relative_error": c.relative_error()
@@ -325,6 +326,17 @@ fn print_summary<M: crate::models::Model>(sim: &Simulation<M>, checks: &[Check])
         per(t.gas.pressure_solve),
         per(t.gas.correction)
     );
+    if t.parcel_steps > 0 {
+        println!(
+            "  solids {:.3} ms/step: deposit {:.3}, smoothing {:.3}, drag {:.3}, push {:.3}; {:.3e} parcel steps/s",
+            per(t.solids.total()),
+            per(t.solids.deposit),
+            per(t.solids.smoothing),
+            per(t.solids.drag),
+            per(t.solids.push),
+            t.parcel_steps as f64 / t.wall_seconds
+        );
+    }
     println!("\n  {:<32} {:>14}", "monitor (final)", "value");
     for m in sim.latest() {
         println!("  {:<32} {:>14.6e}", m.name, m.value);

@@ -13,7 +13,10 @@ use serde::{Deserialize, Deserializer};
 
 use crate::boundary::{Boundaries, Boundary, Side};
 use crate::grid::Grid;
+use crate::closures::drag::DragLaw;
+use crate::models::ddpm::{InjectionPatch, SolidsSettings};
 use crate::models::gas::{GasSettings, MeanPressureGradient, TimeScheme};
+use crate::parcels::shape::Deposition;
 use crate::operators::Convection;
 
 /// A refused case file: where, which key, and why.
@@ -78,6 +81,99 @@ pub struct CaseFile {
     pub solver: SolverSpec,
     #[serde(default)]
     pub output: OutputSpec,
+    pub solids: Option<SolidsSpec>,
+}
+
+/// The solids of a DDPM case.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SolidsSpec {
+    /// ρ_p, kg/m³.
+    #[serde(default = "default_solids_density")]
+    pub density: f64,
+    /// d, m.
+    #[serde(default = "default_diameter")]
+    pub diameter: f64,
+    /// Initial, uniform solids volume fraction.
+    #[serde(default)]
+    pub volume_fraction: f64,
+    /// Initial parcels per cell, on average.
+    #[serde(default = "default_ppc")]
+    pub parcels_per_cell: f64,
+    /// Initial solids velocity, m/s.
+    #[serde(default)]
+    pub velocity: [f64; 2],
+    #[serde(default = "default_alpha_max")]
+    pub alpha_max: f64,
+    #[serde(default = "default_restitution")]
+    pub wall_restitution: f64,
+    #[serde(default = "default_deposition", deserialize_with = "default_choice")]
+    pub deposition: Deposition,
+    /// N_min of the study's smoothing; 0 or 1 switches it off.
+    #[serde(default = "default_n_min")]
+    pub smoothing_min_parcels: i64,
+    #[serde(default = "default_drag", deserialize_with = "default_choice")]
+    pub drag: DragLaw,
+    /// Steps between re-sorts of the parcels by cell.
+    #[serde(default = "default_sort_interval")]
+    pub sort_interval: i64,
+    #[serde(default)]
+    pub injection: Vec<InjectionSpec>,
+}
+
+fn default_solids_density() -> f64 {
+    1500.0
+}
+fn default_diameter() -> f64 {
+    100e-6
+}
+fn default_ppc() -> f64 {
+    10.0
+}
+fn default_alpha_max() -> f64 {
+    0.63
+}
+fn default_restitution() -> f64 {
+    1.0
+}
+fn default_deposition() -> Deposition {
+    Deposition::NearestCell
+}
+fn default_n_min() -> i64 {
+    10
+}
+fn default_drag() -> DragLaw {
+    DragLaw::WenYu
+}
+fn default_sort_interval() -> i64 {
+    20
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum SideName {
+    Left,
+    Right,
+    Bottom,
+    Top,
+}
+
+/// A patch of a side through which parcels enter.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct InjectionSpec {
+    #[serde(deserialize_with = "choice")]
+    pub side: SideName,
+    /// Start and end along the side (x for bottom and top, y for left and right), m.
+    pub start: f64,
+    pub end: f64,
+    pub volume_fraction: f64,
+    /// m/s, pointing into the domain.
+    pub velocity: [f64; 2],
+    #[serde(default = "default_ppc")]
+    pub parcels_per_cell: f64,
+    /// Tag of the injected parcels (default: the patch's position in the list, from 1).
+    pub tag: Option<u32>,
 }
 
 /// The model a case runs.
@@ -86,6 +182,8 @@ pub struct CaseFile {
 pub enum ModelKind {
     /// The gas phase alone (α_g = 1).
     Gas,
+    /// The dense discrete phase model: gas and Lagrangian parcels.
+    Ddpm,
 }
 
 #[derive(Debug, Clone, Deserialize)]
@@ -302,6 +400,16 @@ impl Default for OutputSpec {
 
 // ----- The resolved case --------------------------------------------------------------
 
+/// The validated solids of a DDPM case.
+#[derive(Debug, Clone)]
+pub struct Solids {
+    pub settings: SolidsSettings,
+    pub volume_fraction: f64,
+    pub parcels_per_cell: f64,
+    pub velocity: [f64; 2],
+    pub injection: Vec<InjectionPatch>,
+}
+
 /// A validated case, ready to run.
 #[derive(Debug, Clone)]
 pub struct Case {
@@ -316,6 +424,8 @@ pub struct Case {
     pub dt: f64,
     pub end: f64,
     pub monitor_interval: f64,
+    /// The solids of a DDPM case.
+    pub solids: Option<Solids>,
     /// The case file text the case was read from (after `--set` overrides).
     pub source: String,
 }
@@ -628,6 +738,13 @@ fn validate(raw: CaseFile, text: &str) -> Result<Case, Invalid> {
         );
     }
 
+    let solids = match (raw.case.model, &raw.solids) {
+        (ModelKind::Gas, Some(_)) => return bad("solids", "the gas model has no solids; use model = \"ddpm\"".into()),
+        (ModelKind::Gas, None) => None,
+        (ModelKind::Ddpm, None) => return bad("case.model", "the ddpm model needs a [solids] section".into()),
+        (ModelKind::Ddpm, Some(sp)) => Some(validate_solids(sp, &grid, &boundaries)?),
+    };
+
     let gas = GasSettings {
         density: g.density,
         viscosity: g.viscosity,
@@ -651,7 +768,96 @@ fn validate(raw: CaseFile, text: &str) -> Result<Case, Invalid> {
         dt: t.dt,
         end: t.end,
         monitor_interval: raw.output.monitor_interval,
+        solids,
         source: text.to_string(),
+    })
+}
+
+fn validate_solids(sp: &SolidsSpec, grid: &Grid, boundaries: &Boundaries) -> Result<Solids, Invalid> {
+    let positive = |key: &str, v: f64, unit: &str| -> Result<(), Invalid> {
+        if v.is_finite() && v > 0.0 { Ok(()) } else { bad(key, format!("must be a positive number of {unit}, got {v}")) }
+    };
+    positive("solids.density", sp.density, "kg/m³")?;
+    positive("solids.diameter", sp.diameter, "metres")?;
+    if sp.diameter >= grid.dx.min(grid.dy) {
+        return bad("solids.diameter", format!("{} m particles do not fit in {:.4e} m cells", sp.diameter, grid.dx.min(grid.dy)));
+    }
+    if !(sp.alpha_max > 0.0 && sp.alpha_max < 1.0) {
+        return bad("solids.alpha_max", format!("must lie in (0, 1), got {}", sp.alpha_max));
+    }
+    if !(sp.volume_fraction >= 0.0 && sp.volume_fraction < sp.alpha_max) {
+        return bad("solids.volume_fraction", format!("must lie in [0, alpha_max = {}), got {}", sp.alpha_max, sp.volume_fraction));
+    }
+    if sp.volume_fraction > 0.0 && !(sp.parcels_per_cell.is_finite() && sp.parcels_per_cell > 0.0) {
+        return bad("solids.parcels_per_cell", format!("must be a positive number, got {}", sp.parcels_per_cell));
+    }
+    if sp.volume_fraction > 0.0 && sp.parcels_per_cell * (grid.n_cells() as f64) > 5e7 {
+        return bad("solids.parcels_per_cell", format!("{:.3e} parcels are more than a run may hold (5e7)", sp.parcels_per_cell * grid.n_cells() as f64));
+    }
+    if !(0.0..=1.0).contains(&sp.wall_restitution) {
+        return bad("solids.wall_restitution", format!("must lie in [0, 1], got {}", sp.wall_restitution));
+    }
+    if sp.smoothing_min_parcels < 0 {
+        return bad("solids.smoothing_min_parcels", format!("must be 0 or more, got {}", sp.smoothing_min_parcels));
+    }
+    if sp.sort_interval < 0 {
+        return bad("solids.sort_interval", format!("must be 0 (never) or more steps, got {}", sp.sort_interval));
+    }
+    if !sp.velocity.iter().all(|v| v.is_finite()) {
+        return bad("solids.velocity", "must be finite".into());
+    }
+    let mut injection = Vec::new();
+    for (k, inj) in sp.injection.iter().enumerate() {
+        let key = |sub: &str| format!("solids.injection[{k}].{sub}");
+        let side = match inj.side {
+            SideName::Left => Side::Left,
+            SideName::Right => Side::Right,
+            SideName::Bottom => Side::Bottom,
+            SideName::Top => Side::Top,
+        };
+        if boundaries.side(side).is_periodic() {
+            return bad(&key("side"), format!("parcels cannot be injected through the periodic side {}", side.name()));
+        }
+        let length = if matches!(side, Side::Left | Side::Right) { grid.ly() } else { grid.lx() };
+        if !(inj.start >= 0.0 && inj.end <= length && inj.start < inj.end) {
+            return bad(&key("start"), format!("the patch [{}, {}] m must lie inside the {} side, [0, {length}] m, with start < end", inj.start, inj.end, side.name()));
+        }
+        if !(inj.volume_fraction > 0.0 && inj.volume_fraction < sp.alpha_max) {
+            return bad(&key("volume_fraction"), format!("must lie in (0, alpha_max = {}), got {}", sp.alpha_max, inj.volume_fraction));
+        }
+        if !(inj.parcels_per_cell.is_finite() && inj.parcels_per_cell > 0.0) {
+            return bad(&key("parcels_per_cell"), format!("must be a positive number, got {}", inj.parcels_per_cell));
+        }
+        let patch = InjectionPatch {
+            side,
+            start: inj.start,
+            end: inj.end,
+            volume_fraction: inj.volume_fraction,
+            velocity: inj.velocity,
+            parcels_per_cell: inj.parcels_per_cell,
+            tag: inj.tag.unwrap_or(k as u32 + 1),
+        };
+        let n = patch.inward();
+        if !(inj.velocity.iter().all(|v| v.is_finite()) && inj.velocity[0] * n[0] + inj.velocity[1] * n[1] > 0.0) {
+            return bad(&key("velocity"), format!("must point into the domain through the {} side", side.name()));
+        }
+        injection.push(patch);
+    }
+    Ok(Solids {
+        settings: SolidsSettings {
+            density: sp.density,
+            diameter: sp.diameter,
+            alpha_max: sp.alpha_max,
+            wall_restitution: sp.wall_restitution,
+            deposition: sp.deposition,
+            smoothing_min_parcels: sp.smoothing_min_parcels as f64,
+            drag: sp.drag,
+            sort_interval: sp.sort_interval as u64,
+        },
+        volume_fraction: sp.volume_fraction,
+        parcels_per_cell: sp.parcels_per_cell,
+        velocity: sp.velocity,
+        injection,
     })
 }
 
@@ -729,17 +935,34 @@ fn line_col(text: &str, offset: usize) -> (usize, usize) {
     (line, column)
 }
 
-/// The span of the key at a dotted path (the deepest part that exists).
+/// The span of the key at a dotted path (the deepest part that exists); a part may
+/// index an array of tables, `injection[1]`.
 fn span_of(root: &toml_edit::Table, path: &str) -> Option<std::ops::Range<usize>> {
     let mut table: &dyn toml_edit::TableLike = root;
     let mut span = None;
     for part in path.split('.') {
-        let part = part.split('[').next().unwrap_or(part);
-        let Some((key, item)) = table.get_key_value(part) else {
-            break;
+        let (name, index) = match part.split_once('[') {
+            Some((n, rest)) => (n, rest.trim_end_matches(']').parse::<usize>().ok()),
+            None => (part, None),
         };
+        let Some((key, item)) = table.get_key_value(name) else { break };
         span = key.span().or_else(|| item.span()).or(span);
-        match item.as_table_like() {
+        let next: Option<&dyn toml_edit::TableLike> = match (index, item) {
+            (Some(k), toml_edit::Item::ArrayOfTables(a)) => {
+                if let Some(s) = a.get(k).and_then(|t| t.span()) {
+                    span = Some(s);
+                }
+                a.get(k).map(|t| t as &dyn toml_edit::TableLike)
+            }
+            (Some(k), toml_edit::Item::Value(toml_edit::Value::Array(a))) => {
+                if let Some(s) = a.get(k).and_then(|v| v.span()) {
+                    span = Some(s);
+                }
+                a.get(k).and_then(|v| v.as_inline_table()).map(|t| t as &dyn toml_edit::TableLike)
+            }
+            _ => item.as_table_like(),
+        };
+        match next {
             Some(t) => table = t,
             None => break,
         }

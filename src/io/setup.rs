@@ -2,7 +2,11 @@
 
 use crate::fields::CellField;
 use crate::fields::{XFaceField, YFaceField};
-use crate::io::case::{Case, InitialVelocity, ModelKind};
+use crate::io::case::{Case, InitialVelocity, ModelKind, Solids};
+use crate::models::Model;
+use crate::models::ddpm::Ddpm;
+use crate::parcels::random::{Purpose, Stream};
+use crate::parcels::{NewParcel, Parcels, SortScratch};
 use crate::models::gas::{GasSolver, MeanPressureGradient};
 use crate::models::gas_only::GasOnly;
 use crate::simulation::verification::{self, Analytic};
@@ -37,8 +41,39 @@ pub fn gas_solver(case: &Case) -> GasSolver {
     gas
 }
 
+/// Parcels spread uniformly at random over the domain: `parcels_per_cell` per cell on
+/// average, together holding the volume fraction `alpha` (CASES.md A).
+pub fn uniform_parcels(case: &Case, solids: &Solids) -> Parcels {
+    let g = &case.grid;
+    let mut parcels = Parcels::default();
+    if solids.volume_fraction <= 0.0 {
+        return parcels;
+    }
+    let n = (solids.parcels_per_cell * g.n_cells() as f64).round().max(1.0) as u64;
+    let d = solids.settings.diameter;
+    let v_particle = PI / 6.0 * d.powi(3);
+    let weight = solids.volume_fraction * g.lx() * g.ly() / (n as f64 * v_particle);
+    let mut rng = Stream::new(case.seed, Purpose::InitialPositions, 0);
+    for id in 0..n {
+        let (x, y) = (g.lx() * rng.uniform(), g.ly() * rng.uniform());
+        parcels.push(NewParcel {
+            x,
+            y,
+            u: solids.velocity[0],
+            v: solids.velocity[1],
+            d,
+            rho: solids.settings.density,
+            weight,
+            theta: 0.0,
+            tag: 0,
+            id,
+        });
+    }
+    parcels
+}
+
 /// The model of a case and the analytic solution it is compared with, if any.
-pub fn model(case: &Case) -> (GasOnly, Analytic) {
+pub fn model(case: &Case) -> (Box<dyn Model>, Analytic) {
     let gas = gas_solver(case);
     let analytic = match (case.initial.gas, case.gas.mean_pressure_gradient) {
         (InitialVelocity::TaylorGreen, _) => Analytic::TaylorGreen {
@@ -51,7 +86,13 @@ pub fn model(case: &Case) -> (GasOnly, Analytic) {
         }
         _ => Analytic::None,
     };
-    match case.model {
-        ModelKind::Gas => (GasOnly::new(gas), analytic),
+    match (case.model, &case.solids) {
+        (ModelKind::Ddpm, Some(solids)) => {
+            let mut parcels = uniform_parcels(case, solids);
+            parcels.sort_by_cell(&case.grid, &mut SortScratch::default());
+            let model = Ddpm::new(gas, parcels, solids.settings.clone(), solids.injection.clone(), case.seed);
+            (Box::new(model), Analytic::None)
+        }
+        _ => (Box::new(GasOnly::new(gas)), analytic),
     }
 }

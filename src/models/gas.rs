@@ -458,6 +458,14 @@ impl GasSolver {
         self.steps = 0;
     }
 
+    /// Replaces the gas volume fraction of the current and previous time levels (an
+    /// initial condition); the next step is BDF1.
+    pub fn reset_alpha(&mut self, alpha: &CellField) {
+        self.alpha.data.copy_from_slice(&alpha.data);
+        self.alpha_prev.data.copy_from_slice(&alpha.data);
+        self.steps = 0;
+    }
+
     /// The current gas volume fraction α_gⁿ.
     pub fn alpha(&self) -> &CellField {
         &self.alpha

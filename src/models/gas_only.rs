@@ -37,12 +37,17 @@ impl Model for GasOnly {
             pressure_iterations: r.pressure_iterations,
             momentum_iterations: r.momentum_iterations[0] + r.momentum_iterations[1],
             gas_timings: r.timings,
+            ..StepReport::default()
         };
         Ok(self.last)
     }
 
     fn monitors(&self) -> Vec<Monitor> {
         gas_monitors(&self.gas, self.continuity_residual, &self.last)
+    }
+
+    fn gas(&self) -> &GasSolver {
+        &self.gas
     }
 }
 

@@ -1,7 +1,8 @@
 //! The models: the gas phase shared by all ([`gas`]), and the models a case runs
-//! ([`gas_only`]; the DDPM and the TFM join here). A model advances its state by one
+//! ([`gas_only`], [`ddpm`]; the TFM joins here). A model advances its state by one
 //! time step and reports its monitors; it knows nothing of files or terminals.
 
+pub mod ddpm;
 pub mod gas;
 pub mod gas_only;
 
@@ -21,6 +22,35 @@ pub struct StepReport {
     pub pressure_iterations: usize,
     pub momentum_iterations: usize,
     pub gas_timings: GasTimings,
+    pub solids_timings: SolidsTimings,
+    /// Parcels advanced in this step.
+    pub parcels: usize,
+}
+
+/// Wall time (s) of the solids stages of one step.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct SolidsTimings {
+    /// Parcels → cell fields.
+    pub deposit: f64,
+    /// The minimum-parcel smoothing, the cap, and the parcels' pressure gradient.
+    pub smoothing: f64,
+    /// Drag linearisation and its deposition to the faces (before the gas).
+    pub drag: f64,
+    /// Velocity update, move, boundaries, injection, sorting (after the gas).
+    pub push: f64,
+}
+
+impl SolidsTimings {
+    pub fn total(&self) -> f64 {
+        self.deposit + self.smoothing + self.drag + self.push
+    }
+
+    pub fn add(&mut self, o: &SolidsTimings) {
+        self.deposit += o.deposit;
+        self.smoothing += o.smoothing;
+        self.drag += o.drag;
+        self.push += o.push;
+    }
 }
 
 /// Why a step failed.
@@ -28,6 +58,8 @@ pub struct StepReport {
 pub enum ModelError {
     #[error(transparent)]
     Gas(#[from] gas::GasError),
+    #[error("the velocity of parcel {id} at ({x:.6}, {y:.6}) m became non-finite")]
+    NonFiniteParcel { id: u64, x: f64, y: f64 },
 }
 
 /// A model a [`crate::simulation::Simulation`] can run.
@@ -36,4 +68,18 @@ pub trait Model {
     fn step(&mut self, dt: f64) -> Result<StepReport, ModelError>;
     /// The monitors of the current state (always the same names, in the same order).
     fn monitors(&self) -> Vec<Monitor>;
+    /// The gas phase.
+    fn gas(&self) -> &gas::GasSolver;
+}
+
+impl<M: Model + ?Sized> Model for Box<M> {
+    fn step(&mut self, dt: f64) -> Result<StepReport, ModelError> {
+        (**self).step(dt)
+    }
+    fn monitors(&self) -> Vec<Monitor> {
+        (**self).monitors()
+    }
+    fn gas(&self) -> &gas::GasSolver {
+        (**self).gas()
+    }
 }

@@ -8,7 +8,7 @@ pub mod verification;
 use std::time::Instant;
 
 use crate::models::gas::GasTimings;
-use crate::models::{Model, ModelError, Monitor};
+use crate::models::{Model, ModelError, Monitor, SolidsTimings};
 
 /// When something happens during a run.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -63,6 +63,9 @@ pub struct RunTotals {
     pub steps: u64,
     pub wall_seconds: f64,
     pub gas: GasTimings,
+    pub solids: SolidsTimings,
+    /// Σ over steps of the parcels advanced.
+    pub parcel_steps: u64,
     pub pressure_iterations: u64,
     pub momentum_iterations: u64,
 }
@@ -131,6 +134,8 @@ impl<M: Model> Simulation<M> {
             self.time = self.step as f64 * self.dt;
             self.totals.steps += 1;
             self.totals.gas.add(&report.gas_timings);
+            self.totals.solids.add(&report.solids_timings);
+            self.totals.parcel_steps += report.parcels as u64;
             self.totals.pressure_iterations += report.pressure_iterations as u64;
             self.totals.momentum_iterations += report.momentum_iterations as u64;
             let on_monitor = self.step.is_multiple_of(period) || self.step == total;

@@ -1,0 +1,96 @@
+//! Gas–solid drag: the interphase momentum exchange coefficient K_gs (kg/m³s) and its
+//! per-particle form F_D = K_gs / (α_s ρ_p) (1/s), MODEL.md Section 2.
+//!
+//! A parcel feels F_D (u_g − u_p) per unit mass; the gas K_gs (u_s − u_g) per unit
+//! volume. F_D is written without α_s so that it stays finite for an isolated parcel.
+
+use serde::Deserialize;
+
+/// The drag laws a case can choose.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum DragLaw {
+    /// Wen & Yu (1966) in the exchange-coefficient form shared with the TFM
+    /// (ANSYS Fluent theory guide, eq. 14-106):
+    /// C_D = 24/(α_g Re_s)·[1 + 0.15 (α_g Re_s)^0.687] (0.44 above α_g Re_s = 1000),
+    /// K_gs = ¾ C_D α_s α_g ρ_g |u_g − u_s| / d · α_g^−2.65,
+    /// F_D = ¾ C_D ρ_g |u_g − u_p| / (ρ_p d) · α_g^−1.65, Re_s = ρ_g d |u_g − u_p| / μ_g.
+    WenYu,
+    /// The study's literal reading: the hindered-settling factor α_g^−3.65 on the
+    /// single-particle force, F_D = ¾ C_D ρ_g |u_g − u_p| / (ρ_p d) · α_g^−3.65 with the
+    /// same C_D, i.e. α_g^−2 times [`DragLaw::WenYu`]. For sensitivity studies.
+    WenYuLiteral,
+}
+
+/// The state a drag law is evaluated at.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DragState {
+    /// Gas volume fraction α_g (taken ≥ [`ALPHA_G_MIN`]).
+    pub alpha_g: f64,
+    /// |u_g − u_p|, m/s.
+    pub slip: f64,
+    /// Particle diameter, m.
+    pub d: f64,
+    /// Particle density, kg/m³.
+    pub rho_p: f64,
+    pub rho_g: f64,
+    pub mu_g: f64,
+}
+
+/// The smallest α_g the drag laws are evaluated at (α_g^−2.65 diverges at 0).
+pub const ALPHA_G_MIN: f64 = 0.05;
+
+impl DragLaw {
+    /// F_D, 1/s.
+    #[inline(always)]
+    pub fn f_d(self, s: &DragState) -> f64 {
+        let ag = s.alpha_g.max(ALPHA_G_MIN);
+        let re = ag * s.rho_g * s.d * s.slip / s.mu_g;
+        // ¾ C_D ρ_g |slip| / (ρ_p d) with C_D = 24/(α_g Re)·(1 + 0.15 (α_g Re)^0.687)
+        // is 18 μ / (ρ_p d² α_g) · (1 + 0.15 (α_g Re)^0.687); finite as slip → 0.
+        let stokes = 18.0 * s.mu_g / (s.rho_p * s.d * s.d);
+        let correction = if re < 1000.0 { 1.0 + 0.15 * re.powf(0.687) } else { 0.44 * re / 24.0 };
+        let base = stokes * correction / ag;
+        match self {
+            DragLaw::WenYu => base * ag.powf(-1.65),
+            DragLaw::WenYuLiteral => base * ag.powf(-3.65),
+        }
+    }
+
+    /// K_gs = α_s ρ_p F_D, kg/m³s.
+    #[inline(always)]
+    pub fn k_gs(self, s: &DragState) -> f64 {
+        (1.0 - s.alpha_g) * s.rho_p * self.f_d(s)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn state(alpha_g: f64, slip: f64) -> DragState {
+        DragState { alpha_g, slip, d: 100e-6, rho_p: 1500.0, rho_g: 1.225, mu_g: 1.7894e-5 }
+    }
+
+    /// Values computed by hand from the formulas of MODEL.md (kept in
+    /// `validation/drag_values.py`): K_gs = ¾ C_D α_s α_g ρ_g |slip| / d · α_g^−2.65.
+    #[test]
+    fn wen_yu_matches_independent_values() {
+        for (alpha_g, slip, k_ref) in [(0.99, 0.5, 445.5405458), (0.9, 0.3, 5232.4356960), (0.6, 1.0, 69631.1220217)] {
+            let k = DragLaw::WenYu.k_gs(&state(alpha_g, slip));
+            assert!((k - k_ref).abs() < 1e-6 * k_ref, "α_g {alpha_g}: {k} vs {k_ref}");
+        }
+    }
+
+    #[test]
+    fn stokes_limit_and_literal_ratio() {
+        // Isolated particle at vanishing slip: F_D → 18 μ / (ρ_p d²), the inverse of
+        // the Stokes relaxation time (0.0466 s for the study's particles).
+        let s = state(1.0, 1e-12);
+        let f = DragLaw::WenYu.f_d(&s);
+        assert!((1.0 / f - 1500.0 * 1e-8 / (18.0 * 1.7894e-5)).abs() < 1e-9);
+        let s = state(0.7, 0.4);
+        let ratio = DragLaw::WenYuLiteral.f_d(&s) / DragLaw::WenYu.f_d(&s);
+        assert!((ratio - 0.7f64.powi(-2)).abs() < 1e-12);
+    }
+}

@@ -1,0 +1,523 @@
+//! The dense discrete phase model (MODEL.md Sections 2 and 5): the gas of
+//! [`super::gas`] coupled to Lagrangian parcels.
+//!
+//! One step from tⁿ to tⁿ⁺¹:
+//!
+//! 1. Deposit the parcels (at xⁿ) onto the grid: parcel count, α_s, mass and momentum
+//!    per cell with the cell shape function, and the solids volume S_f per face with
+//!    the face shape function. Smooth α_s and u_s over N_min parcels. The gas sees
+//!    α_g = 1 − α_s (α_s capped at α_max, counted). The gas continuity is thus fed the
+//!    parcel positions at the start of the step: ∂α_g/∂t over a gas step is the change
+//!    over the last parcel move (an O(Δt) lag).
+//! 2. For every parcel, with F_D frozen from the slip at tⁿ, the implicit parcel
+//!    velocity is affine in the gas velocity at the parcel:
+//!
+//!    ```text
+//!    u_p^{n+1} = ũ_new + B (u_g^{n+1}(x_p) − ũ_old),   B = Δt F_D / (1 + Δt F_D),
+//!    ũ_old = u_pⁿ + Δt (g − (∇p)ⁿ/ρ_p),   ũ_new = u_pⁿ + Δt (g − (∇p)ⁿ⁺¹/ρ_p)
+//!    ```
+//!
+//!    so the drag impulse is Δt β̃ (u_g^{n+1}(x_p) − ũ_old), β̃ = m_p F_D / (1 + Δt F_D).
+//!    β̃ and β̃ ũ_old are deposited to the faces (the face shape function) as the gas's
+//!    K_gs and K_gs u_s; the gas takes the drag implicitly, K_gs (u_s − u_g^{n+1}), and so
+//!    receives exactly the negative of the parcels' drag impulses (same weights, same
+//!    positions, same u_g^{n+1}): momentum is exchanged, never created, to round-off.
+//! 3. The gas step (continuity, momentum, pressure, mean gradient).
+//! 4. Every parcel takes u_p^{n+1} from the formula above with the new pressure, then
+//!    moves, x_p^{n+1} = x_pⁿ + Δt u_p^{n+1}; walls reflect it (normal restitution),
+//!    periodic sides wrap it, an outlet removes it (its mass is counted).
+//! 5. Injection patches add parcels; every few steps the parcels are re-sorted by cell.
+//!
+//! The pressure force on the solids, −V_p ∇p (equation 5, full pressure including the
+//! mean gradient), is taken as the adjoint of what the gas equations leave to the
+//! solids. The gas on face f feels −α_g,f V ∇p_f with α_g,f = 1 − ½(α_s,L + α_s,R),
+//! α_s = C S α_raw the smoothed (S) and capped (C) deposit of the parcels. The solids'
+//! share, −½(α_s,L + α_s,R) V ∇p_f, is carried back to the parcels through the
+//! transposes of the cap, the smoothing and the deposition: each parcel feels
+//! −V_p [Dᵀ Sᵀ C ∇̄p]_p, ∇̄p the cell average of the face gradients. For an isolated
+//! parcel, or wherever the smoothing conserves, this is exactly −V_p ∇p at the parcel;
+//! in general it makes the pressure forces on gas and solids add up to −V ∇p_f on every
+//! face, so that the mixture momentum changes only by the mean gradient, gravity and
+//! the walls, to round-off.
+
+use super::gas::{Coupling, GasSolver};
+use super::gas_only::gas_monitors;
+use super::{Model, ModelError, Monitor, SolidsTimings, StepReport};
+use std::time::Instant;
+use crate::boundary::{Boundary, Side};
+use crate::closures::drag::{ALPHA_G_MIN, DragLaw, DragState};
+use crate::fields::{CellField, XFaceField, YFaceField};
+use crate::parcels::random::{Purpose, Stream};
+use crate::parcels::shape::{Deposition, Shapes};
+use crate::parcels::smoothing::{Neighbours, Smoother};
+use crate::parcels::{NewParcel, Parcels, SortScratch};
+
+/// Properties and numerical choices of the solids phase.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SolidsSettings {
+    /// ρ_p, kg/m³.
+    pub density: f64,
+    /// d, m.
+    pub diameter: f64,
+    /// Packing limit α_max; the gas never sees more solids than this.
+    pub alpha_max: f64,
+    /// Normal restitution coefficient of parcel–wall collisions.
+    pub wall_restitution: f64,
+    pub deposition: Deposition,
+    /// N_min of the smoothing; ≤ 1 switches it off.
+    pub smoothing_min_parcels: f64,
+    pub drag: DragLaw,
+    /// Steps between re-sorts of the parcels by cell.
+    pub sort_interval: u64,
+}
+
+/// A boundary patch through which parcels enter.
+#[derive(Debug, Clone, PartialEq)]
+pub struct InjectionPatch {
+    pub side: Side,
+    /// Start and end of the patch along its side (x for bottom/top, y for left/right), m.
+    pub start: f64,
+    pub end: f64,
+    /// Solids volume fraction of the incoming stream.
+    pub volume_fraction: f64,
+    /// Velocity of the incoming parcels, m/s (must point into the domain).
+    pub velocity: [f64; 2],
+    /// Parcels per cell of the incoming stream, which sets the parcel weight.
+    pub parcels_per_cell: f64,
+    pub tag: u32,
+}
+
+impl InjectionPatch {
+    /// Inward normal of the side.
+    pub fn inward(&self) -> [f64; 2] {
+        match self.side {
+            Side::Left => [1.0, 0.0],
+            Side::Right => [-1.0, 0.0],
+            Side::Bottom => [0.0, 1.0],
+            Side::Top => [0.0, -1.0],
+        }
+    }
+}
+
+/// Cumulative counts of what the DDPM clipped, removed or injected.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct DdpmCounters {
+    /// Cells where α_s was capped at α_max before the gas saw it (summed over steps).
+    pub alpha_cap: u64,
+    /// Parcels whose drag was evaluated at α_g raised to the drag laws' floor.
+    pub drag_alpha_floor: u64,
+    pub parcels_out: u64,
+    pub mass_out: f64,
+    pub parcels_in: u64,
+    pub mass_in: f64,
+}
+
+/// The DDPM: gas, parcels, and the grid fields that connect them.
+pub struct Ddpm {
+    pub gas: GasSolver,
+    pub parcels: Parcels,
+    pub solids: SolidsSettings,
+    pub patches: Vec<InjectionPatch>,
+    patch_carry: Vec<f64>,
+    seed: u64,
+    step: u64,
+    next_id: u64,
+    shapes: Shapes,
+    neighbours: Neighbours,
+    sort_scratch: SortScratch,
+    /// Raw cell sums: parcel count, solids volume, mass, momentum.
+    count: Vec<f64>,
+    volume: Vec<f64>,
+    mass: Vec<f64>,
+    mom: [Vec<f64>; 2],
+    smooth_w: Vec<f64>,
+    scratch: Vec<f64>,
+    /// α_s from the parcels before and after the smoothing.
+    pub alpha_s_raw: CellField,
+    pub alpha_s: CellField,
+    /// The smoothed, mass-weighted solids velocity per cell.
+    pub us: [CellField; 2],
+    /// The α_g the gas sees.
+    pub alpha_g: CellField,
+    /// The pressure gradient the parcels feel, per cell (Sᵀ C ∇̄p), x and y.
+    pgrad: [Vec<f64>; 2],
+    /// α_s used / α_s smoothed per cell (1 where the cap did not act).
+    cap_factor: Vec<f64>,
+    coupling: Coupling,
+    b: Vec<f64>,
+    u_old: [Vec<f64>; 2],
+    pub counters: DdpmCounters,
+    last: StepReport,
+    continuity_residual: f64,
+}
+
+impl Ddpm {
+    /// A DDPM with the given parcels; the gas's α_g is set from them.
+    pub fn new(gas: GasSolver, parcels: Parcels, solids: SolidsSettings, patches: Vec<InjectionPatch>, seed: u64) -> Self {
+        let g = gas.grid.clone();
+        let n = g.n_cells();
+        let next_id = parcels.id.iter().max().map_or(0, |m| m + 1);
+        let mut s = Ddpm {
+            shapes: Shapes::new(&g, &gas.boundaries, solids.deposition),
+            neighbours: Neighbours::new(&g, &gas.boundaries),
+            sort_scratch: SortScratch::default(),
+            count: vec![0.0; n],
+            volume: vec![0.0; n],
+            mass: vec![0.0; n],
+            mom: [vec![0.0; n], vec![0.0; n]],
+            smooth_w: vec![0.0; n],
+            scratch: vec![0.0; n],
+            alpha_s_raw: CellField::new(&g, 0.0),
+            alpha_s: CellField::new(&g, 0.0),
+            us: [CellField::new(&g, 0.0), CellField::new(&g, 0.0)],
+            alpha_g: CellField::new(&g, 1.0),
+            pgrad: [vec![0.0; n], vec![0.0; n]],
+            cap_factor: vec![1.0; n],
+            coupling: Coupling::none(&g),
+            b: Vec::new(),
+            u_old: [Vec::new(), Vec::new()],
+            patch_carry: vec![0.0; patches.len()],
+            patches,
+            seed,
+            step: 0,
+            next_id,
+            parcels,
+            solids,
+            gas,
+            counters: DdpmCounters::default(),
+            last: StepReport::default(),
+            continuity_residual: 0.0,
+        };
+        s.deposit();
+        s.gas.reset_alpha(&s.alpha_g);
+        s
+    }
+
+    /// Deposits the parcels onto the grid and smooths: α_s, u_s, α_g, face volumes.
+    fn deposit(&mut self) {
+        let g = self.gas.grid.clone();
+        let [mx, my] = &mut self.mom;
+        for v in [&mut self.count, &mut self.volume, &mut self.mass, mx, my] {
+            v.iter_mut().for_each(|x| *x = 0.0);
+        }
+        let p = &self.parcels;
+        for k in 0..p.len() {
+            let (vk, mk) = (p.volume(k), p.mass(k));
+            let sc = self.shapes.cell(p.x[k], p.y[k]);
+            sc.scatter(&mut self.count, 1.0);
+            sc.scatter(&mut self.volume, vk);
+            sc.scatter(&mut self.mass, mk);
+            sc.scatter(&mut self.mom[0], mk * p.u[k]);
+            sc.scatter(&mut self.mom[1], mk * p.v[k]);
+        }
+        let vol = g.cell_volume();
+        for c in 0..g.n_cells() {
+            self.alpha_s_raw.data[c] = self.volume[c] / vol;
+            // Raw velocity per cell; the mass weights go into the smoothing.
+            for d in 0..2 {
+                self.us[d].data[c] = if self.mass[c] > 0.0 { self.mom[d][c] / self.mass[c] } else { 0.0 };
+            }
+        }
+        if self.solids.smoothing_min_parcels > 1.0 {
+            let sm = Smoother { neighbours: &self.neighbours, n_min: self.solids.smoothing_min_parcels };
+            sm.weights(&self.count, &mut self.smooth_w);
+            sm.extensive(&self.smooth_w, &self.alpha_s_raw.data, &mut self.alpha_s.data);
+            for d in 0..2 {
+                self.scratch.copy_from_slice(&self.us[d].data);
+                sm.intensive(&self.smooth_w, &self.mass, &self.scratch, &mut self.us[d].data);
+            }
+        } else {
+            self.alpha_s.data.copy_from_slice(&self.alpha_s_raw.data);
+        }
+        let cap = self.solids.alpha_max;
+        for c in 0..g.n_cells() {
+            self.cap_factor[c] = 1.0;
+            if self.alpha_s.data[c] > cap {
+                self.cap_factor[c] = cap / self.alpha_s.data[c];
+                self.alpha_s.data[c] = cap;
+                self.counters.alpha_cap += 1;
+            }
+            self.alpha_g.data[c] = 1.0 - self.alpha_s.data[c];
+        }
+    }
+
+    /// The pressure gradient the parcels feel, Sᵀ C ∇̄p per cell, from the gas
+    /// pressure (p′ and G): ∇̄p is the mean of the two face gradients of each cell; a
+    /// boundary face takes the gradient of its inner neighbour.
+    fn parcel_pressure_gradient(&mut self) {
+        let g = &self.gas.grid;
+        let bc = &self.gas.boundaries;
+        let p = &self.gas.p;
+        let gx = |i: usize, j: usize| {
+            let ie = if bc.periodic_x() { i % g.nx } else { i.clamp(1, g.nx - 1) };
+            let iw = if ie == 0 { g.nx - 1 } else { ie - 1 };
+            (p.at(ie, j) - p.at(iw, j)) / g.dx
+        };
+        let gy = |i: usize, j: usize| {
+            let jn = if bc.periodic_y() { j % g.ny } else { j.clamp(1, g.ny - 1) };
+            let js = if jn == 0 { g.ny - 1 } else { jn - 1 };
+            (p.at(i, jn) - p.at(i, js)) / g.dy - self.gas.g_mean
+        };
+        for j in 0..g.ny {
+            for i in 0..g.nx {
+                let c = g.cell(i, j);
+                self.scratch[c] = 0.5 * (gx(i, j) + gx(i + 1, j)) * self.cap_factor[c];
+                self.pgrad[1][c] = 0.5 * (gy(i, j) + gy(i, j + 1)) * self.cap_factor[c];
+            }
+        }
+        if self.solids.smoothing_min_parcels > 1.0 {
+            let sm = Smoother { neighbours: &self.neighbours, n_min: self.solids.smoothing_min_parcels };
+            sm.extensive_adjoint(&self.smooth_w, &self.scratch, &mut self.pgrad[0]);
+            self.scratch.copy_from_slice(&self.pgrad[1]);
+            sm.extensive_adjoint(&self.smooth_w, &self.scratch, &mut self.pgrad[1]);
+        } else {
+            self.pgrad[0].copy_from_slice(&self.scratch);
+        }
+    }
+
+    /// Injects the parcels of every patch for one step.
+    fn inject(&mut self, dt: f64) {
+        let g = self.gas.grid.clone();
+        let (lx, ly) = (g.lx(), g.ly());
+        for (n, patch) in self.patches.iter().enumerate() {
+            let nrm = patch.inward();
+            let un = patch.velocity[0] * nrm[0] + patch.velocity[1] * nrm[1];
+            let length = patch.end - patch.start;
+            let v_parcel = patch.volume_fraction * g.cell_volume() / patch.parcels_per_cell;
+            let want = patch.volume_fraction * un * length * dt / v_parcel + self.patch_carry[n];
+            let count = want.floor();
+            self.patch_carry[n] = want - count;
+            let mut rng = Stream::new(self.seed, Purpose::Injection, self.step * 1024 + n as u64);
+            let d = self.solids.diameter;
+            let weight = v_parcel / (std::f64::consts::PI / 6.0 * d.powi(3));
+            for _ in 0..count as u64 {
+                let along = patch.start + length * rng.uniform();
+                // Entered at a random instant of the step: up to un Δt inside.
+                let depth = (un * dt * rng.uniform()).max(1e-12 * lx.min(ly));
+                let (x, y) = match patch.side {
+                    Side::Left => (depth, along),
+                    Side::Right => (lx - depth, along),
+                    Side::Bottom => (along, depth),
+                    Side::Top => (along, ly - depth),
+                };
+                self.parcels.push(NewParcel {
+                    x,
+                    y,
+                    u: patch.velocity[0],
+                    v: patch.velocity[1],
+                    d,
+                    rho: self.solids.density,
+                    weight,
+                    theta: 0.0,
+                    tag: patch.tag,
+                    id: self.next_id,
+                });
+                self.next_id += 1;
+                self.counters.parcels_in += 1;
+                self.counters.mass_in += self.solids.density * v_parcel;
+            }
+        }
+    }
+
+    /// Applies the sides to parcels that left the domain.
+    fn apply_boundaries(&mut self) {
+        let g = &self.gas.grid;
+        let (lx, ly) = (g.lx(), g.ly());
+        let bc = self.gas.boundaries;
+        let e = self.solids.wall_restitution;
+        let mut k = self.parcels.len();
+        while k > 0 {
+            k -= 1;
+            let p = &mut self.parcels;
+            let mut remove = false;
+            for (pos, vel, len, lo, hi) in [(&mut p.x[k], &mut p.u[k], lx, bc.left, bc.right), (&mut p.y[k], &mut p.v[k], ly, bc.bottom, bc.top)] {
+                let side = if *pos < 0.0 {
+                    Some((lo, 0.0))
+                } else if *pos >= len {
+                    Some((hi, len))
+                } else {
+                    None
+                };
+                let Some((b, at)) = side else { continue };
+                match b {
+                    Boundary::Periodic => *pos = if at == 0.0 { *pos + len } else { *pos - len },
+                    Boundary::PressureOutlet { .. } => remove = true,
+                    // Walls and inlets reflect the parcel specularly.
+                    _ => {
+                        *pos = 2.0 * at - *pos;
+                        *vel = -e * *vel;
+                    }
+                }
+                // A reflection can only overshoot for a move longer than the domain.
+                *pos = pos.clamp(0.0, len * (1.0 - 1e-15));
+            }
+            if remove {
+                self.counters.parcels_out += 1;
+                self.counters.mass_out += self.parcels.mass(k);
+                self.parcels.swap_remove(k);
+            }
+        }
+    }
+
+    /// Total momentum of gas and parcels, x and y (per metre of depth).
+    pub fn total_momentum(&self) -> [f64; 2] {
+        let (g, p) = (self.gas.momentum(), self.parcels.momentum());
+        [g[0] + p[0], g[1] + p[1]]
+    }
+}
+
+/// Copies face 0 onto the periodic seam face of face fields that were deposited into.
+fn sync_seams(g: &crate::grid::Grid, bc: &crate::boundary::Boundaries, fx: &mut XFaceField, fy: &mut YFaceField) {
+    if bc.periodic_x() {
+        for j in 0..g.ny {
+            let v = fx.at(0, j);
+            fx.set(g.nx, j, v);
+        }
+    }
+    if bc.periodic_y() {
+        for i in 0..g.nx {
+            let v = fy.at(i, 0);
+            fy.set(i, g.ny, v);
+        }
+    }
+}
+
+impl Model for Ddpm {
+    fn step(&mut self, dt: f64) -> Result<StepReport, ModelError> {
+        let g = self.gas.grid.clone();
+        let grav = self.gas.settings.gravity;
+        let (rho_g, mu_g) = (self.gas.settings.density, self.gas.settings.viscosity);
+        let drag = self.solids.drag;
+
+        let mut t = SolidsTimings::default();
+        let mut clock = Instant::now();
+        let mut lap = |slot: &mut f64| {
+            let now = Instant::now();
+            *slot += (now - clock).as_secs_f64();
+            clock = now;
+        };
+
+        // 1. Parcels → grid, and the pressure gradient the solids feel at tⁿ.
+        self.deposit();
+        lap(&mut t.deposit);
+        self.parcel_pressure_gradient();
+        lap(&mut t.smoothing);
+
+        // 2. Implicit drag, linearised: β̃ and ũ_old per parcel, deposited to the faces.
+        let n = self.parcels.len();
+        self.b.resize(n, 0.0);
+        self.u_old[0].resize(n, 0.0);
+        self.u_old[1].resize(n, 0.0);
+        let c = &mut self.coupling;
+        for f in [&mut c.k_x.data, &mut c.us_x.data, &mut c.k_y.data, &mut c.us_y.data] {
+            f.iter_mut().for_each(|v| *v = 0.0);
+        }
+        let p = &self.parcels;
+        let mut floor_hits = 0;
+        for k in 0..n {
+            let (x, y) = (p.x[k], p.y[k]);
+            let (sx, sy, sc) = (self.shapes.xface(x, y), self.shapes.yface(x, y), self.shapes.cell(x, y));
+            let ug = sx.gather(&self.gas.u.data);
+            let vg = sy.gather(&self.gas.v.data);
+            let alpha_g = sc.gather(&self.alpha_g.data);
+            if alpha_g < ALPHA_G_MIN {
+                floor_hits += 1;
+            }
+            let slip = ((ug - p.u[k]).powi(2) + (vg - p.v[k]).powi(2)).sqrt();
+            let f_d = drag.f_d(&DragState { alpha_g, slip, d: p.d[k], rho_p: p.rho[k], rho_g, mu_g });
+            let mk = p.mass(k);
+            self.b[k] = dt * f_d / (1.0 + dt * f_d);
+            let beta = mk * f_d / (1.0 + dt * f_d);
+            let uo = p.u[k] + dt * (grav[0] - sc.gather(&self.pgrad[0]) / p.rho[k]);
+            let vo = p.v[k] + dt * (grav[1] - sc.gather(&self.pgrad[1]) / p.rho[k]);
+            self.u_old[0][k] = uo;
+            self.u_old[1][k] = vo;
+            sx.scatter(&mut c.k_x.data, beta);
+            sx.scatter(&mut c.us_x.data, beta * uo);
+            sy.scatter(&mut c.k_y.data, beta);
+            sy.scatter(&mut c.us_y.data, beta * vo);
+        }
+        self.counters.drag_alpha_floor += floor_hits;
+        let vol = g.cell_volume();
+        for (k, us) in [(&mut c.k_x.data, &mut c.us_x.data), (&mut c.k_y.data, &mut c.us_y.data)] {
+            for f in 0..k.len() {
+                us[f] = if k[f] > 0.0 { us[f] / k[f] } else { 0.0 };
+                k[f] /= vol;
+            }
+        }
+        sync_seams(&g, &self.gas.boundaries, &mut c.k_x, &mut c.k_y);
+        sync_seams(&g, &self.gas.boundaries, &mut c.us_x, &mut c.us_y);
+
+        lap(&mut t.drag);
+
+        // 3. The gas (it times itself).
+        let report = self.gas.step(dt, &self.alpha_g, &self.coupling)?;
+        lap(&mut 0.0);
+        self.continuity_residual = report.continuity_residual;
+
+        // 4. Parcel velocities with the new gas, then positions.
+        self.parcel_pressure_gradient();
+        let p = &mut self.parcels;
+        for k in 0..n {
+            let (x, y) = (p.x[k], p.y[k]);
+            let (sx, sy, sc) = (self.shapes.xface(x, y), self.shapes.yface(x, y), self.shapes.cell(x, y));
+            let ug = sx.gather(&self.gas.u.data);
+            let vg = sy.gather(&self.gas.v.data);
+            let un = p.u[k] + dt * (grav[0] - sc.gather(&self.pgrad[0]) / p.rho[k]);
+            let vn = p.v[k] + dt * (grav[1] - sc.gather(&self.pgrad[1]) / p.rho[k]);
+            p.u[k] = un + self.b[k] * (ug - self.u_old[0][k]);
+            p.v[k] = vn + self.b[k] * (vg - self.u_old[1][k]);
+            p.x[k] += dt * p.u[k];
+            p.y[k] += dt * p.v[k];
+        }
+        self.apply_boundaries();
+        self.inject(dt);
+        self.step += 1;
+        if self.solids.sort_interval > 0 && self.step.is_multiple_of(self.solids.sort_interval) {
+            self.parcels.sort_by_cell(&g, &mut self.sort_scratch);
+        }
+        if let Some(k) = (0..self.parcels.len()).find(|&k| !(self.parcels.u[k].is_finite() && self.parcels.v[k].is_finite())) {
+            return Err(ModelError::NonFiniteParcel { id: self.parcels.id[k], x: self.parcels.x[k], y: self.parcels.y[k] });
+        }
+        lap(&mut t.push);
+        self.last = StepReport {
+            pressure_iterations: report.pressure_iterations,
+            momentum_iterations: report.momentum_iterations[0] + report.momentum_iterations[1],
+            gas_timings: report.timings,
+            solids_timings: t,
+            parcels: n,
+        };
+        Ok(self.last)
+    }
+
+    fn monitors(&self) -> Vec<Monitor> {
+        let g = &self.gas.grid;
+        let area = g.lx() * g.ly();
+        let p = &self.parcels;
+        let mom = p.momentum();
+        let std = |f: &CellField| {
+            let m = f.mean();
+            (f.data.iter().map(|a| (a - m).powi(2)).sum::<f64>() / f.data.len() as f64).sqrt()
+        };
+        let v_parcels = p.total_volume();
+        let v_grid = self.alpha_s.data.iter().sum::<f64>() * g.cell_volume();
+        let mut m = gas_monitors(&self.gas, self.continuity_residual, &self.last);
+        m.extend([
+            Monitor { name: "solids_flux_kg_m2s", value: mom[1] / area },
+            Monitor { name: "alpha_std", value: std(&self.alpha_s) },
+            Monitor { name: "alpha_std_raw", value: std(&self.alpha_s_raw) },
+            Monitor { name: "alpha_s_max", value: self.alpha_s.data.iter().fold(0.0, |a: f64, b| a.max(*b)) },
+            Monitor { name: "alpha_s_mean", value: self.alpha_s.mean() },
+            Monitor { name: "parcels", value: p.len() as f64 },
+            Monitor { name: "solids_mass_kg_m", value: p.total_mass() },
+            Monitor { name: "grid_minus_parcel_volume_rel", value: if v_parcels > 0.0 { (v_grid - v_parcels) / v_parcels } else { 0.0 } },
+            Monitor { name: "solids_mass_out_kg_m", value: self.counters.mass_out },
+            Monitor { name: "alpha_cap_count", value: self.counters.alpha_cap as f64 },
+        ]);
+        m
+    }
+
+    fn gas(&self) -> &GasSolver {
+        &self.gas
+    }
+}

@@ -1,0 +1,197 @@
+//! Lagrangian parcels of the DDPM: storage, shape functions, deposition to the grid,
+//! the minimum-parcel smoothing, and random streams.
+//!
+//! A parcel stands for `weight` real particles of one diameter and density; it
+//! carries its position, velocity, granular temperature Θ_p and a tag (e.g. which
+//! injection patch it came from). Parcels are a structure of arrays, kept ordered by
+//! cell ([`Parcels::sort_by_cell`]) so that the deposition and interpolation loops walk
+//! the grid in order.
+
+pub mod random;
+pub mod shape;
+pub mod smoothing;
+
+use crate::grid::Grid;
+
+/// The parcels, one entry per parcel in each array.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Parcels {
+    pub x: Vec<f64>,
+    pub y: Vec<f64>,
+    pub u: Vec<f64>,
+    pub v: Vec<f64>,
+    /// Particle diameter, m.
+    pub d: Vec<f64>,
+    /// Particle density, kg/m³.
+    pub rho: Vec<f64>,
+    /// Number of real particles the parcel stands for (per metre of depth in 2D).
+    pub weight: Vec<f64>,
+    /// Granular temperature Θ_p, m²/s².
+    pub theta: Vec<f64>,
+    pub tag: Vec<u32>,
+    /// Unique id, for random streams and tracing.
+    pub id: Vec<u64>,
+}
+
+/// Everything needed to add one parcel.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NewParcel {
+    pub x: f64,
+    pub y: f64,
+    pub u: f64,
+    pub v: f64,
+    pub d: f64,
+    pub rho: f64,
+    pub weight: f64,
+    pub theta: f64,
+    pub tag: u32,
+    pub id: u64,
+}
+
+impl Parcels {
+    pub fn len(&self) -> usize {
+        self.x.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.x.is_empty()
+    }
+
+    pub fn push(&mut self, p: NewParcel) {
+        self.x.push(p.x);
+        self.y.push(p.y);
+        self.u.push(p.u);
+        self.v.push(p.v);
+        self.d.push(p.d);
+        self.rho.push(p.rho);
+        self.weight.push(p.weight);
+        self.theta.push(p.theta);
+        self.tag.push(p.tag);
+        self.id.push(p.id);
+    }
+
+    /// Removes parcel k by moving the last one into its place.
+    pub fn swap_remove(&mut self, k: usize) {
+        self.x.swap_remove(k);
+        self.y.swap_remove(k);
+        self.u.swap_remove(k);
+        self.v.swap_remove(k);
+        self.d.swap_remove(k);
+        self.rho.swap_remove(k);
+        self.weight.swap_remove(k);
+        self.theta.swap_remove(k);
+        self.tag.swap_remove(k);
+        self.id.swap_remove(k);
+    }
+
+    /// Volume of the particles of parcel k (per metre of depth), m³.
+    #[inline(always)]
+    pub fn volume(&self, k: usize) -> f64 {
+        self.weight[k] * std::f64::consts::PI / 6.0 * self.d[k].powi(3)
+    }
+
+    #[inline(always)]
+    pub fn mass(&self, k: usize) -> f64 {
+        self.rho[k] * self.volume(k)
+    }
+
+    pub fn total_mass(&self) -> f64 {
+        (0..self.len()).map(|k| self.mass(k)).sum()
+    }
+
+    pub fn total_volume(&self) -> f64 {
+        (0..self.len()).map(|k| self.volume(k)).sum()
+    }
+
+    /// Σ m_p u_p, Σ m_p v_p.
+    pub fn momentum(&self) -> [f64; 2] {
+        let mut m = [0.0; 2];
+        for k in 0..self.len() {
+            let mk = self.mass(k);
+            m[0] += mk * self.u[k];
+            m[1] += mk * self.v[k];
+        }
+        m
+    }
+
+    /// Reorders the parcels by the cell they are in (a stable counting sort), so that
+    /// loops over parcels walk the grid in order. The order of parcels within a cell is
+    /// kept, so the result is deterministic.
+    pub fn sort_by_cell(&mut self, grid: &Grid, scratch: &mut SortScratch) {
+        let n = self.len();
+        let nc = grid.n_cells();
+        scratch.start.clear();
+        scratch.start.resize(nc + 1, 0);
+        scratch.cell.clear();
+        for k in 0..n {
+            let c = shape::cell_of(grid, self.x[k], self.y[k]);
+            scratch.cell.push(c as u32);
+            scratch.start[c + 1] += 1;
+        }
+        for c in 0..nc {
+            scratch.start[c + 1] += scratch.start[c];
+        }
+        scratch.order.clear();
+        scratch.order.resize(n, 0);
+        for k in 0..n {
+            let c = scratch.cell[k] as usize;
+            scratch.order[scratch.start[c]] = k as u32;
+            scratch.start[c] += 1;
+        }
+        let perm = &scratch.order;
+        fn permute<T: Copy>(v: &mut Vec<T>, perm: &[u32], tmp: &mut Vec<T>) {
+            tmp.clear();
+            tmp.extend(perm.iter().map(|&k| v[k as usize]));
+            std::mem::swap(v, tmp);
+        }
+        let mut f = std::mem::take(&mut scratch.f64s);
+        for v in [&mut self.x, &mut self.y, &mut self.u, &mut self.v, &mut self.d, &mut self.rho, &mut self.weight, &mut self.theta] {
+            permute(v, perm, &mut f);
+        }
+        scratch.f64s = f;
+        let mut t = std::mem::take(&mut scratch.u32s);
+        permute(&mut self.tag, perm, &mut t);
+        scratch.u32s = t;
+        let mut i = std::mem::take(&mut scratch.u64s);
+        permute(&mut self.id, perm, &mut i);
+        scratch.u64s = i;
+    }
+}
+
+/// Work arrays of [`Parcels::sort_by_cell`].
+#[derive(Debug, Clone, Default)]
+pub struct SortScratch {
+    start: Vec<usize>,
+    cell: Vec<u32>,
+    order: Vec<u32>,
+    f64s: Vec<f64>,
+    u32s: Vec<u32>,
+    u64s: Vec<u64>,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sort_by_cell_orders_and_keeps_every_parcel() {
+        let grid = Grid::new(4, 3, 4.0, 3.0);
+        let mut p = Parcels::default();
+        for k in 0..50u64 {
+            let x = ((k * 37) % 400) as f64 / 100.0;
+            let y = ((k * 53) % 300) as f64 / 100.0;
+            p.push(NewParcel { x, y, u: k as f64, v: 0.0, d: 1e-4, rho: 1.0, weight: 1.0, theta: 0.0, tag: k as u32, id: k });
+        }
+        let before = p.clone();
+        p.sort_by_cell(&grid, &mut SortScratch::default());
+        let cells: Vec<usize> = (0..p.len()).map(|k| shape::cell_of(&grid, p.x[k], p.y[k])).collect();
+        assert!(cells.windows(2).all(|w| w[0] <= w[1]));
+        let mut ids = p.id.clone();
+        ids.sort();
+        assert_eq!(ids, before.id);
+        for k in 0..p.len() {
+            let j = p.id[k] as usize;
+            assert_eq!((p.x[k], p.u[k], p.tag[k]), (before.x[j], before.u[j], before.tag[j]));
+        }
+    }
+}

@@ -1,0 +1,206 @@
+//! Shape functions that map parcels to the grid and back. One [`Stencil4`] of indices
+//! and weights per parcel serves both the deposition of a parcel quantity onto the
+//! grid and the interpolation of a grid field to the parcel, so the two are exact
+//! transposes of each other (Σ_p a_p·(I f)_p = Σ_f (D a)_f·f_f).
+//!
+//! - Cell-centred quantities (α_s, u_s, Θ, α_g): [`Deposition::NearestCell`] (the cell
+//!   the parcel is in, the study's choice) or [`Deposition::AreaWeighting`] (bilinear
+//!   "cloud in cell" over the four nearest cell centres).
+//! - Face quantities (the gas velocity, the pressure gradient, the drag exchanged with
+//!   the gas): bilinear over the four nearest faces of each staggered grid, so that the
+//!   momentum given to the gas lands where the gas velocity is stored.
+//!
+//! Near a non-periodic side the stencil is folded back into the boundary cell (or
+//! face row), so weights always sum to 1 and deposition conserves what it deposits.
+
+use serde::Deserialize;
+
+use crate::boundary::Boundaries;
+use crate::grid::Grid;
+
+/// How parcels are mapped to cell-centred fields.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Deposition {
+    NearestCell,
+    AreaWeighting,
+}
+
+/// Four grid indices and their weights (unused entries have weight 0).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Stencil4 {
+    pub idx: [u32; 4],
+    pub w: [f64; 4],
+}
+
+impl Stencil4 {
+    /// Σ w f[idx].
+    #[inline(always)]
+    pub fn gather(&self, f: &[f64]) -> f64 {
+        self.w[0] * f[self.idx[0] as usize]
+            + self.w[1] * f[self.idx[1] as usize]
+            + self.w[2] * f[self.idx[2] as usize]
+            + self.w[3] * f[self.idx[3] as usize]
+    }
+
+    /// f[idx] += w a.
+    #[inline(always)]
+    pub fn scatter(&self, f: &mut [f64], a: f64) {
+        for k in 0..4 {
+            f[self.idx[k] as usize] += self.w[k] * a;
+        }
+    }
+}
+
+/// The cell that contains (x, y), clamped into the grid.
+#[inline(always)]
+pub fn cell_of(g: &Grid, x: f64, y: f64) -> usize {
+    let i = ((x / g.dx).floor().max(0.0) as usize).min(g.nx - 1);
+    let j = ((y / g.dy).floor().max(0.0) as usize).min(g.ny - 1);
+    g.cell(i, j)
+}
+
+/// Linear weights along one axis at position s (in units of the spacing, measured
+/// from the first point): the two point indices in 0..n and the weight of the second.
+#[inline(always)]
+fn linear(s: f64, n: usize, periodic: bool) -> (usize, usize, f64) {
+    let f0 = s.floor();
+    let f = s - f0;
+    let i0 = f0 as isize;
+    let n = n as isize;
+    if periodic {
+        let a = i0.rem_euclid(n) as usize;
+        let b = (i0 + 1).rem_euclid(n) as usize;
+        (a, b, f)
+    } else if i0 < 0 {
+        (0, 0, f)
+    } else if i0 + 1 >= n {
+        ((n - 1) as usize, (n - 1) as usize, f)
+    } else {
+        (i0 as usize, (i0 + 1) as usize, f)
+    }
+}
+
+/// The shape functions of one grid and set of boundaries.
+#[derive(Debug, Clone)]
+pub struct Shapes {
+    grid: Grid,
+    px: bool,
+    py: bool,
+    pub deposition: Deposition,
+}
+
+impl Shapes {
+    pub fn new(grid: &Grid, bc: &Boundaries, deposition: Deposition) -> Self {
+        Shapes { grid: grid.clone(), px: bc.periodic_x(), py: bc.periodic_y(), deposition }
+    }
+
+    /// Cell-centred stencil of the chosen deposition.
+    #[inline(always)]
+    pub fn cell(&self, x: f64, y: f64) -> Stencil4 {
+        let g = &self.grid;
+        match self.deposition {
+            Deposition::NearestCell => Stencil4 { idx: [cell_of(g, x, y) as u32; 4], w: [1.0, 0.0, 0.0, 0.0] },
+            Deposition::AreaWeighting => {
+                let (i0, i1, fx) = linear(x / g.dx - 0.5, g.nx, self.px);
+                let (j0, j1, fy) = linear(y / g.dy - 0.5, g.ny, self.py);
+                bilinear([i0, i1], [j0, j1], fx, fy, g.nx)
+            }
+        }
+    }
+
+    /// Stencil on the x-faces (layout of [`crate::fields::XFaceField`]); on a periodic
+    /// x the seam face is face 0.
+    #[inline(always)]
+    pub fn xface(&self, x: f64, y: f64) -> Stencil4 {
+        let g = &self.grid;
+        let (i0, i1, fx) = face_axis(x / g.dx, g.nx, self.px);
+        let (j0, j1, fy) = linear(y / g.dy - 0.5, g.ny, self.py);
+        bilinear([i0, i1], [j0, j1], fx, fy, g.nx + 1)
+    }
+
+    /// Stencil on the y-faces (layout of [`crate::fields::YFaceField`]).
+    #[inline(always)]
+    pub fn yface(&self, x: f64, y: f64) -> Stencil4 {
+        let g = &self.grid;
+        let (i0, i1, fx) = linear(x / g.dx - 0.5, g.nx, self.px);
+        let (j0, j1, fy) = face_axis(y / g.dy, g.ny, self.py);
+        bilinear([i0, i1], [j0, j1], fx, fy, g.nx)
+    }
+}
+
+/// Linear weights along the normal axis of a face grid (faces 0..=n at s = 0..=n).
+#[inline(always)]
+fn face_axis(s: f64, n: usize, periodic: bool) -> (usize, usize, f64) {
+    let s = s.clamp(0.0, n as f64);
+    let i0 = (s.floor() as usize).min(n - 1);
+    let f = s - i0 as f64;
+    let i1 = if periodic && i0 + 1 == n { 0 } else { i0 + 1 };
+    (i0, i1, f)
+}
+
+#[inline(always)]
+fn bilinear(i: [usize; 2], j: [usize; 2], fx: f64, fy: f64, stride: usize) -> Stencil4 {
+    Stencil4 {
+        idx: [
+            (i[0] + stride * j[0]) as u32,
+            (i[1] + stride * j[0]) as u32,
+            (i[0] + stride * j[1]) as u32,
+            (i[1] + stride * j[1]) as u32,
+        ],
+        w: [(1.0 - fx) * (1.0 - fy), fx * (1.0 - fy), (1.0 - fx) * fy, fx * fy],
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::boundary::Boundary;
+    use crate::parcels::random::{Purpose, Stream};
+
+    fn check_adjoint(bc: Boundaries, dep: Deposition) {
+        let g = Grid::new(7, 5, 0.7, 0.5);
+        let sh = Shapes::new(&g, &bc, dep);
+        let mut rng = Stream::new(3, Purpose::InitialPositions, 0);
+        let parcels: Vec<(f64, f64, f64)> = (0..200).map(|_| (0.7 * rng.uniform(), 0.5 * rng.uniform(), rng.uniform() - 0.5)).collect();
+        type Kernel = fn(&Shapes, f64, f64) -> Stencil4;
+        let kernels: [(Kernel, usize); 3] = [(Shapes::cell, g.n_cells()), (Shapes::xface, (g.nx + 1) * g.ny), (Shapes::yface, g.nx * (g.ny + 1))];
+        for (kernel, n) in kernels {
+            let field: Vec<f64> = (0..n).map(|k| ((k * 31 % 17) as f64).sin()).collect();
+            let mut dep_field = vec![0.0; n];
+            let mut lhs = 0.0;
+            for &(x, y, a) in &parcels {
+                let s = kernel(&sh, x, y);
+                assert!((s.w.iter().sum::<f64>() - 1.0).abs() < 1e-14, "weights must sum to 1");
+                assert!(s.w.iter().all(|&w| w >= 0.0));
+                lhs += a * s.gather(&field);
+                s.scatter(&mut dep_field, a);
+            }
+            let rhs: f64 = dep_field.iter().zip(&field).map(|(d, f)| d * f).sum();
+            assert!((lhs - rhs).abs() < 1e-12, "deposition and interpolation are not transposes: {lhs} vs {rhs}");
+            let total: f64 = parcels.iter().map(|p| p.2).sum();
+            assert!((dep_field.iter().sum::<f64>() - total).abs() < 1e-12, "deposition lost mass");
+        }
+    }
+
+    #[test]
+    fn deposition_and_interpolation_are_transposes() {
+        let walls = Boundaries { left: Boundary::NoSlipWall, right: Boundary::NoSlipWall, bottom: Boundary::NoSlipWall, top: Boundary::NoSlipWall };
+        for dep in [Deposition::NearestCell, Deposition::AreaWeighting] {
+            check_adjoint(Boundaries::periodic(), dep);
+            check_adjoint(walls, dep);
+        }
+    }
+
+    #[test]
+    fn bilinear_interpolation_is_exact_for_linear_fields() {
+        // A linear field sampled on the x-faces is reproduced at any interior point.
+        let g = Grid::new(8, 6, 0.8, 0.6);
+        let sh = Shapes::new(&g, &Boundaries::periodic(), Deposition::AreaWeighting);
+        let f = crate::fields::XFaceField::from_fn(&g, |x, y| 2.0 * x + 3.0 * y);
+        for (x, y) in [(0.33, 0.21), (0.51, 0.44), (0.12, 0.3)] {
+            let s = sh.xface(x, y);
+            assert!((s.gather(&f.data) - (2.0 * x + 3.0 * y)).abs() < 1e-12);
+        }
+    }
+}

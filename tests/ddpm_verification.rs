@@ -1,0 +1,306 @@
+//! Verification of the DDPM parcels and their coupling with the gas.
+
+use ddpm::io::case::Case;
+use ddpm::io::setup;
+use ddpm::models::Model;
+use ddpm::models::ddpm::Ddpm;
+use ddpm::parcels::{NewParcel, Parcels};
+
+/// A periodic riser section (CASES.md A) of `nx × ny` cells of 1.5 mm.
+fn riser_case(nx: usize, ny: usize, extra: &str) -> Case {
+    let text = format!(
+        r#"
+[case]
+name = "test-riser"
+model = "ddpm"
+seed = 5
+[grid]
+lx = {lx}
+ly = {ly}
+nx = {nx}
+ny = {ny}
+[boundaries]
+left = {{ type = "periodic" }}
+right = {{ type = "periodic" }}
+bottom = {{ type = "periodic" }}
+top = {{ type = "periodic" }}
+[gas]
+superficial_velocity = 5.0
+[solids]
+volume_fraction = 0.01
+parcels_per_cell = 10
+[time]
+dt = 1e-4
+end = 1.0
+{extra}
+"#,
+        lx = nx as f64 * 0.0015,
+        ly = ny as f64 * 0.0015,
+    );
+    Case::from_str(&text, "test.toml", &[]).unwrap()
+}
+
+fn build(case: &Case, parcels: Option<Parcels>) -> Ddpm {
+    let solids = case.solids.as_ref().unwrap();
+    let parcels = parcels.unwrap_or_else(|| setup::uniform_parcels(case, solids));
+    Ddpm::new(setup::gas_solver(case), parcels, solids.settings.clone(), solids.injection.clone(), case.seed)
+}
+
+/// Terminal velocity of Wen–Yu drag in still gas (α_g = 1), solved here by bisection:
+/// 18 μ/(ρ_p d²) (1 + 0.15 Re^0.687) v = g (1 − ρ_g/ρ_p), Re = ρ_g d v / μ.
+fn terminal_velocity(rho_p: f64, d: f64, rho_g: f64, mu: f64, g: f64) -> f64 {
+    let f = |v: f64| {
+        let re = rho_g * d * v / mu;
+        18.0 * mu / (rho_p * d * d) * (1.0 + 0.15 * re.powf(0.687)) * v - g * (1.0 - rho_g / rho_p)
+    };
+    let (mut lo, mut hi) = (0.0, 10.0);
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if f(mid) > 0.0 { hi = mid } else { lo = mid }
+    }
+    0.5 * (lo + hi)
+}
+
+/// One parcel of negligible mass settling in still gas (the gas held at zero
+/// superficial velocity) reaches the terminal velocity of its drag law. The
+/// pressure-gradient force gives the buoyancy ρ_g/ρ_p g through the mean gradient.
+#[test]
+fn single_parcel_reaches_terminal_velocity() {
+    for smoothing in ["0", "10"] {
+        let case = riser_case(8, 8, "");
+        let case = Case::from_str(&case.source, "t.toml", &["gas.superficial_velocity=0.0".into(), format!("solids.smoothing_min_parcels={smoothing}")]).unwrap();
+        let mut p = Parcels::default();
+        p.push(NewParcel { x: 0.0051, y: 0.0067, u: 0.0, v: 0.0, d: 100e-6, rho: 1500.0, weight: 1e-6, theta: 0.0, tag: 0, id: 0 });
+        let mut m = build(&case, Some(p));
+        for _ in 0..5000 {
+            m.step(2e-4).unwrap();
+        }
+        let vt = terminal_velocity(1500.0, 100e-6, 1.225, 1.7894e-5, 9.81);
+        let v = -m.parcels.v[0];
+        // 1 s is 21 relaxation times (0.046 s): the transient is below 1e-9; the parcel
+        // still stirs the gas slightly (its weight is 1e-6 of a particle's, α_s ~ 1e-10).
+        assert!((v - vt).abs() < 1e-6 * vt, "N_min {smoothing}: v = {v}, terminal {vt}");
+        assert!(m.parcels.u[0].abs() < 1e-9 * vt);
+    }
+}
+
+/// Over many steps of a periodic riser the parcel count and the solids mass are
+/// conserved exactly, and the momentum of gas and solids together changes only by the
+/// mean pressure gradient and gravity, to round-off:
+/// Δ(P_gas + P_solids) = Δt Σ [G (V_domain) + g (M_gas + M_solids)] per step.
+/// (With BDF1 for the gas: the parcels' momentum is advanced by backward Euler, and so
+/// is the gas's; BDF2 conserves 1.5 Pⁿ⁺¹ − 0.5 Pⁿ instead.)
+#[test]
+fn riser_conserves_parcels_mass_and_mixture_momentum() {
+    let case = riser_case(16, 32, "");
+    let case = Case::from_str(&case.source, "t.toml", &["time.scheme=first-order".into()]).unwrap();
+    let mut m = build(&case, None);
+    let (n0, mass0) = (m.parcels.len(), m.parcels.total_mass());
+    let dt = case.dt;
+    let g = m.gas.settings.gravity;
+    let rho_g = m.gas.settings.density;
+    let g_grid = m.gas.grid.clone();
+    let vol = g_grid.lx() * g_grid.ly();
+    let mut worst = 0.0f64;
+    for _ in 0..300 {
+        let before = m.total_momentum();
+        m.step(dt).unwrap();
+        let after = m.total_momentum();
+        // Gas mass in the y-momentum control volumes (one per y-face, seam once).
+        let gas_mass: f64 = (0..g_grid.ny)
+            .flat_map(|j| (0..g_grid.nx).map(move |i| (i, j)))
+            .map(|(i, j)| rho_g * ddpm::models::gas::face_alpha_y(m.gas.alpha(), &g_grid, &m.gas.boundaries, i, j) * g_grid.cell_volume())
+            .sum();
+        let ext_y = m.gas.g_mean * vol + g[1] * (gas_mass + m.parcels.total_mass());
+        let scale = m.gas.g_mean.abs() * vol * dt;
+        worst = worst.max(((after[1] - before[1]) - dt * ext_y).abs() / scale);
+        assert!((after[0] - before[0]).abs() < 1e-10 * scale, "x momentum changed by {}", after[0] - before[0]);
+    }
+    println!("worst y imbalance {worst:.3e} of G V Δt");
+    assert!(worst < 1e-9, "y momentum balance off by {worst:.3e} of G V Δt");
+    assert_eq!(m.parcels.len(), n0);
+    assert_eq!(m.parcels.total_mass(), mass0);
+}
+
+/// In a statistically steady periodic suspension the time average of G equals the
+/// weight of the mixture per unit volume, ⟨α_s⟩ρ_s g + ⟨α_g⟩ρ_g g. Exactly, the mean of
+/// G over [t0, t1] is the weight plus the change of the total momentum over V (t1 − t0).
+#[test]
+fn mean_pressure_gradient_balances_the_mixture_weight() {
+    let case = riser_case(12, 24, "");
+    let mut m = build(&case, None);
+    let dt = 2e-4;
+    // Spin-up: the solids accelerate to their slip velocity (τ_p ≈ 0.05 s).
+    for _ in 0..1500 {
+        m.step(dt).unwrap();
+    }
+    let g = case.grid.clone();
+    let vol = g.lx() * g.ly();
+    let weight = (m.parcels.total_mass() + 1.225 * vol * (1.0 - m.parcels.total_volume() / vol)) * 9.81 / vol;
+    let p0 = m.total_momentum()[1];
+    let n = 2500;
+    let mut series = Vec::with_capacity(n);
+    for _ in 0..n {
+        m.step(dt).unwrap();
+        series.push(m.gas.g_mean);
+    }
+    let mean = series.iter().sum::<f64>() / n as f64;
+    let dp = (m.total_momentum()[1] - p0) / (vol * n as f64 * dt);
+    // The identity (round-off; the gas weight counted on the faces differs from the
+    // cell count by the α_g field's face averaging, below 1e-6 of the weight here).
+    assert!((mean - weight - dp).abs() < 1e-4 * weight, "mean G {mean}, weight {weight}, dP/(VT) {dp}");
+    // Statistical agreement: batch means over 10 batches.
+    let b = n / 10;
+    let batches: Vec<f64> = (0..10).map(|k| series[k * b..(k + 1) * b].iter().sum::<f64>() / b as f64).collect();
+    let var = batches.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / 9.0;
+    let stderr = (var / 10.0).sqrt();
+    assert!((mean - weight).abs() < 4.0 * stderr.max(1e-3 * weight), "mean G {mean} ± {stderr}, weight {weight}");
+}
+
+/// A box with walls left and right, a wall at the bottom with an injection patch, and a
+/// pressure outlet at the top (for the gas the solids displace). The patch delivers
+/// α u_n L ρ_p of solids per second (to within one parcel per step), and what is in
+/// the box is exactly what came in minus what left.
+#[test]
+fn injection_delivers_its_mass_flux_and_outflow_is_counted() {
+    let text = r#"
+[case]
+name = "inject"
+model = "ddpm"
+[grid]
+lx = 0.012
+ly = 0.024
+nx = 8
+ny = 16
+[boundaries]
+left = { type = "no-slip-wall" }
+right = { type = "no-slip-wall" }
+bottom = { type = "no-slip-wall" }
+top = { type = "pressure-outlet" }
+[physics]
+gravity = [0.0, 0.0]
+[solids]
+volume_fraction = 0.0
+[[solids.injection]]
+side = "bottom"
+start = 0.003
+end = 0.009
+volume_fraction = 0.05
+velocity = [0.0, 1.0]
+parcels_per_cell = 10
+[time]
+dt = 1e-4
+end = 1.0
+"#;
+    let case = Case::from_str(text, "inject.toml", &[]).unwrap();
+    let mut m = build(&case, None);
+    let steps = 600;
+    for _ in 0..steps {
+        m.step(1e-4).unwrap();
+        let c = &m.counters;
+        let inside = m.parcels.total_mass();
+        assert!((inside - (c.mass_in - c.mass_out)).abs() < 1e-12 * c.mass_in.max(1e-30), "mass balance");
+        assert_eq!(m.parcels.len() as u64, c.parcels_in - c.parcels_out);
+    }
+    let rate = 0.05 * 1.0 * 0.006 * 1500.0;
+    let t = steps as f64 * 1e-4;
+    let parcel_mass = 0.05 * 0.0015 * 0.0015 / 10.0 * 1500.0;
+    // 2.67 parcels a step: the fractional remainder carries over, so at most one parcel
+    // (plus round-off in the carried fraction) is still owed.
+    assert!((m.counters.mass_in - rate * t).abs() <= 1.001 * parcel_mass, "injected {} vs {}", m.counters.mass_in, rate * t);
+    // The parcels cross the 24 mm box in about 24 ms; most have left by now.
+    assert!(m.counters.mass_out > 0.5 * m.counters.mass_in, "only {} of {} left", m.counters.mass_out, m.counters.mass_in);
+    assert!(m.parcels.tag.iter().all(|&t| t == 1));
+}
+
+/// A parcel that hits a wall is reflected specularly with the wall's normal
+/// restitution coefficient. Its density is so high that drag hardly acts (τ_p ≈ 30 s).
+#[test]
+fn walls_reflect_parcels_with_their_restitution() {
+    let text = r#"
+[case]
+name = "wall"
+model = "ddpm"
+[grid]
+lx = 0.012
+ly = 0.012
+nx = 8
+ny = 8
+[boundaries]
+left = { type = "free-slip-wall" }
+right = { type = "free-slip-wall" }
+bottom = { type = "periodic" }
+top = { type = "periodic" }
+[physics]
+gravity = [0.0, 0.0]
+[solids]
+volume_fraction = 0.0
+wall_restitution = 0.8
+density = 1e6
+[time]
+dt = 1e-4
+end = 1.0
+"#;
+    let case = Case::from_str(text, "wall.toml", &[]).unwrap();
+    let mut p = Parcels::default();
+    p.push(NewParcel { x: 0.00105, y: 0.006, u: -1.0, v: 0.25, d: 100e-6, rho: 1e6, weight: 1e-6, theta: 0.0, tag: 0, id: 0 });
+    let mut m = build(&case, Some(p));
+    let (mut u_before, mut v_before) = (-1.0, 0.25);
+    let mut bounced = false;
+    for _ in 0..40 {
+        let x0 = m.parcels.x[0];
+        m.step(1e-4).unwrap();
+        if m.parcels.u[0] > 0.0 && !bounced {
+            bounced = true;
+            // Drag changes u by Δt F_D u ≈ 5e-6 per step at most.
+            assert!((m.parcels.u[0] + 0.8 * u_before).abs() < 1e-5, "u after {} before {u_before}", m.parcels.u[0]);
+            // Mirrored position: the overshoot past x = 0 is put back inside.
+            let overshoot = x0 + 1e-4 * u_before;
+            assert!((m.parcels.x[0] + overshoot).abs() < 1e-8, "x {} vs {}", m.parcels.x[0], -overshoot);
+            // Drag changes v by Δt F_D v ≈ 1.3e-6 per step (F_D ≈ 0.05 1/s at Re ≈ 7).
+            assert!((m.parcels.v[0] - v_before).abs() < 5e-6, "tangential velocity kept: {} vs {v_before}", m.parcels.v[0]);
+        }
+        u_before = m.parcels.u[0];
+        v_before = m.parcels.v[0];
+    }
+    assert!(bounced);
+}
+
+/// CASES.md A at 0.01 with drag only: the uniform suspension breaks into clusters
+/// within a fraction of a second; the standard deviation of α_s (the field the gas
+/// sees) at least doubles from its random-placement value. A reduced domain
+/// (33 × 66 cells of 1.5 mm) keeps the test short; `slow_riser_clusters_at_full_size`
+/// runs the shipped case itself.
+#[test]
+fn drag_only_suspension_forms_clusters() {
+    let case = riser_case(33, 66, "");
+    let mut m = build(&case, None);
+    let std0 = monitor(&m, "alpha_std");
+    for _ in 0..3000 {
+        m.step(1e-4).unwrap();
+    }
+    let std1 = monitor(&m, "alpha_std");
+    println!("α_s standard deviation: {std0:.3e} → {std1:.3e}");
+    assert!(std1 > 2.0 * std0, "no clustering: {std0:.3e} → {std1:.3e}");
+}
+
+/// The shipped `riser-drag-only` case (67 × 133 cells, 89,110 parcels) for 2 s.
+/// Slow (tens of minutes here): `cargo test --release -- --ignored`.
+#[test]
+#[ignore]
+fn slow_riser_clusters_at_full_size() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/riser-drag-only/case.toml");
+    let case = Case::from_file(&path, &["time.end=2.0".into()]).unwrap();
+    let mut m = build(&case, None);
+    let std0 = monitor(&m, "alpha_std");
+    for _ in 0..20000 {
+        m.step(case.dt).unwrap();
+    }
+    let std1 = monitor(&m, "alpha_std");
+    println!("α_s standard deviation: {std0:.3e} → {std1:.3e}");
+    assert!(std1 > 3.0 * std0);
+}
+
+fn monitor(m: &Ddpm, name: &str) -> f64 {
+    m.monitors().iter().find(|x| x.name == name).unwrap().value
+}
