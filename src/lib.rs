@@ -6,8 +6,8 @@
 #![allow(clippy::needless_range_loop, clippy::manual_clamp)]
 
 pub mod boundary;
-pub mod closures;
 pub mod cli;
+pub mod closures;
 pub mod fields;
 pub mod grid;
 pub mod io;

@@ -43,7 +43,13 @@ end = 1.0
 fn build(case: &Case, parcels: Option<Parcels>) -> Ddpm {
     let solids = case.solids.as_ref().unwrap();
     let parcels = parcels.unwrap_or_else(|| setup::uniform_parcels(case, solids));
-    Ddpm::new(setup::gas_solver(case), parcels, solids.settings.clone(), solids.injection.clone(), case.seed)
+    Ddpm::new(
+        setup::gas_solver(case),
+        parcels,
+        solids.settings.clone(),
+        solids.injection.clone(),
+        case.seed,
+    )
 }
 
 /// Terminal velocity of Wen–Yu drag in still gas (α_g = 1), solved here by bisection:
@@ -68,9 +74,28 @@ fn terminal_velocity(rho_p: f64, d: f64, rho_g: f64, mu: f64, g: f64) -> f64 {
 fn single_parcel_reaches_terminal_velocity() {
     for smoothing in ["0", "10"] {
         let case = riser_case(8, 8, "");
-        let case = Case::from_str(&case.source, "t.toml", &["gas.superficial_velocity=0.0".into(), format!("solids.smoothing_min_parcels={smoothing}")]).unwrap();
+        let case = Case::from_str(
+            &case.source,
+            "t.toml",
+            &[
+                "gas.superficial_velocity=0.0".into(),
+                format!("solids.smoothing_min_parcels={smoothing}"),
+            ],
+        )
+        .unwrap();
         let mut p = Parcels::default();
-        p.push(NewParcel { x: 0.0051, y: 0.0067, u: 0.0, v: 0.0, d: 100e-6, rho: 1500.0, weight: 1e-6, theta: 0.0, tag: 0, id: 0 });
+        p.push(NewParcel {
+            x: 0.0051,
+            y: 0.0067,
+            u: 0.0,
+            v: 0.0,
+            d: 100e-6,
+            rho: 1500.0,
+            weight: 1e-6,
+            theta: 0.0,
+            tag: 0,
+            id: 0,
+        });
         let mut m = build(&case, Some(p));
         for _ in 0..5000 {
             m.step(2e-4).unwrap();
@@ -79,7 +104,10 @@ fn single_parcel_reaches_terminal_velocity() {
         let v = -m.parcels.v[0];
         // 1 s is 21 relaxation times (0.046 s): the transient is below 1e-9; the parcel
         // still stirs the gas slightly (its weight is 1e-6 of a particle's, α_s ~ 1e-10).
-        assert!((v - vt).abs() < 1e-6 * vt, "N_min {smoothing}: v = {v}, terminal {vt}");
+        assert!(
+            (v - vt).abs() < 1e-6 * vt,
+            "N_min {smoothing}: v = {v}, terminal {vt}"
+        );
         assert!(m.parcels.u[0].abs() < 1e-9 * vt);
     }
 }
@@ -109,15 +137,40 @@ fn riser_conserves_parcels_mass_and_mixture_momentum() {
         // Gas mass in the y-momentum control volumes (one per y-face, seam once).
         let gas_mass: f64 = (0..g_grid.ny)
             .flat_map(|j| (0..g_grid.nx).map(move |i| (i, j)))
-            .map(|(i, j)| rho_g * ddpm::models::gas::face_alpha_y(m.gas.alpha(), &g_grid, &m.gas.boundaries, i, j) * g_grid.cell_volume())
+            .map(|(i, j)| {
+                rho_g
+                    * ddpm::models::gas::face_alpha_y(
+                        m.gas.alpha(),
+                        &g_grid,
+                        &m.gas.boundaries,
+                        i,
+                        j,
+                    )
+                    * g_grid.cell_volume()
+            })
             .sum();
         let ext_y = m.gas.g_mean * vol + g[1] * (gas_mass + m.parcels.total_mass());
         let scale = m.gas.g_mean.abs() * vol * dt;
         worst = worst.max(((after[1] - before[1]) - dt * ext_y).abs() / scale);
-        assert!((after[0] - before[0]).abs() < 1e-10 * scale, "x momentum changed by {}", after[0] - before[0]);
+        assert!(
+            (after[0] - before[0]).abs() < 1e-10 * scale,
+            "x momentum changed by {}",
+            after[0] - before[0]
+        );
+        // The mixture volume balance: the gas continuity with α_g from the parcels holds
+        // to the pressure tolerance, 1e-10 of the flux norm ‖(|αu| + |αv|)·2/Δx‖₂ ≈
+        // 6.7e3 1/s × √512 cells = 1.5e5 1/s: a residual below 1.5e-5 1/s per cell.
+        assert!(
+            m.gas.continuity_residual() < 1.5e-5,
+            "continuity residual {}",
+            m.gas.continuity_residual()
+        );
     }
     println!("worst y imbalance {worst:.3e} of G V Δt");
-    assert!(worst < 1e-9, "y momentum balance off by {worst:.3e} of G V Δt");
+    assert!(
+        worst < 1e-9,
+        "y momentum balance off by {worst:.3e} of G V Δt"
+    );
     assert_eq!(m.parcels.len(), n0);
     assert_eq!(m.parcels.total_mass(), mass0);
 }
@@ -136,7 +189,9 @@ fn mean_pressure_gradient_balances_the_mixture_weight() {
     }
     let g = case.grid.clone();
     let vol = g.lx() * g.ly();
-    let weight = (m.parcels.total_mass() + 1.225 * vol * (1.0 - m.parcels.total_volume() / vol)) * 9.81 / vol;
+    let weight = (m.parcels.total_mass() + 1.225 * vol * (1.0 - m.parcels.total_volume() / vol))
+        * 9.81
+        / vol;
     let p0 = m.total_momentum()[1];
     let n = 2500;
     let mut series = Vec::with_capacity(n);
@@ -148,13 +203,21 @@ fn mean_pressure_gradient_balances_the_mixture_weight() {
     let dp = (m.total_momentum()[1] - p0) / (vol * n as f64 * dt);
     // The identity (round-off; the gas weight counted on the faces differs from the
     // cell count by the α_g field's face averaging, below 1e-6 of the weight here).
-    assert!((mean - weight - dp).abs() < 1e-4 * weight, "mean G {mean}, weight {weight}, dP/(VT) {dp}");
+    assert!(
+        (mean - weight - dp).abs() < 1e-4 * weight,
+        "mean G {mean}, weight {weight}, dP/(VT) {dp}"
+    );
     // Statistical agreement: batch means over 10 batches.
     let b = n / 10;
-    let batches: Vec<f64> = (0..10).map(|k| series[k * b..(k + 1) * b].iter().sum::<f64>() / b as f64).collect();
+    let batches: Vec<f64> = (0..10)
+        .map(|k| series[k * b..(k + 1) * b].iter().sum::<f64>() / b as f64)
+        .collect();
     let var = batches.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / 9.0;
     let stderr = (var / 10.0).sqrt();
-    assert!((mean - weight).abs() < 4.0 * stderr.max(1e-3 * weight), "mean G {mean} ± {stderr}, weight {weight}");
+    assert!(
+        (mean - weight).abs() < 4.0 * stderr.max(1e-3 * weight),
+        "mean G {mean} ± {stderr}, weight {weight}"
+    );
 }
 
 /// A box with walls left and right, a wall at the bottom with an injection patch, and a
@@ -199,7 +262,10 @@ end = 1.0
         m.step(1e-4).unwrap();
         let c = &m.counters;
         let inside = m.parcels.total_mass();
-        assert!((inside - (c.mass_in - c.mass_out)).abs() < 1e-12 * c.mass_in.max(1e-30), "mass balance");
+        assert!(
+            (inside - (c.mass_in - c.mass_out)).abs() < 1e-12 * c.mass_in.max(1e-30),
+            "mass balance"
+        );
         assert_eq!(m.parcels.len() as u64, c.parcels_in - c.parcels_out);
     }
     let rate = 0.05 * 1.0 * 0.006 * 1500.0;
@@ -207,9 +273,19 @@ end = 1.0
     let parcel_mass = 0.05 * 0.0015 * 0.0015 / 10.0 * 1500.0;
     // 2.67 parcels a step: the fractional remainder carries over, so at most one parcel
     // (plus round-off in the carried fraction) is still owed.
-    assert!((m.counters.mass_in - rate * t).abs() <= 1.001 * parcel_mass, "injected {} vs {}", m.counters.mass_in, rate * t);
+    assert!(
+        (m.counters.mass_in - rate * t).abs() <= 1.001 * parcel_mass,
+        "injected {} vs {}",
+        m.counters.mass_in,
+        rate * t
+    );
     // The parcels cross the 24 mm box in about 24 ms; most have left by now.
-    assert!(m.counters.mass_out > 0.5 * m.counters.mass_in, "only {} of {} left", m.counters.mass_out, m.counters.mass_in);
+    assert!(
+        m.counters.mass_out > 0.5 * m.counters.mass_in,
+        "only {} of {} left",
+        m.counters.mass_out,
+        m.counters.mass_in
+    );
     assert!(m.parcels.tag.iter().all(|&t| t == 1));
 }
 
@@ -243,7 +319,18 @@ end = 1.0
 "#;
     let case = Case::from_str(text, "wall.toml", &[]).unwrap();
     let mut p = Parcels::default();
-    p.push(NewParcel { x: 0.00105, y: 0.006, u: -1.0, v: 0.25, d: 100e-6, rho: 1e6, weight: 1e-6, theta: 0.0, tag: 0, id: 0 });
+    p.push(NewParcel {
+        x: 0.00105,
+        y: 0.006,
+        u: -1.0,
+        v: 0.25,
+        d: 100e-6,
+        rho: 1e6,
+        weight: 1e-6,
+        theta: 0.0,
+        tag: 0,
+        id: 0,
+    });
     let mut m = build(&case, Some(p));
     let (mut u_before, mut v_before) = (-1.0, 0.25);
     let mut bounced = false;
@@ -253,12 +340,25 @@ end = 1.0
         if m.parcels.u[0] > 0.0 && !bounced {
             bounced = true;
             // Drag changes u by Δt F_D u ≈ 5e-6 per step at most.
-            assert!((m.parcels.u[0] + 0.8 * u_before).abs() < 1e-5, "u after {} before {u_before}", m.parcels.u[0]);
+            assert!(
+                (m.parcels.u[0] + 0.8 * u_before).abs() < 1e-5,
+                "u after {} before {u_before}",
+                m.parcels.u[0]
+            );
             // Mirrored position: the overshoot past x = 0 is put back inside.
             let overshoot = x0 + 1e-4 * u_before;
-            assert!((m.parcels.x[0] + overshoot).abs() < 1e-8, "x {} vs {}", m.parcels.x[0], -overshoot);
+            assert!(
+                (m.parcels.x[0] + overshoot).abs() < 1e-8,
+                "x {} vs {}",
+                m.parcels.x[0],
+                -overshoot
+            );
             // Drag changes v by Δt F_D v ≈ 1.3e-6 per step (F_D ≈ 0.05 1/s at Re ≈ 7).
-            assert!((m.parcels.v[0] - v_before).abs() < 5e-6, "tangential velocity kept: {} vs {v_before}", m.parcels.v[0]);
+            assert!(
+                (m.parcels.v[0] - v_before).abs() < 5e-6,
+                "tangential velocity kept: {} vs {v_before}",
+                m.parcels.v[0]
+            );
         }
         u_before = m.parcels.u[0];
         v_before = m.parcels.v[0];
@@ -289,7 +389,8 @@ fn drag_only_suspension_forms_clusters() {
 #[test]
 #[ignore]
 fn slow_riser_clusters_at_full_size() {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/riser-drag-only/case.toml");
+    let path =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/riser-drag-only/case.toml");
     let case = Case::from_file(&path, &["time.end=2.0".into()]).unwrap();
     let mut m = build(&case, None);
     let std0 = monitor(&m, "alpha_std");

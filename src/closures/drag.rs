@@ -49,7 +49,11 @@ impl DragLaw {
         // ¾ C_D ρ_g |slip| / (ρ_p d) with C_D = 24/(α_g Re)·(1 + 0.15 (α_g Re)^0.687)
         // is 18 μ / (ρ_p d² α_g) · (1 + 0.15 (α_g Re)^0.687); finite as slip → 0.
         let stokes = 18.0 * s.mu_g / (s.rho_p * s.d * s.d);
-        let correction = if re < 1000.0 { 1.0 + 0.15 * re.powf(0.687) } else { 0.44 * re / 24.0 };
+        let correction = if re < 1000.0 {
+            1.0 + 0.15 * re.powf(0.687)
+        } else {
+            0.44 * re / 24.0
+        };
         let base = stokes * correction / ag;
         match self {
             DragLaw::WenYu => base * ag.powf(-1.65),
@@ -69,16 +73,30 @@ mod tests {
     use super::*;
 
     fn state(alpha_g: f64, slip: f64) -> DragState {
-        DragState { alpha_g, slip, d: 100e-6, rho_p: 1500.0, rho_g: 1.225, mu_g: 1.7894e-5 }
+        DragState {
+            alpha_g,
+            slip,
+            d: 100e-6,
+            rho_p: 1500.0,
+            rho_g: 1.225,
+            mu_g: 1.7894e-5,
+        }
     }
 
     /// Values computed by hand from the formulas of MODEL.md (kept in
     /// `validation/drag_values.py`): K_gs = ¾ C_D α_s α_g ρ_g |slip| / d · α_g^−2.65.
     #[test]
     fn wen_yu_matches_independent_values() {
-        for (alpha_g, slip, k_ref) in [(0.99, 0.5, 445.5405458), (0.9, 0.3, 5232.4356960), (0.6, 1.0, 69631.1220217)] {
+        for (alpha_g, slip, k_ref) in [
+            (0.99, 0.5, 445.5405458),
+            (0.9, 0.3, 5232.4356960),
+            (0.6, 1.0, 69631.1220217),
+        ] {
             let k = DragLaw::WenYu.k_gs(&state(alpha_g, slip));
-            assert!((k - k_ref).abs() < 1e-6 * k_ref, "α_g {alpha_g}: {k} vs {k_ref}");
+            assert!(
+                (k - k_ref).abs() < 1e-6 * k_ref,
+                "α_g {alpha_g}: {k} vs {k_ref}"
+            );
         }
     }
 

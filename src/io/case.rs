@@ -12,12 +12,12 @@ use serde::de::{DeserializeOwned, IntoDeserializer};
 use serde::{Deserialize, Deserializer};
 
 use crate::boundary::{Boundaries, Boundary, Side};
-use crate::grid::Grid;
 use crate::closures::drag::DragLaw;
+use crate::grid::Grid;
 use crate::models::ddpm::{InjectionPatch, SolidsSettings};
 use crate::models::gas::{GasSettings, MeanPressureGradient, TimeScheme};
-use crate::parcels::shape::Deposition;
 use crate::operators::Convection;
+use crate::parcels::shape::Deposition;
 
 /// A refused case file: where, which key, and why.
 #[derive(Debug, Clone, PartialEq)]
@@ -739,9 +739,19 @@ fn validate(raw: CaseFile, text: &str) -> Result<Case, Invalid> {
     }
 
     let solids = match (raw.case.model, &raw.solids) {
-        (ModelKind::Gas, Some(_)) => return bad("solids", "the gas model has no solids; use model = \"ddpm\"".into()),
+        (ModelKind::Gas, Some(_)) => {
+            return bad(
+                "solids",
+                "the gas model has no solids; use model = \"ddpm\"".into(),
+            );
+        }
         (ModelKind::Gas, None) => None,
-        (ModelKind::Ddpm, None) => return bad("case.model", "the ddpm model needs a [solids] section".into()),
+        (ModelKind::Ddpm, None) => {
+            return bad(
+                "case.model",
+                "the ddpm model needs a [solids] section".into(),
+            );
+        }
         (ModelKind::Ddpm, Some(sp)) => Some(validate_solids(sp, &grid, &boundaries)?),
     };
 
@@ -773,35 +783,77 @@ fn validate(raw: CaseFile, text: &str) -> Result<Case, Invalid> {
     })
 }
 
-fn validate_solids(sp: &SolidsSpec, grid: &Grid, boundaries: &Boundaries) -> Result<Solids, Invalid> {
+fn validate_solids(
+    sp: &SolidsSpec,
+    grid: &Grid,
+    boundaries: &Boundaries,
+) -> Result<Solids, Invalid> {
     let positive = |key: &str, v: f64, unit: &str| -> Result<(), Invalid> {
-        if v.is_finite() && v > 0.0 { Ok(()) } else { bad(key, format!("must be a positive number of {unit}, got {v}")) }
+        if v.is_finite() && v > 0.0 {
+            Ok(())
+        } else {
+            bad(key, format!("must be a positive number of {unit}, got {v}"))
+        }
     };
     positive("solids.density", sp.density, "kg/m³")?;
     positive("solids.diameter", sp.diameter, "metres")?;
     if sp.diameter >= grid.dx.min(grid.dy) {
-        return bad("solids.diameter", format!("{} m particles do not fit in {:.4e} m cells", sp.diameter, grid.dx.min(grid.dy)));
+        return bad(
+            "solids.diameter",
+            format!(
+                "{} m particles do not fit in {:.4e} m cells",
+                sp.diameter,
+                grid.dx.min(grid.dy)
+            ),
+        );
     }
     if !(sp.alpha_max > 0.0 && sp.alpha_max < 1.0) {
-        return bad("solids.alpha_max", format!("must lie in (0, 1), got {}", sp.alpha_max));
+        return bad(
+            "solids.alpha_max",
+            format!("must lie in (0, 1), got {}", sp.alpha_max),
+        );
     }
     if !(sp.volume_fraction >= 0.0 && sp.volume_fraction < sp.alpha_max) {
-        return bad("solids.volume_fraction", format!("must lie in [0, alpha_max = {}), got {}", sp.alpha_max, sp.volume_fraction));
+        return bad(
+            "solids.volume_fraction",
+            format!(
+                "must lie in [0, alpha_max = {}), got {}",
+                sp.alpha_max, sp.volume_fraction
+            ),
+        );
     }
     if sp.volume_fraction > 0.0 && !(sp.parcels_per_cell.is_finite() && sp.parcels_per_cell > 0.0) {
-        return bad("solids.parcels_per_cell", format!("must be a positive number, got {}", sp.parcels_per_cell));
+        return bad(
+            "solids.parcels_per_cell",
+            format!("must be a positive number, got {}", sp.parcels_per_cell),
+        );
     }
     if sp.volume_fraction > 0.0 && sp.parcels_per_cell * (grid.n_cells() as f64) > 5e7 {
-        return bad("solids.parcels_per_cell", format!("{:.3e} parcels are more than a run may hold (5e7)", sp.parcels_per_cell * grid.n_cells() as f64));
+        return bad(
+            "solids.parcels_per_cell",
+            format!(
+                "{:.3e} parcels are more than a run may hold (5e7)",
+                sp.parcels_per_cell * grid.n_cells() as f64
+            ),
+        );
     }
     if !(0.0..=1.0).contains(&sp.wall_restitution) {
-        return bad("solids.wall_restitution", format!("must lie in [0, 1], got {}", sp.wall_restitution));
+        return bad(
+            "solids.wall_restitution",
+            format!("must lie in [0, 1], got {}", sp.wall_restitution),
+        );
     }
     if sp.smoothing_min_parcels < 0 {
-        return bad("solids.smoothing_min_parcels", format!("must be 0 or more, got {}", sp.smoothing_min_parcels));
+        return bad(
+            "solids.smoothing_min_parcels",
+            format!("must be 0 or more, got {}", sp.smoothing_min_parcels),
+        );
     }
     if sp.sort_interval < 0 {
-        return bad("solids.sort_interval", format!("must be 0 (never) or more steps, got {}", sp.sort_interval));
+        return bad(
+            "solids.sort_interval",
+            format!("must be 0 (never) or more steps, got {}", sp.sort_interval),
+        );
     }
     if !sp.velocity.iter().all(|v| v.is_finite()) {
         return bad("solids.velocity", "must be finite".into());
@@ -816,17 +868,44 @@ fn validate_solids(sp: &SolidsSpec, grid: &Grid, boundaries: &Boundaries) -> Res
             SideName::Top => Side::Top,
         };
         if boundaries.side(side).is_periodic() {
-            return bad(&key("side"), format!("parcels cannot be injected through the periodic side {}", side.name()));
+            return bad(
+                &key("side"),
+                format!(
+                    "parcels cannot be injected through the periodic side {}",
+                    side.name()
+                ),
+            );
         }
-        let length = if matches!(side, Side::Left | Side::Right) { grid.ly() } else { grid.lx() };
+        let length = if matches!(side, Side::Left | Side::Right) {
+            grid.ly()
+        } else {
+            grid.lx()
+        };
         if !(inj.start >= 0.0 && inj.end <= length && inj.start < inj.end) {
-            return bad(&key("start"), format!("the patch [{}, {}] m must lie inside the {} side, [0, {length}] m, with start < end", inj.start, inj.end, side.name()));
+            return bad(
+                &key("start"),
+                format!(
+                    "the patch [{}, {}] m must lie inside the {} side, [0, {length}] m, with start < end",
+                    inj.start,
+                    inj.end,
+                    side.name()
+                ),
+            );
         }
         if !(inj.volume_fraction > 0.0 && inj.volume_fraction < sp.alpha_max) {
-            return bad(&key("volume_fraction"), format!("must lie in (0, alpha_max = {}), got {}", sp.alpha_max, inj.volume_fraction));
+            return bad(
+                &key("volume_fraction"),
+                format!(
+                    "must lie in (0, alpha_max = {}), got {}",
+                    sp.alpha_max, inj.volume_fraction
+                ),
+            );
         }
         if !(inj.parcels_per_cell.is_finite() && inj.parcels_per_cell > 0.0) {
-            return bad(&key("parcels_per_cell"), format!("must be a positive number, got {}", inj.parcels_per_cell));
+            return bad(
+                &key("parcels_per_cell"),
+                format!("must be a positive number, got {}", inj.parcels_per_cell),
+            );
         }
         let patch = InjectionPatch {
             side,
@@ -838,8 +917,16 @@ fn validate_solids(sp: &SolidsSpec, grid: &Grid, boundaries: &Boundaries) -> Res
             tag: inj.tag.unwrap_or(k as u32 + 1),
         };
         let n = patch.inward();
-        if !(inj.velocity.iter().all(|v| v.is_finite()) && inj.velocity[0] * n[0] + inj.velocity[1] * n[1] > 0.0) {
-            return bad(&key("velocity"), format!("must point into the domain through the {} side", side.name()));
+        if !(inj.velocity.iter().all(|v| v.is_finite())
+            && inj.velocity[0] * n[0] + inj.velocity[1] * n[1] > 0.0)
+        {
+            return bad(
+                &key("velocity"),
+                format!(
+                    "must point into the domain through the {} side",
+                    side.name()
+                ),
+            );
         }
         injection.push(patch);
     }
@@ -945,7 +1032,9 @@ fn span_of(root: &toml_edit::Table, path: &str) -> Option<std::ops::Range<usize>
             Some((n, rest)) => (n, rest.trim_end_matches(']').parse::<usize>().ok()),
             None => (part, None),
         };
-        let Some((key, item)) = table.get_key_value(name) else { break };
+        let Some((key, item)) = table.get_key_value(name) else {
+            break;
+        };
         span = key.span().or_else(|| item.span()).or(span);
         let next: Option<&dyn toml_edit::TableLike> = match (index, item) {
             (Some(k), toml_edit::Item::ArrayOfTables(a)) => {
@@ -958,7 +1047,9 @@ fn span_of(root: &toml_edit::Table, path: &str) -> Option<std::ops::Range<usize>
                 if let Some(s) = a.get(k).and_then(|v| v.span()) {
                     span = Some(s);
                 }
-                a.get(k).and_then(|v| v.as_inline_table()).map(|t| t as &dyn toml_edit::TableLike)
+                a.get(k)
+                    .and_then(|v| v.as_inline_table())
+                    .map(|t| t as &dyn toml_edit::TableLike)
             }
             _ => item.as_table_like(),
         };

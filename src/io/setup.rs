@@ -5,10 +5,10 @@ use crate::fields::{XFaceField, YFaceField};
 use crate::io::case::{Case, InitialVelocity, ModelKind, Solids};
 use crate::models::Model;
 use crate::models::ddpm::Ddpm;
-use crate::parcels::random::{Purpose, Stream};
-use crate::parcels::{NewParcel, Parcels, SortScratch};
 use crate::models::gas::{GasSolver, MeanPressureGradient};
 use crate::models::gas_only::GasOnly;
+use crate::parcels::random::{Purpose, Stream};
+use crate::parcels::{NewParcel, Parcels, SortScratch};
 use crate::simulation::verification::{self, Analytic};
 use std::f64::consts::PI;
 
@@ -49,7 +49,9 @@ pub fn uniform_parcels(case: &Case, solids: &Solids) -> Parcels {
     if solids.volume_fraction <= 0.0 {
         return parcels;
     }
-    let n = (solids.parcels_per_cell * g.n_cells() as f64).round().max(1.0) as u64;
+    let n = (solids.parcels_per_cell * g.n_cells() as f64)
+        .round()
+        .max(1.0) as u64;
     let d = solids.settings.diameter;
     let v_particle = PI / 6.0 * d.powi(3);
     let weight = solids.volume_fraction * g.lx() * g.ly() / (n as f64 * v_particle);
@@ -90,7 +92,13 @@ pub fn model(case: &Case) -> (Box<dyn Model>, Analytic) {
         (ModelKind::Ddpm, Some(solids)) => {
             let mut parcels = uniform_parcels(case, solids);
             parcels.sort_by_cell(&case.grid, &mut SortScratch::default());
-            let model = Ddpm::new(gas, parcels, solids.settings.clone(), solids.injection.clone(), case.seed);
+            let model = Ddpm::new(
+                gas,
+                parcels,
+                solids.settings.clone(),
+                solids.injection.clone(),
+                case.seed,
+            );
             (Box::new(model), Analytic::None)
         }
         _ => (Box::new(GasOnly::new(gas)), analytic),

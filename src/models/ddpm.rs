@@ -8,7 +8,10 @@
 //!    the face shape function. Smooth α_s and u_s over N_min parcels. The gas sees
 //!    α_g = 1 − α_s (α_s capped at α_max, counted). The gas continuity is thus fed the
 //!    parcel positions at the start of the step: ∂α_g/∂t over a gas step is the change
-//!    over the last parcel move (an O(Δt) lag).
+//!    over the last parcel move (an O(Δt) lag). The smoothing does not conserve the
+//!    grid integral of α_s (the error is a monitor); in a closed domain, where the
+//!    incompressible gas cannot change its volume, α_s is rescaled to the parcels' total
+//!    volume before the cap.
 //! 2. For every parcel, with F_D frozen from the slip at tⁿ, the implicit parcel
 //!    velocity is affine in the gas velocity at the parcel:
 //!
@@ -43,7 +46,6 @@
 use super::gas::{Coupling, GasSolver};
 use super::gas_only::gas_monitors;
 use super::{Model, ModelError, Monitor, SolidsTimings, StepReport};
-use std::time::Instant;
 use crate::boundary::{Boundary, Side};
 use crate::closures::drag::{ALPHA_G_MIN, DragLaw, DragState};
 use crate::fields::{CellField, XFaceField, YFaceField};
@@ -51,6 +53,7 @@ use crate::parcels::random::{Purpose, Stream};
 use crate::parcels::shape::{Deposition, Shapes};
 use crate::parcels::smoothing::{Neighbours, Smoother};
 use crate::parcels::{NewParcel, Parcels, SortScratch};
+use std::time::Instant;
 
 /// Properties and numerical choices of the solids phase.
 #[derive(Debug, Clone, PartialEq)]
@@ -141,8 +144,10 @@ pub struct Ddpm {
     pub alpha_g: CellField,
     /// The pressure gradient the parcels feel, per cell (Sᵀ C ∇̄p), x and y.
     pgrad: [Vec<f64>; 2],
-    /// α_s used / α_s smoothed per cell (1 where the cap did not act).
+    /// α_s used / α_s smoothed per cell: the closed-domain rescaling and the cap.
     cap_factor: Vec<f64>,
+    /// (Σ α_s smoothed − Σ α_s raw) / Σ α_s raw of the last deposition.
+    smoothing_volume_error: f64,
     coupling: Coupling,
     b: Vec<f64>,
     u_old: [Vec<f64>; 2],
@@ -153,7 +158,13 @@ pub struct Ddpm {
 
 impl Ddpm {
     /// A DDPM with the given parcels; the gas's α_g is set from them.
-    pub fn new(gas: GasSolver, parcels: Parcels, solids: SolidsSettings, patches: Vec<InjectionPatch>, seed: u64) -> Self {
+    pub fn new(
+        gas: GasSolver,
+        parcels: Parcels,
+        solids: SolidsSettings,
+        patches: Vec<InjectionPatch>,
+        seed: u64,
+    ) -> Self {
         let g = gas.grid.clone();
         let n = g.n_cells();
         let next_id = parcels.id.iter().max().map_or(0, |m| m + 1);
@@ -173,6 +184,7 @@ impl Ddpm {
             alpha_g: CellField::new(&g, 1.0),
             pgrad: [vec![0.0; n], vec![0.0; n]],
             cap_factor: vec![1.0; n],
+            smoothing_volume_error: 0.0,
             coupling: Coupling::none(&g),
             b: Vec::new(),
             u_old: [Vec::new(), Vec::new()],
@@ -215,25 +227,60 @@ impl Ddpm {
             self.alpha_s_raw.data[c] = self.volume[c] / vol;
             // Raw velocity per cell; the mass weights go into the smoothing.
             for d in 0..2 {
-                self.us[d].data[c] = if self.mass[c] > 0.0 { self.mom[d][c] / self.mass[c] } else { 0.0 };
+                self.us[d].data[c] = if self.mass[c] > 0.0 {
+                    self.mom[d][c] / self.mass[c]
+                } else {
+                    0.0
+                };
             }
         }
         if self.solids.smoothing_min_parcels > 1.0 {
-            let sm = Smoother { neighbours: &self.neighbours, n_min: self.solids.smoothing_min_parcels };
+            let sm = Smoother {
+                neighbours: &self.neighbours,
+                n_min: self.solids.smoothing_min_parcels,
+            };
             sm.weights(&self.count, &mut self.smooth_w);
-            sm.extensive(&self.smooth_w, &self.alpha_s_raw.data, &mut self.alpha_s.data);
+            sm.extensive(
+                &self.smooth_w,
+                &self.alpha_s_raw.data,
+                &mut self.alpha_s.data,
+            );
             for d in 0..2 {
                 self.scratch.copy_from_slice(&self.us[d].data);
-                sm.intensive(&self.smooth_w, &self.mass, &self.scratch, &mut self.us[d].data);
+                sm.intensive(
+                    &self.smooth_w,
+                    &self.mass,
+                    &self.scratch,
+                    &mut self.us[d].data,
+                );
             }
         } else {
             self.alpha_s.data.copy_from_slice(&self.alpha_s_raw.data);
         }
+        // The smoothing does not conserve the grid integral of α_s; its error is
+        // reported. In a closed domain (no outlet) the incompressible gas cannot take a
+        // change of its total volume, so there α_s is rescaled to the parcels' volume.
+        let (raw, smoothed): (f64, f64) = (
+            self.alpha_s_raw.data.iter().sum(),
+            self.alpha_s.data.iter().sum(),
+        );
+        self.smoothing_volume_error = if raw > 0.0 {
+            (smoothed - raw) / raw
+        } else {
+            0.0
+        };
+        let scale = if !self.gas.boundaries.fixes_pressure() && smoothed > 0.0 {
+            raw / smoothed
+        } else {
+            1.0
+        };
         let cap = self.solids.alpha_max;
         for c in 0..g.n_cells() {
-            self.cap_factor[c] = 1.0;
-            if self.alpha_s.data[c] > cap {
-                self.cap_factor[c] = cap / self.alpha_s.data[c];
+            let a = self.alpha_s.data[c] * scale;
+            self.cap_factor[c] = scale;
+            self.alpha_s.data[c] = a;
+            if a > cap {
+                self.cap_factor[c] = scale * cap / a;
                 self.alpha_s.data[c] = cap;
                 self.counters.alpha_cap += 1;
             }
@@ -249,12 +296,20 @@ impl Ddpm {
         let bc = &self.gas.boundaries;
         let p = &self.gas.p;
         let gx = |i: usize, j: usize| {
-            let ie = if bc.periodic_x() { i % g.nx } else { i.clamp(1, g.nx - 1) };
+            let ie = if bc.periodic_x() {
+                i % g.nx
+            } else {
+                i.clamp(1, g.nx - 1)
+            };
             let iw = if ie == 0 { g.nx - 1 } else { ie - 1 };
             (p.at(ie, j) - p.at(iw, j)) / g.dx
         };
         let gy = |i: usize, j: usize| {
-            let jn = if bc.periodic_y() { j % g.ny } else { j.clamp(1, g.ny - 1) };
+            let jn = if bc.periodic_y() {
+                j % g.ny
+            } else {
+                j.clamp(1, g.ny - 1)
+            };
             let js = if jn == 0 { g.ny - 1 } else { jn - 1 };
             (p.at(i, jn) - p.at(i, js)) / g.dy - self.gas.g_mean
         };
@@ -266,7 +321,10 @@ impl Ddpm {
             }
         }
         if self.solids.smoothing_min_parcels > 1.0 {
-            let sm = Smoother { neighbours: &self.neighbours, n_min: self.solids.smoothing_min_parcels };
+            let sm = Smoother {
+                neighbours: &self.neighbours,
+                n_min: self.solids.smoothing_min_parcels,
+            };
             sm.extensive_adjoint(&self.smooth_w, &self.scratch, &mut self.pgrad[0]);
             self.scratch.copy_from_slice(&self.pgrad[1]);
             sm.extensive_adjoint(&self.smooth_w, &self.scratch, &mut self.pgrad[1]);
@@ -330,7 +388,10 @@ impl Ddpm {
             k -= 1;
             let p = &mut self.parcels;
             let mut remove = false;
-            for (pos, vel, len, lo, hi) in [(&mut p.x[k], &mut p.u[k], lx, bc.left, bc.right), (&mut p.y[k], &mut p.v[k], ly, bc.bottom, bc.top)] {
+            for (pos, vel, len, lo, hi) in [
+                (&mut p.x[k], &mut p.u[k], lx, bc.left, bc.right),
+                (&mut p.y[k], &mut p.v[k], ly, bc.bottom, bc.top),
+            ] {
                 let side = if *pos < 0.0 {
                     Some((lo, 0.0))
                 } else if *pos >= len {
@@ -345,7 +406,7 @@ impl Ddpm {
                     // Walls and inlets reflect the parcel specularly.
                     _ => {
                         *pos = 2.0 * at - *pos;
-                        *vel = -e * *vel;
+                        *vel *= -e;
                     }
                 }
                 // A reflection can only overshoot for a move longer than the domain.
@@ -367,7 +428,12 @@ impl Ddpm {
 }
 
 /// Copies face 0 onto the periodic seam face of face fields that were deposited into.
-fn sync_seams(g: &crate::grid::Grid, bc: &crate::boundary::Boundaries, fx: &mut XFaceField, fy: &mut YFaceField) {
+fn sync_seams(
+    g: &crate::grid::Grid,
+    bc: &crate::boundary::Boundaries,
+    fx: &mut XFaceField,
+    fy: &mut YFaceField,
+) {
     if bc.periodic_x() {
         for j in 0..g.ny {
             let v = fx.at(0, j);
@@ -409,14 +475,23 @@ impl Model for Ddpm {
         self.u_old[0].resize(n, 0.0);
         self.u_old[1].resize(n, 0.0);
         let c = &mut self.coupling;
-        for f in [&mut c.k_x.data, &mut c.us_x.data, &mut c.k_y.data, &mut c.us_y.data] {
+        for f in [
+            &mut c.k_x.data,
+            &mut c.us_x.data,
+            &mut c.k_y.data,
+            &mut c.us_y.data,
+        ] {
             f.iter_mut().for_each(|v| *v = 0.0);
         }
         let p = &self.parcels;
         let mut floor_hits = 0;
         for k in 0..n {
             let (x, y) = (p.x[k], p.y[k]);
-            let (sx, sy, sc) = (self.shapes.xface(x, y), self.shapes.yface(x, y), self.shapes.cell(x, y));
+            let (sx, sy, sc) = (
+                self.shapes.xface(x, y),
+                self.shapes.yface(x, y),
+                self.shapes.cell(x, y),
+            );
             let ug = sx.gather(&self.gas.u.data);
             let vg = sy.gather(&self.gas.v.data);
             let alpha_g = sc.gather(&self.alpha_g.data);
@@ -424,7 +499,14 @@ impl Model for Ddpm {
                 floor_hits += 1;
             }
             let slip = ((ug - p.u[k]).powi(2) + (vg - p.v[k]).powi(2)).sqrt();
-            let f_d = drag.f_d(&DragState { alpha_g, slip, d: p.d[k], rho_p: p.rho[k], rho_g, mu_g });
+            let f_d = drag.f_d(&DragState {
+                alpha_g,
+                slip,
+                d: p.d[k],
+                rho_p: p.rho[k],
+                rho_g,
+                mu_g,
+            });
             let mk = p.mass(k);
             self.b[k] = dt * f_d / (1.0 + dt * f_d);
             let beta = mk * f_d / (1.0 + dt * f_d);
@@ -439,7 +521,10 @@ impl Model for Ddpm {
         }
         self.counters.drag_alpha_floor += floor_hits;
         let vol = g.cell_volume();
-        for (k, us) in [(&mut c.k_x.data, &mut c.us_x.data), (&mut c.k_y.data, &mut c.us_y.data)] {
+        for (k, us) in [
+            (&mut c.k_x.data, &mut c.us_x.data),
+            (&mut c.k_y.data, &mut c.us_y.data),
+        ] {
             for f in 0..k.len() {
                 us[f] = if k[f] > 0.0 { us[f] / k[f] } else { 0.0 };
                 k[f] /= vol;
@@ -460,7 +545,11 @@ impl Model for Ddpm {
         let p = &mut self.parcels;
         for k in 0..n {
             let (x, y) = (p.x[k], p.y[k]);
-            let (sx, sy, sc) = (self.shapes.xface(x, y), self.shapes.yface(x, y), self.shapes.cell(x, y));
+            let (sx, sy, sc) = (
+                self.shapes.xface(x, y),
+                self.shapes.yface(x, y),
+                self.shapes.cell(x, y),
+            );
             let ug = sx.gather(&self.gas.u.data);
             let vg = sy.gather(&self.gas.v.data);
             let un = p.u[k] + dt * (grav[0] - sc.gather(&self.pgrad[0]) / p.rho[k]);
@@ -476,8 +565,14 @@ impl Model for Ddpm {
         if self.solids.sort_interval > 0 && self.step.is_multiple_of(self.solids.sort_interval) {
             self.parcels.sort_by_cell(&g, &mut self.sort_scratch);
         }
-        if let Some(k) = (0..self.parcels.len()).find(|&k| !(self.parcels.u[k].is_finite() && self.parcels.v[k].is_finite())) {
-            return Err(ModelError::NonFiniteParcel { id: self.parcels.id[k], x: self.parcels.x[k], y: self.parcels.y[k] });
+        if let Some(k) = (0..self.parcels.len())
+            .find(|&k| !(self.parcels.u[k].is_finite() && self.parcels.v[k].is_finite()))
+        {
+            return Err(ModelError::NonFiniteParcel {
+                id: self.parcels.id[k],
+                x: self.parcels.x[k],
+                y: self.parcels.y[k],
+            });
         }
         lap(&mut t.push);
         self.last = StepReport {
@@ -499,20 +594,52 @@ impl Model for Ddpm {
             let m = f.mean();
             (f.data.iter().map(|a| (a - m).powi(2)).sum::<f64>() / f.data.len() as f64).sqrt()
         };
-        let v_parcels = p.total_volume();
-        let v_grid = self.alpha_s.data.iter().sum::<f64>() * g.cell_volume();
         let mut m = gas_monitors(&self.gas, self.continuity_residual, &self.last);
         m.extend([
-            Monitor { name: "solids_flux_kg_m2s", value: mom[1] / area },
-            Monitor { name: "alpha_std", value: std(&self.alpha_s) },
-            Monitor { name: "alpha_std_raw", value: std(&self.alpha_s_raw) },
-            Monitor { name: "alpha_s_max", value: self.alpha_s.data.iter().fold(0.0, |a: f64, b| a.max(*b)) },
-            Monitor { name: "alpha_s_mean", value: self.alpha_s.mean() },
-            Monitor { name: "parcels", value: p.len() as f64 },
-            Monitor { name: "solids_mass_kg_m", value: p.total_mass() },
-            Monitor { name: "grid_minus_parcel_volume_rel", value: if v_parcels > 0.0 { (v_grid - v_parcels) / v_parcels } else { 0.0 } },
-            Monitor { name: "solids_mass_out_kg_m", value: self.counters.mass_out },
-            Monitor { name: "alpha_cap_count", value: self.counters.alpha_cap as f64 },
+            Monitor {
+                name: "solids_flux_kg_m2s",
+                value: mom[1] / area,
+            },
+            Monitor {
+                name: "alpha_std",
+                value: std(&self.alpha_s),
+            },
+            Monitor {
+                name: "alpha_std_raw",
+                value: std(&self.alpha_s_raw),
+            },
+            Monitor {
+                name: "alpha_s_max",
+                value: self.alpha_s.data.iter().fold(0.0, |a: f64, b| a.max(*b)),
+            },
+            Monitor {
+                name: "alpha_s_mean",
+                value: self.alpha_s.mean(),
+            },
+            Monitor {
+                name: "parcels",
+                value: p.len() as f64,
+            },
+            Monitor {
+                name: "solids_mass_kg_m",
+                value: p.total_mass(),
+            },
+            Monitor {
+                name: "grid_minus_parcel_volume_rel",
+                value: self.smoothing_volume_error,
+            },
+            Monitor {
+                name: "solids_mass_out_kg_m",
+                value: self.counters.mass_out,
+            },
+            Monitor {
+                name: "alpha_cap_count",
+                value: self.counters.alpha_cap as f64,
+            },
+            Monitor {
+                name: "drag_alpha_floor_count",
+                value: self.counters.drag_alpha_floor as f64,
+            },
         ]);
         m
     }

@@ -145,7 +145,16 @@ impl Parcels {
             std::mem::swap(v, tmp);
         }
         let mut f = std::mem::take(&mut scratch.f64s);
-        for v in [&mut self.x, &mut self.y, &mut self.u, &mut self.v, &mut self.d, &mut self.rho, &mut self.weight, &mut self.theta] {
+        for v in [
+            &mut self.x,
+            &mut self.y,
+            &mut self.u,
+            &mut self.v,
+            &mut self.d,
+            &mut self.rho,
+            &mut self.weight,
+            &mut self.theta,
+        ] {
             permute(v, perm, &mut f);
         }
         scratch.f64s = f;
@@ -180,18 +189,34 @@ mod tests {
         for k in 0..50u64 {
             let x = ((k * 37) % 400) as f64 / 100.0;
             let y = ((k * 53) % 300) as f64 / 100.0;
-            p.push(NewParcel { x, y, u: k as f64, v: 0.0, d: 1e-4, rho: 1.0, weight: 1.0, theta: 0.0, tag: k as u32, id: k });
+            p.push(NewParcel {
+                x,
+                y,
+                u: k as f64,
+                v: 0.0,
+                d: 1e-4,
+                rho: 1.0,
+                weight: 1.0,
+                theta: 0.0,
+                tag: k as u32,
+                id: k,
+            });
         }
         let before = p.clone();
         p.sort_by_cell(&grid, &mut SortScratch::default());
-        let cells: Vec<usize> = (0..p.len()).map(|k| shape::cell_of(&grid, p.x[k], p.y[k])).collect();
+        let cells: Vec<usize> = (0..p.len())
+            .map(|k| shape::cell_of(&grid, p.x[k], p.y[k]))
+            .collect();
         assert!(cells.windows(2).all(|w| w[0] <= w[1]));
         let mut ids = p.id.clone();
         ids.sort();
         assert_eq!(ids, before.id);
         for k in 0..p.len() {
             let j = p.id[k] as usize;
-            assert_eq!((p.x[k], p.u[k], p.tag[k]), (before.x[j], before.u[j], before.tag[j]));
+            assert_eq!(
+                (p.x[k], p.u[k], p.tag[k]),
+                (before.x[j], before.u[j], before.tag[j])
+            );
         }
     }
 }

@@ -19,7 +19,9 @@ pub struct Stream(Xoshiro256PlusPlus);
 impl Stream {
     pub fn new(seed: u64, purpose: Purpose, counter: u64) -> Self {
         // SplitMix64-style mixing of the key into one 64-bit seed.
-        let mut z = seed ^ (purpose as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ counter.wrapping_mul(0xD1B5_4A32_D192_ED03);
+        let mut z = seed
+            ^ (purpose as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15)
+            ^ counter.wrapping_mul(0xD1B5_4A32_D192_ED03);
         z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
         z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
         Stream(Xoshiro256PlusPlus::seed_from_u64(z ^ (z >> 31)))
@@ -37,14 +39,18 @@ mod tests {
 
     #[test]
     fn streams_are_reproducible_distinct_and_uniform() {
-        let a: Vec<f64> = (0..5).map({
-            let mut s = Stream::new(7, Purpose::Injection, 3);
-            move |_| s.uniform()
-        }).collect();
-        let b: Vec<f64> = (0..5).map({
-            let mut s = Stream::new(7, Purpose::Injection, 3);
-            move |_| s.uniform()
-        }).collect();
+        let a: Vec<f64> = (0..5)
+            .map({
+                let mut s = Stream::new(7, Purpose::Injection, 3);
+                move |_| s.uniform()
+            })
+            .collect();
+        let b: Vec<f64> = (0..5)
+            .map({
+                let mut s = Stream::new(7, Purpose::Injection, 3);
+                move |_| s.uniform()
+            })
+            .collect();
         assert_eq!(a, b);
         let mut c = Stream::new(7, Purpose::Injection, 4);
         assert_ne!(a[0], c.uniform());

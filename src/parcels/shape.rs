@@ -92,7 +92,12 @@ pub struct Shapes {
 
 impl Shapes {
     pub fn new(grid: &Grid, bc: &Boundaries, deposition: Deposition) -> Self {
-        Shapes { grid: grid.clone(), px: bc.periodic_x(), py: bc.periodic_y(), deposition }
+        Shapes {
+            grid: grid.clone(),
+            px: bc.periodic_x(),
+            py: bc.periodic_y(),
+            deposition,
+        }
     }
 
     /// Cell-centred stencil of the chosen deposition.
@@ -100,7 +105,10 @@ impl Shapes {
     pub fn cell(&self, x: f64, y: f64) -> Stencil4 {
         let g = &self.grid;
         match self.deposition {
-            Deposition::NearestCell => Stencil4 { idx: [cell_of(g, x, y) as u32; 4], w: [1.0, 0.0, 0.0, 0.0] },
+            Deposition::NearestCell => Stencil4 {
+                idx: [cell_of(g, x, y) as u32; 4],
+                w: [1.0, 0.0, 0.0, 0.0],
+            },
             Deposition::AreaWeighting => {
                 let (i0, i1, fx) = linear(x / g.dx - 0.5, g.nx, self.px);
                 let (j0, j1, fy) = linear(y / g.dy - 0.5, g.ny, self.py);
@@ -148,7 +156,12 @@ fn bilinear(i: [usize; 2], j: [usize; 2], fx: f64, fy: f64, stride: usize) -> St
             (i[0] + stride * j[1]) as u32,
             (i[1] + stride * j[1]) as u32,
         ],
-        w: [(1.0 - fx) * (1.0 - fy), fx * (1.0 - fy), (1.0 - fx) * fy, fx * fy],
+        w: [
+            (1.0 - fx) * (1.0 - fy),
+            fx * (1.0 - fy),
+            (1.0 - fx) * fy,
+            fx * fy,
+        ],
     }
 }
 
@@ -162,30 +175,56 @@ mod tests {
         let g = Grid::new(7, 5, 0.7, 0.5);
         let sh = Shapes::new(&g, &bc, dep);
         let mut rng = Stream::new(3, Purpose::InitialPositions, 0);
-        let parcels: Vec<(f64, f64, f64)> = (0..200).map(|_| (0.7 * rng.uniform(), 0.5 * rng.uniform(), rng.uniform() - 0.5)).collect();
+        let parcels: Vec<(f64, f64, f64)> = (0..200)
+            .map(|_| {
+                (
+                    0.7 * rng.uniform(),
+                    0.5 * rng.uniform(),
+                    rng.uniform() - 0.5,
+                )
+            })
+            .collect();
         type Kernel = fn(&Shapes, f64, f64) -> Stencil4;
-        let kernels: [(Kernel, usize); 3] = [(Shapes::cell, g.n_cells()), (Shapes::xface, (g.nx + 1) * g.ny), (Shapes::yface, g.nx * (g.ny + 1))];
+        let kernels: [(Kernel, usize); 3] = [
+            (Shapes::cell, g.n_cells()),
+            (Shapes::xface, (g.nx + 1) * g.ny),
+            (Shapes::yface, g.nx * (g.ny + 1)),
+        ];
         for (kernel, n) in kernels {
             let field: Vec<f64> = (0..n).map(|k| ((k * 31 % 17) as f64).sin()).collect();
             let mut dep_field = vec![0.0; n];
             let mut lhs = 0.0;
             for &(x, y, a) in &parcels {
                 let s = kernel(&sh, x, y);
-                assert!((s.w.iter().sum::<f64>() - 1.0).abs() < 1e-14, "weights must sum to 1");
+                assert!(
+                    (s.w.iter().sum::<f64>() - 1.0).abs() < 1e-14,
+                    "weights must sum to 1"
+                );
                 assert!(s.w.iter().all(|&w| w >= 0.0));
                 lhs += a * s.gather(&field);
                 s.scatter(&mut dep_field, a);
             }
             let rhs: f64 = dep_field.iter().zip(&field).map(|(d, f)| d * f).sum();
-            assert!((lhs - rhs).abs() < 1e-12, "deposition and interpolation are not transposes: {lhs} vs {rhs}");
+            assert!(
+                (lhs - rhs).abs() < 1e-12,
+                "deposition and interpolation are not transposes: {lhs} vs {rhs}"
+            );
             let total: f64 = parcels.iter().map(|p| p.2).sum();
-            assert!((dep_field.iter().sum::<f64>() - total).abs() < 1e-12, "deposition lost mass");
+            assert!(
+                (dep_field.iter().sum::<f64>() - total).abs() < 1e-12,
+                "deposition lost mass"
+            );
         }
     }
 
     #[test]
     fn deposition_and_interpolation_are_transposes() {
-        let walls = Boundaries { left: Boundary::NoSlipWall, right: Boundary::NoSlipWall, bottom: Boundary::NoSlipWall, top: Boundary::NoSlipWall };
+        let walls = Boundaries {
+            left: Boundary::NoSlipWall,
+            right: Boundary::NoSlipWall,
+            bottom: Boundary::NoSlipWall,
+            top: Boundary::NoSlipWall,
+        };
         for dep in [Deposition::NearestCell, Deposition::AreaWeighting] {
             check_adjoint(Boundaries::periodic(), dep);
             check_adjoint(walls, dep);

@@ -31,10 +31,34 @@ impl Neighbours {
         let (px, py) = (bc.periodic_x(), bc.periodic_y());
         for j in 0..g.ny {
             for i in 0..g.nx {
-                let w = if i > 0 { Some(i - 1) } else if px { Some(g.nx - 1) } else { None };
-                let e = if i + 1 < g.nx { Some(i + 1) } else if px { Some(0) } else { None };
-                let s = if j > 0 { Some(j - 1) } else if py { Some(g.ny - 1) } else { None };
-                let n = if j + 1 < g.ny { Some(j + 1) } else if py { Some(0) } else { None };
+                let w = if i > 0 {
+                    Some(i - 1)
+                } else if px {
+                    Some(g.nx - 1)
+                } else {
+                    None
+                };
+                let e = if i + 1 < g.nx {
+                    Some(i + 1)
+                } else if px {
+                    Some(0)
+                } else {
+                    None
+                };
+                let s = if j > 0 {
+                    Some(j - 1)
+                } else if py {
+                    Some(g.ny - 1)
+                } else {
+                    None
+                };
+                let n = if j + 1 < g.ny {
+                    Some(j + 1)
+                } else if py {
+                    Some(0)
+                } else {
+                    None
+                };
                 nb.push([
                     w.map_or(NONE, |i| g.cell(i, j) as u32),
                     e.map_or(NONE, |i| g.cell(i, j) as u32),
@@ -73,7 +97,13 @@ impl Smoother<'_> {
     /// The neighbour weight of every cell, into `w`.
     pub fn weights(&self, count: &[f64], w: &mut [f64]) {
         for c in 0..count.len() {
-            let n_nb: f64 = self.neighbours.of(c).iter().filter(|&&k| k != NONE).map(|&k| count[k as usize]).sum();
+            let n_nb: f64 = self
+                .neighbours
+                .of(c)
+                .iter()
+                .filter(|&&k| k != NONE)
+                .map(|&k| count[k as usize])
+                .sum();
             w[c] = neighbour_weight(count[c], n_nb, self.n_min);
         }
     }
@@ -108,7 +138,12 @@ impl Smoother<'_> {
                 out[c] += y[c];
                 continue;
             }
-            let k = self.neighbours.of(c).iter().filter(|&&nb| nb != NONE).count() as f64;
+            let k = self
+                .neighbours
+                .of(c)
+                .iter()
+                .filter(|&&nb| nb != NONE)
+                .count() as f64;
             let a = y[c] / (1.0 + k * w[c]);
             out[c] += a;
             for &nb in self.neighbours.of(c) {
@@ -154,24 +189,38 @@ mod tests {
         count[g.cell(2, 1)] = 5.0;
         count[g.cell(1, 0)] = 4.0;
         count[g.cell(1, 2)] = 4.0;
-        let sm = Smoother { neighbours: &nb, n_min: 10.0 };
+        let sm = Smoother {
+            neighbours: &nb,
+            n_min: 10.0,
+        };
         let mut w = vec![0.0; 9];
         sm.weights(&count, &mut w);
         assert_eq!(w[g.cell(1, 1)], 0.5);
         let mut out = vec![0.0; 9];
         sm.extensive(&w, &count, &mut out);
-        assert!((out[g.cell(1, 1)] - 10.0 / 3.0).abs() < 1e-15, "{}", out[g.cell(1, 1)]);
+        assert!(
+            (out[g.cell(1, 1)] - 10.0 / 3.0).abs() < 1e-15,
+            "{}",
+            out[g.cell(1, 1)]
+        );
     }
 
     #[test]
     fn adjoint_is_the_transpose() {
         let g = Grid::new(5, 4, 5.0, 4.0);
-        let bc = Boundaries { left: crate::boundary::Boundary::NoSlipWall, right: crate::boundary::Boundary::NoSlipWall, ..Boundaries::periodic() };
+        let bc = Boundaries {
+            left: crate::boundary::Boundary::NoSlipWall,
+            right: crate::boundary::Boundary::NoSlipWall,
+            ..Boundaries::periodic()
+        };
         let nb = Neighbours::new(&g, &bc);
         let count: Vec<f64> = (0..20).map(|k| ((k * 7) % 13) as f64).collect();
         let q: Vec<f64> = (0..20).map(|k| ((k * 3) % 5) as f64 * 0.1).collect();
         let y: Vec<f64> = (0..20).map(|k| ((k * 11) % 7) as f64 - 3.0).collect();
-        let sm = Smoother { neighbours: &nb, n_min: 10.0 };
+        let sm = Smoother {
+            neighbours: &nb,
+            n_min: 10.0,
+        };
         let mut w = vec![0.0; 20];
         sm.weights(&count, &mut w);
         let (mut sq, mut sty) = (vec![0.0; 20], vec![0.0; 20]);
@@ -188,7 +237,10 @@ mod tests {
         let bc = Boundaries::periodic();
         let nb = Neighbours::new(&g, &bc);
         let count = vec![12.0, 1.0, 12.0, 12.0, 12.0, 12.0, 12.0, 12.0, 12.0];
-        let sm = Smoother { neighbours: &nb, n_min: 10.0 };
+        let sm = Smoother {
+            neighbours: &nb,
+            n_min: 10.0,
+        };
         let mut w = vec![0.0; 9];
         sm.weights(&count, &mut w);
         assert_eq!(w[0], 0.0);

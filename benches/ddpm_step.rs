@@ -1,0 +1,59 @@
+//! One DDPM step of the shipped `riser-drag-only` case (CASES.md A at 0.01: 67 × 133
+//! cells, 89,110 parcels, Δt = 1e-4 s), after 200 steps of spin-up; then the split
+//! between the stages over 100 further steps.
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use ddpm::io::case::Case;
+use ddpm::io::setup;
+use ddpm::models::Model;
+use ddpm::models::ddpm::Ddpm;
+use std::path::Path;
+
+fn bench(c: &mut Criterion) {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/riser-drag-only/case.toml");
+    let case = Case::from_file(&path, &[]).unwrap();
+    let solids = case.solids.as_ref().unwrap();
+    let mut m = Ddpm::new(
+        setup::gas_solver(&case),
+        setup::uniform_parcels(&case, solids),
+        solids.settings.clone(),
+        vec![],
+        case.seed,
+    );
+    for _ in 0..200 {
+        m.step(case.dt).unwrap();
+    }
+    let mut group = c.benchmark_group("ddpm");
+    group.sample_size(20);
+    group.bench_function("ddpm_step_riser_0.01_89k_parcels", |b| {
+        b.iter(|| m.step(case.dt).unwrap())
+    });
+    group.finish();
+    let (mut gas, mut sol, mut wall) = (
+        ddpm::models::gas::GasTimings::default(),
+        ddpm::models::SolidsTimings::default(),
+        0.0,
+    );
+    let n = 100;
+    let start = std::time::Instant::now();
+    for _ in 0..n {
+        let r = m.step(case.dt).unwrap();
+        gas.add(&r.gas_timings);
+        sol.add(&r.solids_timings);
+    }
+    wall += start.elapsed().as_secs_f64();
+    let ms = |x: f64| 1e3 * x / n as f64;
+    eprintln!(
+        "stages (ms/step, mean of {n}): deposit {:.2}, smoothing {:.2}, drag {:.2}, gas {:.2}, push {:.2}; total {:.2}; {:.3e} parcel steps/s",
+        ms(sol.deposit),
+        ms(sol.smoothing),
+        ms(sol.drag),
+        ms(gas.total()),
+        ms(sol.push),
+        ms(wall),
+        m.parcels.len() as f64 * n as f64 / wall
+    );
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);
