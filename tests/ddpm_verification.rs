@@ -120,8 +120,18 @@ fn single_parcel_reaches_terminal_velocity() {
 /// is the gas's; BDF2 conserves 1.5 Pⁿ⁺¹ − 0.5 Pⁿ instead.)
 #[test]
 fn riser_conserves_parcels_mass_and_mixture_momentum() {
+    for deposition in ["nearest-cell", "area-weighting"] {
+        conservation(deposition);
+    }
+}
+
+fn conservation(deposition: &str) {
     let case = riser_case(16, 32, "");
-    let case = Case::from_str(&case.source, "t.toml", &["time.scheme=first-order".into()]).unwrap();
+    let overrides = [
+        "time.scheme=first-order".to_string(),
+        format!("solids.deposition={deposition}"),
+    ];
+    let case = Case::from_str(&case.source, "t.toml", &overrides).unwrap();
     let mut m = build(&case, None);
     let (n0, mass0) = (m.parcels.len(), m.parcels.total_mass());
     let dt = case.dt;
@@ -166,10 +176,10 @@ fn riser_conserves_parcels_mass_and_mixture_momentum() {
             m.gas.continuity_residual()
         );
     }
-    println!("worst y imbalance {worst:.3e} of G V Δt");
+    println!("{deposition}: worst y imbalance {worst:.3e} of G V Δt");
     assert!(
         worst < 1e-9,
-        "y momentum balance off by {worst:.3e} of G V Δt"
+        "{deposition}: y momentum balance off by {worst:.3e} of G V Δt"
     );
     assert_eq!(m.parcels.len(), n0);
     assert_eq!(m.parcels.total_mass(), mass0);

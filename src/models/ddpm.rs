@@ -133,6 +133,8 @@ pub struct Ddpm {
     volume: Vec<f64>,
     mass: Vec<f64>,
     mom: [Vec<f64>; 2],
+    /// Σ m Θ per cell.
+    mtheta: Vec<f64>,
     smooth_w: Vec<f64>,
     scratch: Vec<f64>,
     /// α_s from the parcels before and after the smoothing.
@@ -140,6 +142,8 @@ pub struct Ddpm {
     pub alpha_s: CellField,
     /// The smoothed, mass-weighted solids velocity per cell.
     pub us: [CellField; 2],
+    /// The smoothed, mass-weighted granular temperature of the parcels per cell, m²/s².
+    pub theta: CellField,
     /// The α_g the gas sees.
     pub alpha_g: CellField,
     /// The pressure gradient the parcels feel, per cell (Sᵀ C ∇̄p), x and y.
@@ -176,11 +180,13 @@ impl Ddpm {
             volume: vec![0.0; n],
             mass: vec![0.0; n],
             mom: [vec![0.0; n], vec![0.0; n]],
+            mtheta: vec![0.0; n],
             smooth_w: vec![0.0; n],
             scratch: vec![0.0; n],
             alpha_s_raw: CellField::new(&g, 0.0),
             alpha_s: CellField::new(&g, 0.0),
             us: [CellField::new(&g, 0.0), CellField::new(&g, 0.0)],
+            theta: CellField::new(&g, 0.0),
             alpha_g: CellField::new(&g, 1.0),
             pgrad: [vec![0.0; n], vec![0.0; n]],
             cap_factor: vec![1.0; n],
@@ -205,11 +211,18 @@ impl Ddpm {
         s
     }
 
-    /// Deposits the parcels onto the grid and smooths: α_s, u_s, α_g, face volumes.
+    /// Deposits the parcels onto the grid and smooths: α_s, u_s, Θ, α_g.
     fn deposit(&mut self) {
         let g = self.gas.grid.clone();
         let [mx, my] = &mut self.mom;
-        for v in [&mut self.count, &mut self.volume, &mut self.mass, mx, my] {
+        for v in [
+            &mut self.count,
+            &mut self.volume,
+            &mut self.mass,
+            mx,
+            my,
+            &mut self.mtheta,
+        ] {
             v.iter_mut().for_each(|x| *x = 0.0);
         }
         let p = &self.parcels;
@@ -221,6 +234,7 @@ impl Ddpm {
             sc.scatter(&mut self.mass, mk);
             sc.scatter(&mut self.mom[0], mk * p.u[k]);
             sc.scatter(&mut self.mom[1], mk * p.v[k]);
+            sc.scatter(&mut self.mtheta, mk * p.theta[k]);
         }
         let vol = g.cell_volume();
         for c in 0..g.n_cells() {
@@ -233,6 +247,11 @@ impl Ddpm {
                     0.0
                 };
             }
+            self.theta.data[c] = if self.mass[c] > 0.0 {
+                self.mtheta[c] / self.mass[c]
+            } else {
+                0.0
+            };
         }
         if self.solids.smoothing_min_parcels > 1.0 {
             let sm = Smoother {
@@ -254,6 +273,13 @@ impl Ddpm {
                     &mut self.us[d].data,
                 );
             }
+            self.scratch.copy_from_slice(&self.theta.data);
+            sm.intensive(
+                &self.smooth_w,
+                &self.mass,
+                &self.scratch,
+                &mut self.theta.data,
+            );
         } else {
             self.alpha_s.data.copy_from_slice(&self.alpha_s_raw.data);
         }
