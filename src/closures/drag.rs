@@ -20,6 +20,18 @@ pub enum DragLaw {
     /// single-particle force, F_D = ¾ C_D ρ_g |u_g − u_p| / (ρ_p d) · α_g^−3.65 with the
     /// same C_D, i.e. α_g^−2 times [`DragLaw::WenYu`]. For sensitivity studies.
     WenYuLiteral,
+    /// Gidaspow (1994): Ergun below α_g = 0.8,
+    /// K = 150 α_s² μ/(α_g d²) + 1.75 ρ_g α_s |slip|/d, and Wen–Yu above.
+    Gidaspow,
+    /// Syamlal & O'Brien (1989): K = ¾ α_s α_g ρ_g C_D(Re/v_r) |slip| / (v_r² d),
+    /// C_D = (0.63 + 4.8 (Re/v_r)^−½)², v_r = ½(A − 0.06Re + √((0.06Re)² + 0.12Re(2B−A) + A²)),
+    /// A = α_g^4.14, B = 0.8 α_g^1.28 (α_g ≤ 0.85) or α_g^2.65.
+    SyamlalOBrien,
+    /// Schiller & Naumann (1933), no hindrance: F_D = 18μ/(ρ_p d²)(1 + 0.15 Re^0.687)
+    /// (C_D = 0.44 above Re = 1000).
+    SchillerNaumann,
+    /// No drag (for flows coupled only by the particle interactions).
+    None,
 }
 
 /// The state a drag law is evaluated at.
@@ -58,6 +70,42 @@ impl DragLaw {
         match self {
             DragLaw::WenYu => base * ag.powf(-1.65),
             DragLaw::WenYuLiteral => base * ag.powf(-3.65),
+            DragLaw::Gidaspow => {
+                if ag < 0.8 {
+                    let alpha_s = 1.0 - ag;
+                    150.0 * alpha_s * s.mu_g / (ag * s.d * s.d * s.rho_p)
+                        + 1.75 * s.rho_g * s.slip / (s.d * s.rho_p)
+                } else {
+                    base * ag.powf(-1.65)
+                }
+            }
+            DragLaw::SyamlalOBrien => {
+                let re = s.rho_g * s.d * s.slip / s.mu_g;
+                let a = ag.powf(4.14);
+                let b = if ag <= 0.85 {
+                    0.8 * ag.powf(1.28)
+                } else {
+                    ag.powf(2.65)
+                };
+                let vr = 0.5
+                    * (a - 0.06 * re
+                        + ((0.06 * re).powi(2) + 0.12 * re * (2.0 * b - a) + a * a).sqrt());
+                // C_D |slip| without dividing by a vanishing Re: (0.63√(Re/v_r) + 4.8)² μ v_r/(ρ_g d Re)·|slip| …
+                // written as 3 α_g ρ_g C_D |slip| / (4 v_r² d ρ_p) with the Stokes limit kept finite.
+                let x = (re / vr).max(0.0);
+                let cd_slip = (0.63 * x.sqrt() + 4.8).powi(2) * s.mu_g * vr / (s.rho_g * s.d);
+                0.75 * ag * s.rho_g * cd_slip / (vr * vr * s.d * s.rho_p)
+            }
+            DragLaw::SchillerNaumann => {
+                let re = s.rho_g * s.d * s.slip / s.mu_g;
+                let f = if re < 1000.0 {
+                    1.0 + 0.15 * re.powf(0.687)
+                } else {
+                    0.44 * re / 24.0
+                };
+                stokes * f
+            }
+            DragLaw::None => 0.0,
         }
     }
 
@@ -98,6 +146,27 @@ mod tests {
                 "α_g {alpha_g}: {k} vs {k_ref}"
             );
         }
+    }
+
+    /// The other laws against values from `validation/drag_values.py`, and the Gidaspow
+    /// switch: Wen–Yu above α_g = 0.8, Ergun below.
+    #[test]
+    fn other_laws_match_independent_values() {
+        let expected = [
+            (DragLaw::Gidaspow, 0.9, 0.3, 5232.4356960),
+            (DragLaw::Gidaspow, 0.6, 1.0, 80151.0000000),
+            (DragLaw::SyamlalOBrien, 0.9, 0.3, 6352.6233109),
+            (DragLaw::SyamlalOBrien, 0.6, 1.0, 67645.1366607),
+            (DragLaw::SchillerNaumann, 0.9, 0.3, 4013.0436603),
+        ];
+        for (law, alpha_g, slip, k_ref) in expected {
+            let k = law.k_gs(&state(alpha_g, slip));
+            assert!(
+                (k - k_ref).abs() < 1e-6 * k_ref,
+                "{law:?} α_g {alpha_g}: {k} vs {k_ref}"
+            );
+        }
+        assert_eq!(DragLaw::None.k_gs(&state(0.7, 1.0)), 0.0);
     }
 
     #[test]

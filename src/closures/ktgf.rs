@@ -1,0 +1,371 @@
+//! Kinetic theory of granular flow: the closures of MODEL.md Section 4, pointwise.
+//!
+//! Convention: the viscosities μ_s and λ_s are "per unit volume fraction", as in the
+//! ANSYS Fluent theory guide; the solids stress is
+//!
+//! ```text
+//! τ_s = −p_s I + α_s μ_s (∇u_s + ∇u_sᵀ) + α_s (λ_s − ⅔ μ_s)(∇·u_s) I
+//! ```
+//!
+//! so α_s appears exactly once, in the stress. Gidaspow's book, MFiX and OpenFOAM
+//! write the same stress with the totals α_s μ_s and α_s λ_s; [`Ktgf::mu_total`] gives
+//! those, and the tests check both forms against the books' formulas.
+//!
+//! Near α_max the radial distribution diverges; every closure evaluates g0 at
+//! α_s ≤ `g0_alpha_cap` (a named limiter, counted by the caller when it acts).
+
+use serde::Deserialize;
+use std::f64::consts::PI;
+
+/// Radial distribution functions g0(α_s).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum RadialDistribution {
+    /// Lun et al. (1984), Fluent's "lun-et-al", OpenFOAM's "SinclairJackson":
+    /// g0 = [1 − (α/α_max)^{1/3}]^{−1}.
+    LunEtAl,
+    /// Carnahan & Starling (1969): g0 = 1/(1−α) + 3α/(2(1−α)²) + α²/(2(1−α)³);
+    /// diverges at α = 1, not at α_max.
+    CarnahanStarling,
+    /// Lun & Savage (1986): g0 = (1 − α/α_max)^{−2.5 α_max}.
+    LunSavage,
+    /// Syamlal, Rogers & O'Brien (1993, MFiX): g0 = 1/(1−α) + 3α/(2(1−α)²).
+    SyamlalOBrien,
+    /// Ma & Ahmadi (1986): g0 = (1 + 2.5α + 4.5904α² + 4.515439α³) / [1 − (α/α_max)³]^0.67802.
+    MaAhmadi,
+}
+
+/// Shear viscosity closures.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Viscosity {
+    /// Gidaspow (1994), collisional + kinetic (MODEL.md Section 4).
+    Gidaspow,
+    /// Syamlal, Rogers & O'Brien (1993), Fluent's form: the collisional part of
+    /// Gidaspow and μ_kin = α d ρ √(Θπ) / (6(3−e)) · [1 + ⅖(1+e)(3e−1) α g0].
+    SyamlalRogersOBrien,
+}
+
+/// Granular conductivity closures.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Conductivity {
+    /// Gidaspow (1994) (MODEL.md Section 4).
+    Gidaspow,
+    /// Syamlal, Rogers & O'Brien (1993), Fluent's form with η = (1+e)/2:
+    /// k = 15 d ρ α √(Θπ) / (4(41−33η)) · [1 + 12/5 η²(4η−3) α g0 + 16/(15π)(41−33η) η α g0].
+    Syamlal,
+}
+
+/// The KTGF closures of one case.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Ktgf {
+    /// Particle–particle restitution coefficient e.
+    pub restitution: f64,
+    pub alpha_max: f64,
+    /// g0 is evaluated at min(α_s, g0_alpha_cap).
+    pub g0_alpha_cap: f64,
+    pub radial: RadialDistribution,
+    pub viscosity: Viscosity,
+    pub conductivity: Conductivity,
+    /// ρ_s, kg/m³, and d, m.
+    pub rho: f64,
+    pub d: f64,
+}
+
+impl Ktgf {
+    /// g0(α_s), with α_s capped at `g0_alpha_cap`.
+    #[inline(always)]
+    pub fn g0(&self, alpha: f64) -> f64 {
+        let a = alpha.clamp(0.0, self.g0_alpha_cap);
+        let am = self.alpha_max;
+        match self.radial {
+            RadialDistribution::LunEtAl => 1.0 / (1.0 - (a / am).cbrt()),
+            RadialDistribution::CarnahanStarling => {
+                let g = 1.0 - a;
+                1.0 / g + 3.0 * a / (2.0 * g * g) + a * a / (2.0 * g * g * g)
+            }
+            RadialDistribution::LunSavage => (1.0 - a / am).powf(-2.5 * am),
+            RadialDistribution::SyamlalOBrien => {
+                let g = 1.0 - a;
+                1.0 / g + 3.0 * a / (2.0 * g * g)
+            }
+            RadialDistribution::MaAhmadi => {
+                (1.0 + 2.5 * a + 4.5904 * a * a + 4.515439 * a * a * a)
+                    / (1.0 - (a / am).powi(3)).powf(0.67802)
+            }
+        }
+    }
+
+    /// dg0/dα (central difference of [`Ktgf::g0`], relative step 1e-6; one-sided at 0
+    /// and at the cap).
+    pub fn dg0(&self, alpha: f64) -> f64 {
+        let a = alpha.clamp(0.0, self.g0_alpha_cap);
+        let h = 1e-6 * a.max(1e-3);
+        let (lo, hi) = ((a - h).max(0.0), (a + h).min(self.g0_alpha_cap));
+        (self.g0(hi) - self.g0(lo)) / (hi - lo)
+    }
+
+    /// Solids pressure, Lun et al.: p_s = α ρ Θ + 2 ρ (1+e) α² g0 Θ (Pa).
+    #[inline(always)]
+    pub fn pressure(&self, alpha: f64, theta: f64) -> f64 {
+        self.pressure_coefficient(alpha) * theta
+    }
+
+    /// p_s / Θ.
+    #[inline(always)]
+    pub fn pressure_coefficient(&self, alpha: f64) -> f64 {
+        let e = self.restitution;
+        alpha * self.rho * (1.0 + 2.0 * (1.0 + e) * alpha * self.g0(alpha))
+    }
+
+    /// The granular sound speed squared, c² = (1/ρ) ∂p_s/∂α at fixed Θ (m²/s²).
+    pub fn sound_speed_squared(&self, alpha: f64, theta: f64) -> f64 {
+        let e = self.restitution;
+        let g0 = self.g0(alpha);
+        theta
+            * (1.0
+                + 4.0 * (1.0 + e) * alpha * g0
+                + 2.0 * (1.0 + e) * alpha * alpha * self.dg0(alpha))
+    }
+
+    /// Shear viscosity per unit volume fraction μ_s (Pa·s).
+    #[inline(always)]
+    pub fn mu(&self, alpha: f64, theta: f64) -> f64 {
+        self.mu_coefficient(alpha) * theta.max(0.0).sqrt()
+    }
+
+    /// μ_s / √Θ.
+    #[inline(always)]
+    pub fn mu_coefficient(&self, alpha: f64) -> f64 {
+        let (e, rho, d) = (self.restitution, self.rho, self.d);
+        let g0 = self.g0(alpha);
+        let col = 0.8 * alpha * rho * d * g0 * (1.0 + e) / PI.sqrt();
+        let kin = match self.viscosity {
+            Viscosity::Gidaspow => {
+                if alpha <= 0.0 {
+                    return col;
+                }
+                10.0 * rho * d * PI.sqrt() / (96.0 * alpha * (1.0 + e) * g0)
+                    * (1.0 + 0.8 * g0 * alpha * (1.0 + e)).powi(2)
+            }
+            Viscosity::SyamlalRogersOBrien => {
+                alpha * d * rho * PI.sqrt() / (6.0 * (3.0 - e))
+                    * (1.0 + 0.4 * (1.0 + e) * (3.0 * e - 1.0) * alpha * g0)
+            }
+        };
+        col + kin
+    }
+
+    /// The total shear viscosity α_s μ_s of Gidaspow's book and of MFiX/OpenFOAM.
+    pub fn mu_total(&self, alpha: f64, theta: f64) -> f64 {
+        alpha * self.mu(alpha, theta)
+    }
+
+    /// Bulk viscosity per unit volume fraction, Lun et al.:
+    /// λ_s = (4/3) α ρ d g0 (1+e) √(Θ/π) (Pa·s).
+    #[inline(always)]
+    pub fn lambda(&self, alpha: f64, theta: f64) -> f64 {
+        self.lambda_coefficient(alpha) * theta.max(0.0).sqrt()
+    }
+
+    #[inline(always)]
+    pub fn lambda_coefficient(&self, alpha: f64) -> f64 {
+        4.0 / 3.0 * alpha * self.rho * self.d * self.g0(alpha) * (1.0 + self.restitution)
+            / PI.sqrt()
+    }
+
+    /// Granular conductivity k_Θ (kg/(m·s)), used as it stands in ∇·(k_Θ ∇Θ).
+    #[inline(always)]
+    pub fn conductivity(&self, alpha: f64, theta: f64) -> f64 {
+        let (e, rho, d) = (self.restitution, self.rho, self.d);
+        let g0 = self.g0(alpha);
+        let sq = theta.max(0.0).sqrt();
+        match self.conductivity {
+            Conductivity::Gidaspow => {
+                150.0 * rho * d * (PI.sqrt() * sq) / (384.0 * (1.0 + e) * g0)
+                    * (1.0 + 1.2 * alpha * g0 * (1.0 + e)).powi(2)
+                    + 2.0 * rho * alpha * alpha * d * (1.0 + e) * g0 * sq / PI.sqrt()
+            }
+            Conductivity::Syamlal => {
+                let eta = 0.5 * (1.0 + e);
+                15.0 * d * rho * alpha * PI.sqrt() * sq / (4.0 * (41.0 - 33.0 * eta))
+                    * (1.0
+                        + 2.4 * eta * eta * (4.0 * eta - 3.0) * alpha * g0
+                        + 16.0 / (15.0 * PI) * (41.0 - 33.0 * eta) * eta * alpha * g0)
+            }
+        }
+    }
+
+    /// Collisional dissipation, Lun et al.: γ_Θ = 12(1−e²) g0 / (d√π) ρ α² Θ^{3/2}
+    /// (W/m³).
+    #[inline(always)]
+    pub fn dissipation(&self, alpha: f64, theta: f64) -> f64 {
+        self.dissipation_coefficient(alpha) * theta.max(0.0).powf(1.5)
+    }
+
+    /// γ_Θ / Θ^{3/2}.
+    #[inline(always)]
+    pub fn dissipation_coefficient(&self, alpha: f64) -> f64 {
+        let e = self.restitution;
+        12.0 * (1.0 - e * e) * self.g0(alpha) / (self.d * PI.sqrt()) * self.rho * alpha * alpha
+    }
+
+    /// The algebraic granular temperature of MODEL.md 3b: the non-negative root of
+    /// 0 = −p_s ∇·u + τ′:∇u − γ_Θ − 3KΘ (the last term only with `damping`), in
+    /// x = √Θ: γ̂ x² + (p̂ ∇·u + 3K) x − V̂ = 0, where p_s = p̂ x², γ_Θ = γ̂ x³ and
+    /// τ′:∇u = V̂ x with V̂ = α μ̂ (∇u + ∇uᵀ):∇u + α(λ̂ − ⅔μ̂)(∇·u)².
+    /// `shear` is (∇u + ∇uᵀ):∇u, `div` is ∇·u.
+    pub fn algebraic_theta(
+        &self,
+        alpha: f64,
+        shear: f64,
+        div: f64,
+        k_gs: f64,
+        damping: bool,
+    ) -> f64 {
+        if alpha <= 0.0 {
+            return 0.0;
+        }
+        let mu = self.mu_coefficient(alpha);
+        let lambda = self.lambda_coefficient(alpha);
+        let v = (alpha * mu * shear + alpha * (lambda - 2.0 / 3.0 * mu) * div * div).max(0.0);
+        let g = self.dissipation_coefficient(alpha);
+        let b = self.pressure_coefficient(alpha) * div + if damping { 3.0 * k_gs } else { 0.0 };
+        let x = if g > 0.0 {
+            let disc = (b * b + 4.0 * g * v).sqrt();
+            // The form without cancellation for b > 0.
+            if b > 0.0 {
+                2.0 * v / (b + disc)
+            } else {
+                (disc - b) / (2.0 * g)
+            }
+        } else if b > 0.0 {
+            v / b
+        } else {
+            0.0
+        };
+        x * x
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn ktgf(radial: RadialDistribution, viscosity: Viscosity, conductivity: Conductivity) -> Ktgf {
+        Ktgf {
+            restitution: 0.9,
+            alpha_max: 0.63,
+            g0_alpha_cap: 0.62,
+            radial,
+            viscosity,
+            conductivity,
+            rho: 1500.0,
+            d: 100e-6,
+        }
+    }
+
+    /// Values computed independently by `validation/ktgf_values.py` from the formulas
+    /// of MODEL.md Section 4 and the papers (dilute, medium, near packing).
+    #[test]
+    fn closures_match_independent_values() {
+        use Conductivity as C;
+        use RadialDistribution as R;
+        use Viscosity as V;
+        let theta = 0.05;
+        let cases: &[(R, V, C, f64, [f64; 6])] = &include!("../../validation/ktgf_values.in");
+        for &(r, v, c, alpha, expected) in cases {
+            let k = ktgf(r, v, c);
+            let got = [
+                k.g0(alpha),
+                k.pressure(alpha, theta),
+                k.mu(alpha, theta),
+                k.lambda(alpha, theta),
+                k.conductivity(alpha, theta),
+                k.dissipation(alpha, theta),
+            ];
+            for (n, (g, x)) in got.iter().zip(expected).enumerate() {
+                assert!(
+                    (g - x).abs() <= 1e-9 * x.abs(),
+                    "{r:?} {v:?} {c:?} α={alpha} quantity {n}: {g} vs {x}"
+                );
+            }
+        }
+    }
+
+    /// Both conventions: the total viscosity α_s μ_s equals the books' total form, e.g.
+    /// Gidaspow (1994, eq. 9.2 with 9.30): μ_total = ⅘ α² ρ d g0 (1+e) √(Θ/π)
+    /// + 10 ρ d √(Θπ) / (96 (1+e) g0) · [1 + ⅘ g0 α (1+e)]².
+    #[test]
+    fn alpha_factor_is_applied_once() {
+        let k = ktgf(
+            RadialDistribution::LunEtAl,
+            Viscosity::Gidaspow,
+            Conductivity::Gidaspow,
+        );
+        for &(alpha, theta) in &[(0.01, 0.1), (0.3, 0.02), (0.6, 0.001)] {
+            let (rho, d, e, g0) = (1500.0f64, 100e-6f64, 0.9f64, k.g0(alpha));
+            let book = 0.8 * alpha * alpha * rho * d * g0 * (1.0 + e) * (theta / PI).sqrt()
+                + 10.0 * rho * d * (theta * PI).sqrt() / (96.0 * (1.0 + e) * g0)
+                    * (1.0 + 0.8 * g0 * alpha * (1.0 + e)).powi(2);
+            assert!((k.mu_total(alpha, theta) - book).abs() < 1e-12 * book);
+            // And not twice: the per-unit-volume-fraction μ_s is the total over α_s.
+            assert!((k.mu(alpha, theta) * alpha - book).abs() < 1e-12 * book);
+        }
+    }
+
+    /// The algebraic Θ in a uniform simple shear u = γ̇ y without damping: ∇·u = 0 and
+    /// (∇u+∇uᵀ):∇u = γ̇², so Θ = α μ̂ γ̇² / γ̂ in closed form.
+    #[test]
+    fn algebraic_theta_in_simple_shear() {
+        let k = ktgf(
+            RadialDistribution::LunEtAl,
+            Viscosity::Gidaspow,
+            Conductivity::Gidaspow,
+        );
+        for &(alpha, rate) in &[(0.05, 10.0), (0.3, 50.0), (0.55, 5.0)] {
+            let theta = k.algebraic_theta(alpha, rate * rate, 0.0, 0.0, false);
+            let closed =
+                alpha * k.mu_coefficient(alpha) * rate * rate / k.dissipation_coefficient(alpha);
+            assert!(
+                (theta - closed).abs() < 1e-12 * closed,
+                "{theta} vs {closed}"
+            );
+            // It balances: generation = dissipation.
+            let production = alpha * k.mu(alpha, theta) * rate * rate;
+            assert!((production - k.dissipation(alpha, theta)).abs() < 1e-10 * production);
+        }
+        // With damping and compression the root still balances the full equation.
+        let (alpha, shear, div, kgs) = (0.2, 400.0, -3.0, 800.0);
+        let th = k.algebraic_theta(alpha, shear, div, kgs, true);
+        let mu = k.mu(alpha, th);
+        let lam = k.lambda(alpha, th);
+        let residual = -k.pressure(alpha, th) * div
+            + alpha * mu * shear
+            + alpha * (lam - 2.0 / 3.0 * mu) * div * div
+            - k.dissipation(alpha, th)
+            - 3.0 * kgs * th;
+        assert!(
+            th > 0.0 && residual.abs() < 1e-9 * k.dissipation(alpha, th),
+            "Θ {th}, residual {residual}"
+        );
+    }
+
+    #[test]
+    fn g0_is_finite_at_and_beyond_packing() {
+        for r in [
+            RadialDistribution::LunEtAl,
+            RadialDistribution::CarnahanStarling,
+            RadialDistribution::LunSavage,
+            RadialDistribution::SyamlalOBrien,
+            RadialDistribution::MaAhmadi,
+        ] {
+            let k = ktgf(r, Viscosity::Gidaspow, Conductivity::Gidaspow);
+            for a in [0.0, 0.3, 0.62, 0.63, 0.7, 1.0] {
+                assert!(k.g0(a).is_finite() && k.g0(a) >= 1.0, "{r:?} at {a}");
+                assert!(k.sound_speed_squared(a, 1.0).is_finite());
+            }
+        }
+    }
+}
