@@ -6,20 +6,12 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use ddpm::io::case::Case;
 use ddpm::io::setup;
 use ddpm::models::Model;
-use ddpm::models::ddpm::Ddpm;
 use std::path::Path;
 
 fn bench(c: &mut Criterion) {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/riser-drag-only/case.toml");
     let case = Case::from_file(&path, &[]).unwrap();
-    let solids = case.solids.as_ref().unwrap();
-    let mut m = Ddpm::new(
-        setup::gas_solver(&case),
-        setup::uniform_parcels(&case, solids),
-        solids.settings.clone(),
-        vec![],
-        case.seed,
-    );
+    let mut m = setup::ddpm(&case, None);
     for _ in 0..200 {
         m.step(case.dt).unwrap();
     }

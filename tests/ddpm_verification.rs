@@ -41,15 +41,7 @@ end = 1.0
 }
 
 fn build(case: &Case, parcels: Option<Parcels>) -> Ddpm {
-    let solids = case.solids.as_ref().unwrap();
-    let parcels = parcels.unwrap_or_else(|| setup::uniform_parcels(case, solids));
-    Ddpm::new(
-        setup::gas_solver(case),
-        parcels,
-        solids.settings.clone(),
-        solids.injection.clone(),
-        case.seed,
-    )
+    setup::ddpm(case, parcels)
 }
 
 /// Terminal velocity of Wen–Yu drag in still gas (α_g = 1), solved here by bisection:

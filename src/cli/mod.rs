@@ -328,10 +328,11 @@ fn print_summary<M: crate::models::Model>(sim: &Simulation<M>, checks: &[Check])
     );
     if t.parcel_steps > 0 {
         println!(
-            "  solids {:.3} ms/step: deposit {:.3}, smoothing {:.3}, drag {:.3}, push {:.3}; {:.3e} parcel steps/s",
+            "  solids {:.3} ms/step: deposit {:.3}, smoothing {:.3}, KTGF {:.3}, drag {:.3}, push {:.3}; {:.3e} parcel steps/s",
             per(t.solids.total()),
             per(t.solids.deposit),
             per(t.solids.smoothing),
+            per(t.solids.ktgf),
             per(t.solids.drag),
             per(t.solids.push),
             t.parcel_steps as f64 / t.wall_seconds

@@ -13,9 +13,11 @@ use serde::{Deserialize, Deserializer};
 
 use crate::boundary::{Boundaries, Boundary, Side};
 use crate::closures::drag::DragLaw;
+use crate::closures::ktgf::{Conductivity, Ktgf, RadialDistribution, Viscosity};
 use crate::grid::Grid;
 use crate::models::ddpm::{InjectionPatch, SolidsSettings};
 use crate::models::gas::{GasSettings, MeanPressureGradient, TimeScheme};
+use crate::models::ktgf_fields::{KtgfSettings, KtgfVariant};
 use crate::operators::Convection;
 use crate::parcels::shape::Deposition;
 
@@ -82,6 +84,85 @@ pub struct CaseFile {
     #[serde(default)]
     pub output: OutputSpec,
     pub solids: Option<SolidsSpec>,
+    pub ktgf: Option<KtgfSpec>,
+}
+
+/// Particle interactions by the kinetic theory of granular flow (model `ddpm`).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct KtgfSpec {
+    #[serde(default = "default_variant", deserialize_with = "default_choice")]
+    pub variant: KtgfVariant,
+    /// Particle–particle restitution coefficient e.
+    #[serde(default = "default_e")]
+    pub restitution: f64,
+    #[serde(default = "default_radial", deserialize_with = "default_choice")]
+    pub radial_distribution: RadialDistribution,
+    #[serde(
+        default = "default_viscosity_closure",
+        deserialize_with = "default_choice"
+    )]
+    pub viscosity: Viscosity,
+    #[serde(default = "default_conductivity", deserialize_with = "default_choice")]
+    pub conductivity: Conductivity,
+    /// Keep −3K_gsΘ in the algebraic Θ (as the commercial code does).
+    #[serde(default = "default_true")]
+    pub algebraic_damping: bool,
+    /// Limiter: Θ is clipped to this, m²/s².
+    #[serde(default = "default_theta_max")]
+    pub theta_max: f64,
+    /// Limiter: g0 is evaluated at α_s ≤ this (default 0.99 α_max).
+    pub g0_alpha_cap: Option<f64>,
+    /// Initial granular temperature of every parcel, m²/s².
+    #[serde(default = "default_initial_theta")]
+    pub initial_theta: f64,
+    /// Largest granular CFL number c Δt/Δx; the time step is halved to stay below it.
+    #[serde(default = "default_granular_cfl")]
+    pub granular_cfl: f64,
+    pub hot_square: Option<HotSquareSpec>,
+}
+
+/// A square of high granular temperature patched in at the start (CASES.md A).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HotSquareSpec {
+    /// Centre, m.
+    pub center: [f64; 2],
+    /// Side length, m.
+    pub size: f64,
+    /// Granular temperature inside, m²/s².
+    pub theta: f64,
+}
+
+fn default_variant() -> KtgfVariant {
+    KtgfVariant::TransportFull
+}
+fn default_e() -> f64 {
+    0.9
+}
+fn default_radial() -> RadialDistribution {
+    RadialDistribution::LunEtAl
+}
+fn default_viscosity_closure() -> Viscosity {
+    Viscosity::Gidaspow
+}
+fn default_conductivity() -> Conductivity {
+    Conductivity::Gidaspow
+}
+fn default_true() -> bool {
+    true
+}
+fn default_theta_max() -> f64 {
+    // The upper end of what is measured in risers (about 1 m²/s² for FCC, Gidaspow &
+    // Huilin 1998). In nearly empty cells the KTGF's generation per particle grows as
+    // 1/α_s and the transported Θ runs away without this limiter (see ARCHITECTURE.md).
+    1.0
+}
+fn default_initial_theta() -> f64 {
+    1e-4
+}
+fn default_granular_cfl() -> f64 {
+    0.5
 }
 
 /// The solids of a DDPM case.
@@ -410,6 +491,16 @@ pub struct Solids {
     pub injection: Vec<InjectionPatch>,
 }
 
+/// The validated KTGF of a case.
+#[derive(Debug, Clone)]
+pub struct KtgfCase {
+    pub settings: KtgfSettings,
+    pub initial_theta: f64,
+    pub granular_cfl: f64,
+    /// (centre, size, Θ) of the initial hot square.
+    pub hot_square: Option<([f64; 2], f64, f64)>,
+}
+
 /// A validated case, ready to run.
 #[derive(Debug, Clone)]
 pub struct Case {
@@ -426,6 +517,8 @@ pub struct Case {
     pub monitor_interval: f64,
     /// The solids of a DDPM case.
     pub solids: Option<Solids>,
+    /// The KTGF of a DDPM case (none: drag only).
+    pub ktgf: Option<KtgfCase>,
     /// The case file text the case was read from (after `--set` overrides).
     pub source: String,
 }
@@ -755,6 +848,17 @@ fn validate(raw: CaseFile, text: &str) -> Result<Case, Invalid> {
         (ModelKind::Ddpm, Some(sp)) => Some(validate_solids(sp, &grid, &boundaries)?),
     };
 
+    let ktgf = match (&raw.ktgf, &solids) {
+        (None, _) => None,
+        (Some(_), None) => {
+            return bad(
+                "ktgf",
+                "the KTGF acts on solids; it needs model = \"ddpm\" and [solids]".into(),
+            );
+        }
+        (Some(k), Some(s)) => Some(validate_ktgf(k, s, &grid)?),
+    };
+
     let gas = GasSettings {
         density: g.density,
         viscosity: g.viscosity,
@@ -778,8 +882,94 @@ fn validate(raw: CaseFile, text: &str) -> Result<Case, Invalid> {
         dt: t.dt,
         end: t.end,
         monitor_interval: raw.output.monitor_interval,
+        ktgf,
         solids,
         source: text.to_string(),
+    })
+}
+
+fn validate_ktgf(k: &KtgfSpec, s: &Solids, grid: &Grid) -> Result<KtgfCase, Invalid> {
+    if !(k.restitution > 0.0 && k.restitution <= 1.0) {
+        return bad(
+            "ktgf.restitution",
+            format!("must lie in (0, 1], got {}", k.restitution),
+        );
+    }
+    if !(k.theta_max.is_finite() && k.theta_max > 0.0) {
+        return bad(
+            "ktgf.theta_max",
+            format!("must be a positive number of m²/s², got {}", k.theta_max),
+        );
+    }
+    let amax = s.settings.alpha_max;
+    let cap = k.g0_alpha_cap.unwrap_or(0.99 * amax);
+    if !(cap > 0.0 && cap < amax) {
+        return bad(
+            "ktgf.g0_alpha_cap",
+            format!("must lie in (0, alpha_max = {amax}), got {cap}"),
+        );
+    }
+    if !(k.initial_theta.is_finite() && k.initial_theta >= 0.0) {
+        return bad(
+            "ktgf.initial_theta",
+            format!(
+                "must be 0 or a positive number of m²/s², got {}",
+                k.initial_theta
+            ),
+        );
+    }
+    if !(k.granular_cfl > 0.0 && k.granular_cfl <= 1.0) {
+        return bad(
+            "ktgf.granular_cfl",
+            format!("must lie in (0, 1], got {}", k.granular_cfl),
+        );
+    }
+    let hot_square = match &k.hot_square {
+        None => None,
+        Some(h) => {
+            let inside = h.size > 0.0
+                && h.center[0] - 0.5 * h.size >= 0.0
+                && h.center[0] + 0.5 * h.size <= grid.lx()
+                && h.center[1] - 0.5 * h.size >= 0.0
+                && h.center[1] + 0.5 * h.size <= grid.ly();
+            if !inside {
+                return bad(
+                    "ktgf.hot_square.center",
+                    format!(
+                        "the square of side {} m at {:?} m must lie inside the domain",
+                        h.size, h.center
+                    ),
+                );
+            }
+            if !(h.theta.is_finite() && h.theta >= 0.0) {
+                return bad(
+                    "ktgf.hot_square.theta",
+                    format!("must be 0 or a positive number of m²/s², got {}", h.theta),
+                );
+            }
+            Some((h.center, h.size, h.theta))
+        }
+    };
+    let closures = Ktgf {
+        restitution: k.restitution,
+        alpha_max: amax,
+        g0_alpha_cap: cap,
+        radial: k.radial_distribution,
+        viscosity: k.viscosity,
+        conductivity: k.conductivity,
+        rho: s.settings.density,
+        d: s.settings.diameter,
+    };
+    Ok(KtgfCase {
+        settings: KtgfSettings {
+            variant: k.variant,
+            closures,
+            algebraic_damping: k.algebraic_damping,
+            theta_max: k.theta_max,
+        },
+        initial_theta: k.initial_theta,
+        granular_cfl: k.granular_cfl,
+        hot_square,
     })
 }
 

@@ -2,7 +2,7 @@
 
 use crate::fields::CellField;
 use crate::fields::{XFaceField, YFaceField};
-use crate::io::case::{Case, InitialVelocity, ModelKind, Solids};
+use crate::io::case::{Case, InitialVelocity, KtgfCase, ModelKind, Solids};
 use crate::models::Model;
 use crate::models::ddpm::Ddpm;
 use crate::models::gas::{GasSolver, MeanPressureGradient};
@@ -74,6 +74,45 @@ pub fn uniform_parcels(case: &Case, solids: &Solids) -> Parcels {
     parcels
 }
 
+/// The initial granular temperature of the parcels: uniform, with the hot square.
+pub fn initial_theta(parcels: &mut Parcels, k: &KtgfCase) {
+    for i in 0..parcels.len() {
+        parcels.theta[i] = k.initial_theta;
+        if let Some((c, size, theta)) = k.hot_square
+            && (parcels.x[i] - c[0]).abs() <= 0.5 * size
+            && (parcels.y[i] - c[1]).abs() <= 0.5 * size
+        {
+            parcels.theta[i] = theta;
+        }
+    }
+}
+
+/// The DDPM of a case: its gas, and `parcels` or (`None`) the case's initial parcels
+/// with their initial granular temperature.
+pub fn ddpm(case: &Case, parcels: Option<Parcels>) -> Ddpm {
+    let solids = case.solids.as_ref().expect("a DDPM case has solids");
+    let parcels = parcels.unwrap_or_else(|| {
+        let mut p = uniform_parcels(case, solids);
+        if let Some(k) = &case.ktgf {
+            initial_theta(&mut p, k);
+        }
+        p.sort_by_cell(&case.grid, &mut SortScratch::default());
+        p
+    });
+    let mut model = Ddpm::new(
+        gas_solver(case),
+        parcels,
+        solids.settings.clone(),
+        case.ktgf.as_ref().map(|k| k.settings),
+        solids.injection.clone(),
+        case.seed,
+    );
+    if let Some(k) = &case.ktgf {
+        model.granular_cfl = k.granular_cfl;
+    }
+    model
+}
+
 /// The model of a case and the analytic solution it is compared with, if any.
 pub fn model(case: &Case) -> (Box<dyn Model>, Analytic) {
     let gas = gas_solver(case);
@@ -89,18 +128,7 @@ pub fn model(case: &Case) -> (Box<dyn Model>, Analytic) {
         _ => Analytic::None,
     };
     match (case.model, &case.solids) {
-        (ModelKind::Ddpm, Some(solids)) => {
-            let mut parcels = uniform_parcels(case, solids);
-            parcels.sort_by_cell(&case.grid, &mut SortScratch::default());
-            let model = Ddpm::new(
-                gas,
-                parcels,
-                solids.settings.clone(),
-                solids.injection.clone(),
-                case.seed,
-            );
-            (Box::new(model), Analytic::None)
-        }
+        (ModelKind::Ddpm, Some(_)) => (Box::new(ddpm(case, None)), Analytic::None),
         _ => (Box::new(GasOnly::new(gas)), analytic),
     }
 }

@@ -45,6 +45,7 @@
 
 use super::gas::{Coupling, GasSolver};
 use super::gas_only::gas_monitors;
+use super::ktgf_fields::{KtgfFields, KtgfSettings};
 use super::{Model, ModelError, Monitor, SolidsTimings, StepReport};
 use crate::boundary::{Boundary, Side};
 use crate::closures::drag::{ALPHA_G_MIN, DragLaw, DragState};
@@ -109,6 +110,12 @@ pub struct DdpmCounters {
     pub alpha_cap: u64,
     /// Parcels whose drag was evaluated at α_g raised to the drag laws' floor.
     pub drag_alpha_floor: u64,
+    /// Cell evaluations with α_s above the g0 cap (summed over steps).
+    pub g0_cap: u64,
+    /// Parcel (transported) or cell (algebraic) granular temperatures clipped at θ_max.
+    pub theta_clip: u64,
+    /// Steps whose time step was reduced below the case's for the granular sound speed.
+    pub dt_reduced: u64,
     pub parcels_out: u64,
     pub mass_out: f64,
     pub parcels_in: u64,
@@ -120,6 +127,15 @@ pub struct Ddpm {
     pub gas: GasSolver,
     pub parcels: Parcels,
     pub solids: SolidsSettings,
+    /// Particle interactions by the KTGF; `None` for drag only.
+    pub ktgf: Option<KtgfSettings>,
+    pub ktgf_fields: KtgfFields,
+    /// Largest granular CFL number c Δt / Δx allowed (the time step is reduced to it).
+    pub granular_cfl: f64,
+    /// K_gs per cell from the last drag deposition (for the algebraic Θ's damping).
+    k_cell: Vec<f64>,
+    /// F_D of every parcel in the current step.
+    f_d: Vec<f64>,
     pub patches: Vec<InjectionPatch>,
     patch_carry: Vec<f64>,
     seed: u64,
@@ -166,6 +182,7 @@ impl Ddpm {
         gas: GasSolver,
         parcels: Parcels,
         solids: SolidsSettings,
+        ktgf: Option<KtgfSettings>,
         patches: Vec<InjectionPatch>,
         seed: u64,
     ) -> Self {
@@ -195,6 +212,11 @@ impl Ddpm {
             b: Vec::new(),
             u_old: [Vec::new(), Vec::new()],
             patch_carry: vec![0.0; patches.len()],
+            ktgf,
+            ktgf_fields: KtgfFields::new(&g),
+            granular_cfl: 0.5,
+            k_cell: vec![0.0; n],
+            f_d: Vec::new(),
             patches,
             seed,
             step: 0,
@@ -446,6 +468,17 @@ impl Ddpm {
         }
     }
 
+    /// The mass-averaged granular temperature Σ α_s Θ / Σ α_s over the cells (MODEL.md
+    /// Section 7), of the Θ field the closures use.
+    pub fn theta_mass_average(&self) -> f64 {
+        let (mut num, mut den) = (0.0, 0.0);
+        for c in 0..self.alpha_s.data.len() {
+            num += self.alpha_s.data[c] * self.ktgf_fields.theta.data[c];
+            den += self.alpha_s.data[c];
+        }
+        if den > 0.0 { num / den } else { 0.0 }
+    }
+
     /// Total momentum of gas and parcels, x and y (per metre of depth).
     pub fn total_momentum(&self) -> [f64; 2] {
         let (g, p) = (self.gas.momentum(), self.parcels.momentum());
@@ -494,10 +527,29 @@ impl Model for Ddpm {
         lap(&mut t.deposit);
         self.parcel_pressure_gradient();
         lap(&mut t.smoothing);
+        if let Some(set) = &self.ktgf {
+            let f = &mut self.ktgf_fields;
+            f.update(
+                &g,
+                &self.gas.boundaries,
+                set,
+                &self.alpha_s,
+                &self.us[0],
+                &self.us[1],
+                &self.theta,
+                &self.k_cell,
+            );
+            self.counters.g0_cap += f.g0_capped;
+            self.counters.theta_clip += f.theta_clipped;
+        }
+        lap(&mut t.ktgf);
 
         // 2. Implicit drag, linearised: β̃ and ũ_old per parcel, deposited to the faces.
         let n = self.parcels.len();
         self.b.resize(n, 0.0);
+        self.f_d.resize(n, 0.0);
+        self.k_cell.iter_mut().for_each(|v| *v = 0.0);
+        let with_ktgf = self.ktgf.is_some();
         self.u_old[0].resize(n, 0.0);
         self.u_old[1].resize(n, 0.0);
         let c = &mut self.coupling;
@@ -536,8 +588,18 @@ impl Model for Ddpm {
             let mk = p.mass(k);
             self.b[k] = dt * f_d / (1.0 + dt * f_d);
             let beta = mk * f_d / (1.0 + dt * f_d);
-            let uo = p.u[k] + dt * (grav[0] - sc.gather(&self.pgrad[0]) / p.rho[k]);
-            let vo = p.v[k] + dt * (grav[1] - sc.gather(&self.pgrad[1]) / p.rho[k]);
+            self.f_d[k] = f_d;
+            sc.scatter(&mut self.k_cell, mk * f_d);
+            let (kx, ky) = if with_ktgf {
+                (
+                    sx.gather(&self.ktgf_fields.accel_x.data),
+                    sy.gather(&self.ktgf_fields.accel_y.data),
+                )
+            } else {
+                (0.0, 0.0)
+            };
+            let uo = p.u[k] + dt * (grav[0] + kx - sc.gather(&self.pgrad[0]) / p.rho[k]);
+            let vo = p.v[k] + dt * (grav[1] + ky - sc.gather(&self.pgrad[1]) / p.rho[k]);
             self.u_old[0][k] = uo;
             self.u_old[1][k] = vo;
             sx.scatter(&mut c.k_x.data, beta);
@@ -547,6 +609,7 @@ impl Model for Ddpm {
         }
         self.counters.drag_alpha_floor += floor_hits;
         let vol = g.cell_volume();
+        self.k_cell.iter_mut().for_each(|v| *v /= vol);
         for (k, us) in [
             (&mut c.k_x.data, &mut c.us_x.data),
             (&mut c.k_y.data, &mut c.us_y.data),
@@ -568,6 +631,7 @@ impl Model for Ddpm {
 
         // 4. Parcel velocities with the new gas, then positions.
         self.parcel_pressure_gradient();
+        let mut theta_clips = 0;
         let p = &mut self.parcels;
         for k in 0..n {
             let (x, y) = (p.x[k], p.y[k]);
@@ -578,13 +642,45 @@ impl Model for Ddpm {
             );
             let ug = sx.gather(&self.gas.u.data);
             let vg = sy.gather(&self.gas.v.data);
-            let un = p.u[k] + dt * (grav[0] - sc.gather(&self.pgrad[0]) / p.rho[k]);
-            let vn = p.v[k] + dt * (grav[1] - sc.gather(&self.pgrad[1]) / p.rho[k]);
+            let (kx, ky) = if with_ktgf {
+                (
+                    sx.gather(&self.ktgf_fields.accel_x.data),
+                    sy.gather(&self.ktgf_fields.accel_y.data),
+                )
+            } else {
+                (0.0, 0.0)
+            };
+            let un = p.u[k] + dt * (grav[0] + kx - sc.gather(&self.pgrad[0]) / p.rho[k]);
+            let vn = p.v[k] + dt * (grav[1] + ky - sc.gather(&self.pgrad[1]) / p.rho[k]);
             p.u[k] = un + self.b[k] * (ug - self.u_old[0][k]);
             p.v[k] = vn + self.b[k] * (vg - self.u_old[1][k]);
             p.x[k] += dt * p.u[k];
             p.y[k] += dt * p.v[k];
+            if let Some(set) = &self.ktgf {
+                let f = &self.ktgf_fields;
+                if set.variant.transported() {
+                    // MODEL.md (11): sources explicit from the grid, the sinks γ ∝ Θ^{3/2}
+                    // and φ_gs = −3K_gsΘ (per unit 1.5 α ρ: −2 F_D Θ) implicit in Θ_p, and
+                    // a negative net source implicit too, so that Θ_p stays ≥ 0.
+                    let alpha = sc.gather(&self.alpha_s.data).max(1e-12);
+                    let cap = 1.5 * alpha * p.rho[k];
+                    let q = sc.gather(&f.production.data) + sc.gather(&f.diffusion.data);
+                    let th = p.theta[k];
+                    let sink = sc.gather(&f.dissipation_coefficient.data) * th.sqrt() / cap
+                        + 2.0 * self.f_d[k]
+                        + (-q).max(0.0) / (cap * th.max(1e-12));
+                    let mut next = (th + dt * q.max(0.0) / cap) / (1.0 + dt * sink);
+                    if next > set.theta_max {
+                        next = set.theta_max;
+                        theta_clips += 1;
+                    }
+                    p.theta[k] = next;
+                } else {
+                    p.theta[k] = sc.gather(&f.theta.data);
+                }
+            }
         }
+        self.counters.theta_clip += theta_clips;
         self.apply_boundaries();
         self.inject(dt);
         self.step += 1;
@@ -666,11 +762,41 @@ impl Model for Ddpm {
                 name: "drag_alpha_floor_count",
                 value: self.counters.drag_alpha_floor as f64,
             },
+            Monitor {
+                name: "theta_mass_avg_m2_s2",
+                value: self.theta_mass_average(),
+            },
+            Monitor {
+                name: "granular_sound_speed_max_m_s",
+                value: self.ktgf_fields.sound_speed_max,
+            },
+            Monitor {
+                name: "g0_cap_count",
+                value: self.counters.g0_cap as f64,
+            },
+            Monitor {
+                name: "theta_clip_count",
+                value: self.counters.theta_clip as f64,
+            },
+            Monitor {
+                name: "dt_reduced_steps",
+                value: self.counters.dt_reduced as f64,
+            },
         ]);
         m
     }
 
     fn gas(&self) -> &GasSolver {
         &self.gas
+    }
+
+    fn max_dt(&self) -> Option<f64> {
+        let c = self.ktgf_fields.sound_speed_max;
+        (self.ktgf.is_some() && c > 0.0)
+            .then(|| self.granular_cfl * self.gas.grid.dx.min(self.gas.grid.dy) / c)
+    }
+
+    fn note_reduced_step(&mut self) {
+        self.counters.dt_reduced += 1;
     }
 }

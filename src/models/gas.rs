@@ -752,10 +752,10 @@ impl GasSolver {
             }
         }
         w.poisson.set_operator();
-        // Right-hand side, and the scale of the fluxes it is the divergence of: the
-        // pressure tolerance is relative to ‖(|αu*|/Δx + |αv*|/Δy)‖, so that an
+        // Right-hand side, and the scale of the terms it is made of: the pressure
+        // tolerance is relative to ‖Σ_f |αu*|/Δx + |D_t α|‖ over the cells, so that an
         // already nearly divergence-free predictor is not driven to a tighter absolute
-        // error than a strongly compressed one.
+        // error than a strongly compressed one (nor a resting gas to round-off noise).
         let mut flux_scale = 0.0;
         for j in 0..g.ny {
             for i in 0..g.nx {
@@ -768,7 +768,9 @@ impl GasSolver {
                     w.ay[0].at(i, j) * w.v_star.at(i, j),
                 );
                 let div = (fe - fw) / g.dx + (fnn - fs) / g.dy;
-                let mag = (fe.abs() + fw.abs()) / g.dx + (fnn.abs() + fs.abs()) / g.dy;
+                let mag = (fe.abs() + fw.abs()) / g.dx
+                    + (fnn.abs() + fs.abs()) / g.dy
+                    + w.dt_alpha[g.cell(i, j)].abs();
                 flux_scale += mag * mag;
                 w.rhs[g.cell(i, j)] = -(div + w.dt_alpha[g.cell(i, j)]);
             }

@@ -5,6 +5,7 @@
 pub mod ddpm;
 pub mod gas;
 pub mod gas_only;
+pub mod ktgf_fields;
 
 use gas::GasTimings;
 
@@ -34,6 +35,8 @@ pub struct SolidsTimings {
     pub deposit: f64,
     /// The minimum-parcel smoothing, the cap, and the parcels' pressure gradient.
     pub smoothing: f64,
+    /// The KTGF fields (stress, force, Θ terms).
+    pub ktgf: f64,
     /// Drag linearisation and its deposition to the faces (before the gas).
     pub drag: f64,
     /// Velocity update, move, boundaries, injection, sorting (after the gas).
@@ -42,12 +45,13 @@ pub struct SolidsTimings {
 
 impl SolidsTimings {
     pub fn total(&self) -> f64 {
-        self.deposit + self.smoothing + self.drag + self.push
+        self.deposit + self.smoothing + self.ktgf + self.drag + self.push
     }
 
     pub fn add(&mut self, o: &SolidsTimings) {
         self.deposit += o.deposit;
         self.smoothing += o.smoothing;
+        self.ktgf += o.ktgf;
         self.drag += o.drag;
         self.push += o.push;
     }
@@ -70,6 +74,12 @@ pub trait Model {
     fn monitors(&self) -> Vec<Monitor>;
     /// The gas phase.
     fn gas(&self) -> &gas::GasSolver;
+    /// The largest stable time step of the current state, if the model limits it.
+    fn max_dt(&self) -> Option<f64> {
+        None
+    }
+    /// Told that the coming step was shortened to [`Model::max_dt`] (for the counts).
+    fn note_reduced_step(&mut self) {}
 }
 
 impl<M: Model + ?Sized> Model for Box<M> {
@@ -81,5 +91,11 @@ impl<M: Model + ?Sized> Model for Box<M> {
     }
     fn gas(&self) -> &gas::GasSolver {
         (**self).gas()
+    }
+    fn max_dt(&self) -> Option<f64> {
+        (**self).max_dt()
+    }
+    fn note_reduced_step(&mut self) {
+        (**self).note_reduced_step()
     }
 }

@@ -81,7 +81,14 @@ pub struct Simulation<M: Model> {
     pub monitors: MonitorTable,
     latest: Vec<Monitor>,
     pub totals: RunTotals,
+    /// Simulated time in units of Δt / 2^MAX_HALVINGS.
+    ticks: u64,
+    /// The last step taken (s).
+    pub last_dt: f64,
 }
+
+/// How many times the time-step policy may halve the case's Δt.
+pub const MAX_HALVINGS: u32 = 10;
 
 impl<M: Model> Simulation<M> {
     pub fn new(model: M, dt: f64, end: f64, monitor_schedule: Schedule) -> Self {
@@ -98,6 +105,8 @@ impl<M: Model> Simulation<M> {
             monitors: MonitorTable::new(header),
             latest,
             totals: RunTotals::default(),
+            ticks: 0,
+            last_dt: dt,
         };
         sim.record();
         sim
@@ -113,7 +122,7 @@ impl<M: Model> Simulation<M> {
     }
 
     fn record(&mut self) {
-        let mut row = vec![self.time, self.dt];
+        let mut row = vec![self.time, self.last_dt];
         row.extend(self.latest.iter().map(|m| m.value));
         self.monitors.push(row);
     }
@@ -123,28 +132,53 @@ impl<M: Model> Simulation<M> {
         let total = self.total_steps();
         let period = self.monitor_schedule.period_steps(self.dt);
         let start = Instant::now();
-        while self.step < total {
-            let report = self.model.step(self.dt).map_err(|source| RunError {
+        // Time is counted in units of the smallest step used (Δt / 2^k), so that it
+        // stays exact: a run whose steps were never shortened has t = n Δt.
+        let mut ticks: u64 = self.ticks;
+        let end_ticks = total << MAX_HALVINGS;
+        let mut next_monitor = (ticks / (period << MAX_HALVINGS) + 1) * (period << MAX_HALVINGS);
+        while ticks < end_ticks {
+            // The time-step policy: the case's Δt, halved while the model's stability
+            // limit asks for it (a power of two keeps BDF2 on runs of equal steps).
+            let mut halvings = 0;
+            if let Some(limit) = self.model.max_dt() {
+                while halvings < MAX_HALVINGS && self.dt / (1u64 << halvings) as f64 > limit {
+                    halvings += 1;
+                }
+                if halvings > 0 {
+                    self.model.note_reduced_step();
+                }
+            }
+            let step_ticks = (1u64 << (MAX_HALVINGS - halvings)).min(end_ticks - ticks);
+            let dt = self.dt * step_ticks as f64 / (1u64 << MAX_HALVINGS) as f64;
+            let report = self.model.step(dt).map_err(|source| RunError {
                 step: self.step + 1,
-                time: self.time + self.dt,
+                time: self.time + dt,
                 source,
             })?;
             self.step += 1;
-            // The time of step n is n Δt exactly, not a running sum.
-            self.time = self.step as f64 * self.dt;
+            ticks += step_ticks;
+            self.ticks = ticks;
+            self.time = self.dt * (ticks >> MAX_HALVINGS) as f64
+                + self.dt * (ticks & ((1 << MAX_HALVINGS) - 1)) as f64
+                    / (1u64 << MAX_HALVINGS) as f64;
+            self.last_dt = dt;
             self.totals.steps += 1;
             self.totals.gas.add(&report.gas_timings);
             self.totals.solids.add(&report.solids_timings);
             self.totals.parcel_steps += report.parcels as u64;
             self.totals.pressure_iterations += report.pressure_iterations as u64;
             self.totals.momentum_iterations += report.momentum_iterations as u64;
-            let on_monitor = self.step.is_multiple_of(period) || self.step == total;
+            let on_monitor = ticks >= next_monitor || ticks == end_ticks;
             if on_monitor {
+                while next_monitor <= ticks {
+                    next_monitor += period << MAX_HALVINGS;
+                }
                 self.latest = self.model.monitors();
                 self.record();
             }
             let progress = Progress {
-                step: self.step,
+                step: ticks >> MAX_HALVINGS,
                 total_steps: total,
                 time: self.time,
                 end: self.end,

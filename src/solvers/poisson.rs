@@ -501,8 +501,11 @@ impl PoissonSolver {
         let cnorm = if bordered { dot(c, c).sqrt() } else { 0.0 };
         let weight = cnorm / sigma;
         let bnorm = scale.unwrap_or_else(|| (dot(b, b) + (t * weight).powi(2)).sqrt());
-        if !bordered && (bnorm == 0.0 || dot(b, b) == 0.0) {
+        let rhs_zero = dot(b, b) == 0.0 && t == 0.0;
+        if bnorm == 0.0 || rhs_zero {
+            // Nothing to solve: x = 0 (and g = 0) is the solution.
             x.iter_mut().for_each(|v| *v = 0.0);
+            *g = 0.0;
             return SolveStats {
                 iterations: 0,
                 relative_residual: 0.0,
@@ -547,7 +550,16 @@ impl PoissonSolver {
                 }
                 qg = -dot(c, &self.p) + sigma * pg;
             }
-            let alpha = rz / (dot(&self.p, &self.q) + pg * qg);
+            let pq = dot(&self.p, &self.q) + pg * qg;
+            if !(pq > 0.0 && pq.is_finite()) {
+                // Breakdown: the residual is at round-off level of the operator.
+                return SolveStats {
+                    iterations: it,
+                    relative_residual: rel,
+                    converged: rel <= self.tolerance,
+                };
+            }
+            let alpha = rz / pq;
             for k in 0..x.len() {
                 x[k] += alpha * self.p[k];
                 self.r[k] -= alpha * self.q[k];

@@ -1,0 +1,301 @@
+//! The KTGF fields on the grid (MODEL.md Sections 2–4), from the solids volume
+//! fraction, velocity and granular temperature per cell: the solids stress (9), its
+//! divergence as the acceleration of the solids on the faces (8), and the terms of the
+//! granular-temperature equation (10)/(11). Shared by the DDPM variants; the TFM will
+//! use the same fields.
+//!
+//! Discretisation: cell-centred velocity gradients (central, one-sided beside a
+//! wall; a neighbour without solids contributes the centre's velocity, so there is no
+//! gradient towards empty space); p_s and τ′ = α μ (∇u + ∇uᵀ) + α(λ − ⅔μ)(∇·u) I per cell; on an x-face between
+//! cells L and R the force density is
+//! −(p_R − p_L)/Δx + (τ′xx,R − τ′xx,L)/Δx + ½(∂τ′xy/∂y|_L + ∂τ′xy/∂y|_R) (and the same
+//! for y), divided by α_s,f ρ_s for the acceleration (zero on non-periodic boundary
+//! faces, where the walls act on the parcels directly). The generation term is the
+//! full τ_s:∇u_s in every variant; ∇·(k_Θ∇Θ) uses face conductivities (mean of the two
+//! cells) and no flux through walls or into cells without solids.
+
+use serde::Deserialize;
+
+use crate::boundary::Boundaries;
+use crate::closures::ktgf::Ktgf;
+use crate::fields::{CellField, XFaceField, YFaceField};
+use crate::grid::Grid;
+
+/// The DDPM variants of MODEL.md Section 2.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum KtgfVariant {
+    /// Algebraic Θ per cell (3b), force −∇p_s only (the commercial default).
+    AlgebraicPressure,
+    /// Θ transported on the parcels (3a), force −∇p_s only.
+    TransportPressure,
+    /// Θ transported on the parcels, full ∇·τ_s force (the improved DDPM, default).
+    TransportFull,
+}
+
+impl KtgfVariant {
+    pub fn transported(self) -> bool {
+        !matches!(self, KtgfVariant::AlgebraicPressure)
+    }
+
+    pub fn full_stress(self) -> bool {
+        matches!(self, KtgfVariant::TransportFull)
+    }
+}
+
+/// The KTGF settings of a case.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct KtgfSettings {
+    pub variant: KtgfVariant,
+    pub closures: Ktgf,
+    /// Keep the interphase damping −3K_gsΘ in the algebraic form (as the commercial
+    /// code does).
+    pub algebraic_damping: bool,
+    /// Granular temperatures are clipped to this (m²/s²; a named limiter).
+    pub theta_max: f64,
+}
+
+/// The KTGF fields of one step.
+#[derive(Debug, Clone)]
+pub struct KtgfFields {
+    /// The granular temperature the closures use (transported grid field, or the
+    /// algebraic one), m²/s².
+    pub theta: CellField,
+    pub pressure: CellField,
+    /// τ_s : ∇u_s per cell (W/m³), full stress.
+    pub production: CellField,
+    /// ∇·(k_Θ ∇Θ) per cell (W/m³).
+    pub diffusion: CellField,
+    /// γ_Θ / Θ^{3/2} per cell.
+    pub dissipation_coefficient: CellField,
+    /// Acceleration of the solids by the KTGF force on the faces (m/s²).
+    pub accel_x: XFaceField,
+    pub accel_y: YFaceField,
+    /// Largest granular sound speed over cells with solids (m/s).
+    pub sound_speed_max: f64,
+    /// Cells whose α_s exceeded the g0 cap in this evaluation.
+    pub g0_capped: u64,
+    /// Cells whose algebraic Θ was clipped at θ_max.
+    pub theta_clipped: u64,
+    grad: [Vec<f64>; 4],
+    tau: [Vec<f64>; 3],
+    conductivity: Vec<f64>,
+}
+
+impl KtgfFields {
+    pub fn new(g: &Grid) -> Self {
+        let n = g.n_cells();
+        KtgfFields {
+            theta: CellField::new(g, 0.0),
+            pressure: CellField::new(g, 0.0),
+            production: CellField::new(g, 0.0),
+            diffusion: CellField::new(g, 0.0),
+            dissipation_coefficient: CellField::new(g, 0.0),
+            accel_x: XFaceField::new(g, 0.0),
+            accel_y: YFaceField::new(g, 0.0),
+            sound_speed_max: 0.0,
+            g0_capped: 0,
+            theta_clipped: 0,
+            grad: std::array::from_fn(|_| vec![0.0; n]),
+            tau: std::array::from_fn(|_| vec![0.0; n]),
+            conductivity: vec![0.0; n],
+        }
+    }
+
+    /// Evaluates the fields from α_s, u_s = (us, vs) and — for the transported variants —
+    /// the grid Θ; `k_gs` per cell enters the algebraic Θ's damping.
+    #[allow(clippy::too_many_arguments)]
+    pub fn update(
+        &mut self,
+        g: &Grid,
+        bc: &Boundaries,
+        set: &KtgfSettings,
+        alpha: &CellField,
+        us: &CellField,
+        vs: &CellField,
+        theta: &CellField,
+        k_gs: &[f64],
+    ) {
+        let k = &set.closures;
+        let (nx, ny) = (g.nx, g.ny);
+        let (px, py) = (bc.periodic_x(), bc.periodic_y());
+        // Neighbours along an axis and the spacing of the difference between them.
+        let nb = |i: usize, n: usize, periodic: bool| -> (usize, usize, f64) {
+            if periodic {
+                ((i + n - 1) % n, (i + 1) % n, 2.0)
+            } else if i == 0 {
+                (0, 1, 1.0)
+            } else if i + 1 == n {
+                (n - 2, n - 1, 1.0)
+            } else {
+                (i - 1, i + 1, 2.0)
+            }
+        };
+        for j in 0..ny {
+            let (js, jn, fy) = nb(j, ny, py);
+            for i in 0..nx {
+                let (iw, ie, fx) = nb(i, nx, px);
+                let c = g.cell(i, j);
+                let (w, e, s, n) = (g.cell(iw, j), g.cell(ie, j), g.cell(i, js), g.cell(i, jn));
+                // A cell without solids has no solids velocity: it counts as having the
+                // centre's (no gradient towards empty space).
+                let at = |f: &CellField, k: usize| {
+                    if alpha.data[k] > 0.0 {
+                        f.data[k]
+                    } else {
+                        f.data[c]
+                    }
+                };
+                self.grad[0][c] = (at(us, e) - at(us, w)) / (fx * g.dx);
+                self.grad[1][c] = (at(us, n) - at(us, s)) / (fy * g.dy);
+                self.grad[2][c] = (at(vs, e) - at(vs, w)) / (fx * g.dx);
+                self.grad[3][c] = (at(vs, n) - at(vs, s)) / (fy * g.dy);
+            }
+        }
+        self.g0_capped = 0;
+        self.theta_clipped = 0;
+        let mut cmax = 0.0f64;
+        for c in 0..g.n_cells() {
+            let a = alpha.data[c];
+            let [ux, uy, vx, vy] = [
+                self.grad[0][c],
+                self.grad[1][c],
+                self.grad[2][c],
+                self.grad[3][c],
+            ];
+            let div = ux + vy;
+            let shear = 2.0 * (ux * ux + vy * vy) + (uy + vx) * (uy + vx);
+            if a > k.g0_alpha_cap {
+                self.g0_capped += 1;
+            }
+            let th = if set.variant.transported() {
+                theta.data[c]
+            } else {
+                let th = k.algebraic_theta(a, shear, div, k_gs[c], set.algebraic_damping);
+                if th > set.theta_max {
+                    self.theta_clipped += 1;
+                }
+                th.min(set.theta_max)
+            };
+            self.theta.data[c] = th;
+            let ps = k.pressure(a, th);
+            let mu = k.mu(a, th);
+            let lam = k.lambda(a, th);
+            let bulk = a * (lam - 2.0 / 3.0 * mu) * div;
+            let (txx, tyy, txy) = (
+                a * mu * 2.0 * ux + bulk,
+                a * mu * 2.0 * vy + bulk,
+                a * mu * (uy + vx),
+            );
+            self.tau[0][c] = txx;
+            self.tau[1][c] = tyy;
+            self.tau[2][c] = txy;
+            self.pressure.data[c] = ps;
+            self.production.data[c] = -ps * div + txx * ux + tyy * vy + txy * (uy + vx);
+            self.dissipation_coefficient.data[c] = k.dissipation_coefficient(a);
+            self.conductivity[c] = k.conductivity(a, th);
+            if a > 0.0 {
+                cmax = cmax.max(k.sound_speed_squared(a, th));
+            }
+        }
+        self.sound_speed_max = cmax.sqrt();
+        // ∇·(k∇Θ), no flux through non-periodic sides.
+        for j in 0..ny {
+            for i in 0..nx {
+                let c = g.cell(i, j);
+                let mut d = 0.0;
+                let th = &self.theta.data;
+                let kk = &self.conductivity;
+                for (ok, o, h) in [
+                    (
+                        px || i > 0,
+                        if i > 0 { c - 1 } else { g.cell(nx - 1, j) },
+                        g.dx,
+                    ),
+                    (
+                        px || i + 1 < nx,
+                        if i + 1 < nx { c + 1 } else { g.cell(0, j) },
+                        g.dx,
+                    ),
+                    (
+                        py || j > 0,
+                        if j > 0 { c - nx } else { g.cell(i, ny - 1) },
+                        g.dy,
+                    ),
+                    (
+                        py || j + 1 < ny,
+                        if j + 1 < ny { c + nx } else { g.cell(i, 0) },
+                        g.dy,
+                    ),
+                ] {
+                    // No conduction into or out of a cell without solids.
+                    if ok && alpha.data[c] > 0.0 && alpha.data[o] > 0.0 {
+                        d += 0.5 * (kk[c] + kk[o]) * (th[o] - th[c]) / (h * h);
+                    }
+                }
+                self.diffusion.data[c] = d;
+            }
+        }
+        // Face accelerations.
+        let full = set.variant.full_stress();
+        let rho = k.rho;
+        let dtxy_dy = |c_i: usize, c_j: usize, tau: &[Vec<f64>; 3]| {
+            let (js, jn, fy) = nb(c_j, ny, py);
+            (tau[2][g.cell(c_i, jn)] - tau[2][g.cell(c_i, js)]) / (fy * g.dy)
+        };
+        let dtxy_dx = |c_i: usize, c_j: usize, tau: &[Vec<f64>; 3]| {
+            let (iw, ie, fx) = nb(c_i, nx, px);
+            (tau[2][g.cell(ie, c_j)] - tau[2][g.cell(iw, c_j)]) / (fx * g.dx)
+        };
+        for j in 0..ny {
+            for i in 0..=nx {
+                let interior = i > 0 && i < nx;
+                let val = if interior || (px && i == 0) {
+                    let (l, r) = (if i == 0 { nx - 1 } else { i - 1 }, i % nx);
+                    let (cl, cr) = (g.cell(l, j), g.cell(r, j));
+                    let mut f = -(self.pressure.data[cr] - self.pressure.data[cl]) / g.dx;
+                    if full {
+                        f += (self.tau[0][cr] - self.tau[0][cl]) / g.dx
+                            + 0.5 * (dtxy_dy(l, j, &self.tau) + dtxy_dy(r, j, &self.tau));
+                    }
+                    let af = 0.5 * (alpha.data[cl] + alpha.data[cr]);
+                    if af > 1e-12 { f / (af * rho) } else { 0.0 }
+                } else {
+                    0.0
+                };
+                self.accel_x.set(i, j, val);
+            }
+        }
+        if px {
+            for j in 0..ny {
+                let v = self.accel_x.at(0, j);
+                self.accel_x.set(nx, j, v);
+            }
+        }
+        for j in 0..=ny {
+            for i in 0..nx {
+                let interior = j > 0 && j < ny;
+                let val = if interior || (py && j == 0) {
+                    let (s, n) = (if j == 0 { ny - 1 } else { j - 1 }, j % ny);
+                    let (cs, cn) = (g.cell(i, s), g.cell(i, n));
+                    let mut f = -(self.pressure.data[cn] - self.pressure.data[cs]) / g.dy;
+                    if full {
+                        f += (self.tau[1][cn] - self.tau[1][cs]) / g.dy
+                            + 0.5 * (dtxy_dx(i, s, &self.tau) + dtxy_dx(i, n, &self.tau));
+                    }
+                    let af = 0.5 * (alpha.data[cs] + alpha.data[cn]);
+                    if af > 1e-12 { f / (af * rho) } else { 0.0 }
+                } else {
+                    0.0
+                };
+                self.accel_y.set(i, j, val);
+            }
+        }
+        if py {
+            for i in 0..nx {
+                let v = self.accel_y.at(i, 0);
+                self.accel_y.set(i, ny, v);
+            }
+        }
+    }
+}

@@ -1,0 +1,271 @@
+//! Verification of the KTGF on the DDPM parcels: Haff's cooling law for the transported
+//! granular temperature, the granular-pressure push, a dense blob near packing, and the
+//! three model variants on the periodic riser.
+
+use ddpm::io::case::Case;
+use ddpm::io::setup;
+use ddpm::models::Model;
+use ddpm::models::ddpm::Ddpm;
+use ddpm::parcels::{NewParcel, Parcels};
+use std::f64::consts::PI;
+
+/// A case text with `nx × ny` cells of 1.5 mm and the given boundaries and extras.
+fn case(nx: usize, ny: usize, sides: [&str; 4], extra: &str) -> Case {
+    let text = format!(
+        r#"
+[case]
+name = "ktgf-test"
+model = "ddpm"
+seed = 3
+[grid]
+lx = {lx}
+ly = {ly}
+nx = {nx}
+ny = {ny}
+[boundaries]
+left = {{ type = "{l}" }}
+right = {{ type = "{r}" }}
+bottom = {{ type = "{b}" }}
+top = {{ type = "{t}" }}
+[time]
+dt = 1e-4
+end = 1.0
+{extra}
+"#,
+        lx = nx as f64 * 0.0015,
+        ly = ny as f64 * 0.0015,
+        l = sides[0],
+        r = sides[1],
+        b = sides[2],
+        t = sides[3],
+    );
+    Case::from_str(&text, "ktgf-test.toml", &[]).unwrap()
+}
+
+/// Parcels on a lattice, `per` × `per` in every cell, holding the volume fraction
+/// `alpha`, with Θ_p = theta(x).
+fn lattice(c: &Case, per: usize, alpha: f64, theta: impl Fn(f64) -> f64) -> Parcels {
+    let g = &c.grid;
+    let d = 100e-6;
+    let weight = alpha * g.cell_volume() / ((per * per) as f64 * PI / 6.0 * d * d * d);
+    let mut p = Parcels::default();
+    let mut id = 0;
+    for j in 0..g.ny * per {
+        for i in 0..g.nx * per {
+            let (x, y) = (
+                (i as f64 + 0.5) * g.dx / per as f64,
+                (j as f64 + 0.5) * g.dy / per as f64,
+            );
+            p.push(NewParcel {
+                x,
+                y,
+                u: 0.0,
+                v: 0.0,
+                d,
+                rho: 1500.0,
+                weight,
+                theta: theta(x),
+                tag: 0,
+                id,
+            });
+            id += 1;
+        }
+    }
+    p
+}
+
+const PERIODIC: [&str; 4] = ["periodic"; 4];
+const STILL: &str = "[physics]\ngravity = [0.0, 0.0]\n[gas]\nsuperficial_velocity = 0.0\n";
+
+/// Homogeneous cooling of a granular gas at rest (no drag, uniform α_s = 0.1): the
+/// transported Θ_p follows Haff's law Θ(t) = Θ0 / (1 + t/τ)², τ = 2/(c √Θ0), with
+/// c = γ̂ / (1.5 α ρ) from γ_Θ = γ̂ Θ^{3/2}.
+#[test]
+fn homogeneous_cooling_follows_haffs_law() {
+    let extra = format!(
+        "{STILL}[solids]\nvolume_fraction = 0.0\ndrag = \"none\"\n[ktgf]\nvariant = \"transport-full\"\n"
+    );
+    let c = case(6, 6, PERIODIC, &extra);
+    let (alpha, theta0) = (0.1, 1.0);
+    let mut m: Ddpm = setup::ddpm(&c, Some(lattice(&c, 4, alpha, |_| theta0)));
+    let k = c.ktgf.as_ref().unwrap().settings.closures;
+    let rate = k.dissipation_coefficient(alpha) / (1.5 * alpha * 1500.0);
+    let tau = 2.0 / (rate * theta0.sqrt());
+    let dt = tau / 1000.0;
+    let mut worst = 0.0f64;
+    for n in 1..=3000 {
+        m.step(dt).unwrap();
+        let t = n as f64 * dt;
+        let haff = theta0 / (1.0 + t / tau).powi(2);
+        for &th in &m.parcels.theta {
+            worst = worst.max((th - haff).abs() / haff);
+        }
+    }
+    println!("τ = {tau:.4e} s, worst relative deviation from Haff's law over 3τ: {worst:.3e}");
+    // The sink is linearised implicitly (first order): the error is about Δt/τ = 1e-3.
+    assert!(worst < 1e-3, "deviation {worst}");
+    assert!(
+        m.parcels
+            .u
+            .iter()
+            .chain(&m.parcels.v)
+            .all(|v| v.abs() < 1e-12),
+        "a uniform granular gas must not move"
+    );
+}
+
+/// A cloud at rest with uniform α_s and a linear Θ(x) is pushed down the granular
+/// pressure gradient: du/dt = −(∂p_s/∂x)/(α_s ρ_p) = −[1 + 2(1+e) α g0] dΘ/dx, in both
+/// the pressure-only and the full-stress force (the viscous stress vanishes at rest).
+#[test]
+fn granular_pressure_gradient_pushes_the_cloud() {
+    for variant in ["transport-pressure", "transport-full"] {
+        let extra = format!(
+            "{STILL}[solids]\nvolume_fraction = 0.0\ndrag = \"none\"\n[ktgf]\nvariant = \"{variant}\"\n"
+        );
+        let sides = ["free-slip-wall", "free-slip-wall", "periodic", "periodic"];
+        let c = case(10, 4, sides, &extra);
+        let (alpha, theta0, slope) = (0.2, 0.05, 2.0);
+        let mut m = setup::ddpm(&c, Some(lattice(&c, 4, alpha, |x| theta0 + slope * x)));
+        let dt = 1e-5;
+        m.step(dt).unwrap();
+        let k = c.ktgf.as_ref().unwrap().settings.closures;
+        let expected = -(1.0 + 2.0 * (1.0 + k.restitution) * alpha * k.g0(alpha)) * slope;
+        let g = &c.grid;
+        let mut checked = 0;
+        for i in 0..m.parcels.len() {
+            // Parcels at least a cell away from the walls, whose faces are all interior.
+            let x = m.parcels.x[i];
+            if x > 1.5 * g.dx && x < g.lx() - 1.5 * g.dx {
+                let a = m.parcels.u[i] / dt;
+                assert!(
+                    (a - expected).abs() < 1e-9 * expected.abs(),
+                    "{variant}: du/dt = {a}, expected {expected}"
+                );
+                assert!(m.parcels.v[i].abs() < 1e-12);
+                checked += 1;
+            }
+        }
+        assert!(checked > 100);
+    }
+}
+
+/// A blob of solids near packing (α_s ≈ 0.6 over 6 × 6 cells, Θ = 0.01) released in
+/// the riser gas: the run stays finite, Θ stays ≥ 0, and the limiters that act are
+/// counted (g0 cap, time-step reduction for the granular sound speed).
+#[test]
+fn dense_blob_near_packing_stays_finite() {
+    let extra = "[gas]\nsuperficial_velocity = 1.0\n[solids]\nvolume_fraction = 0.0\n[ktgf]\nvariant = \"transport-full\"\n";
+    let c = case(16, 16, PERIODIC, extra);
+    let g = c.grid.clone();
+    let d = 100e-6;
+    let mut p = Parcels::default();
+    let mut rng =
+        ddpm::parcels::random::Stream::new(9, ddpm::parcels::random::Purpose::InitialPositions, 1);
+    let n = 36 * 20;
+    let blob_area = 36.0 * g.cell_volume();
+    let weight = 0.6 * blob_area / (n as f64 * PI / 6.0 * d * d * d);
+    for id in 0..n {
+        let (x, y) = (
+            (5.0 + 6.0 * rng.uniform()) * g.dx,
+            (5.0 + 6.0 * rng.uniform()) * g.dy,
+        );
+        p.push(NewParcel {
+            x,
+            y,
+            u: 0.0,
+            v: 0.0,
+            d,
+            rho: 1500.0,
+            weight,
+            theta: 0.01,
+            tag: 0,
+            id: id as u64,
+        });
+    }
+    let mut m = setup::ddpm(&c, Some(p));
+    let mut sim = ddpm::simulation::Simulation::new(
+        Box::new(m) as Box<dyn Model>,
+        1e-4,
+        0.02,
+        ddpm::simulation::Schedule::EveryTime(1e-3),
+    );
+    struct Quiet;
+    impl ddpm::simulation::Observer for Quiet {}
+    sim.run(&mut Quiet).unwrap();
+    let mons = sim.latest();
+    let get = |name: &str| mons.iter().find(|x| x.name == name).unwrap().value;
+    println!(
+        "g0 cap {} times, dt reduced {} steps, Θ mass avg {:.3e}",
+        get("g0_cap_count"),
+        get("dt_reduced_steps"),
+        get("theta_mass_avg_m2_s2")
+    );
+    assert!(get("theta_mass_avg_m2_s2").is_finite() && get("theta_mass_avg_m2_s2") >= 0.0);
+    assert!(
+        get("g0_cap_count") + get("dt_reduced_steps") > 0.0,
+        "near packing some limiter must act"
+    );
+    m = *unsafe_downcast(sim.model);
+    assert!(m.parcels.theta.iter().all(|t| t.is_finite() && *t >= 0.0));
+    assert!(
+        m.parcels
+            .u
+            .iter()
+            .chain(&m.parcels.v)
+            .all(|v| v.is_finite())
+    );
+}
+
+/// The simulation owns the model as a trait object; the test built it as a DDPM.
+fn unsafe_downcast(b: Box<dyn Model>) -> Box<Ddpm> {
+    // A `Box<dyn Model>` made from a `Box<Ddpm>` two lines above; no other type.
+    unsafe { Box::from_raw(Box::into_raw(b) as *mut Ddpm) }
+}
+
+/// The three variants of MODEL.md Section 2 on the periodic riser at 0.01 (a reduced
+/// section, 24 × 48 cells of 1.5 mm, for 0.4 s): Θ stays finite and positive
+/// everywhere, and the transported variants carry Θ away from where it is generated,
+/// so their mass-averaged Θ exceeds the algebraic variant's.
+#[test]
+fn three_variants_run_the_riser() {
+    let mut avg = Vec::new();
+    for variant in ["algebraic-pressure", "transport-pressure", "transport-full"] {
+        let extra = format!(
+            "[gas]\nsuperficial_velocity = 5.0\n[solids]\nvolume_fraction = 0.01\n[ktgf]\nvariant = \"{variant}\"\nhot_square = {{ center = [0.018, 0.036], size = 0.01, theta = 1.0 }}\n"
+        );
+        let c = case(24, 48, PERIODIC, &extra);
+        let mut m = setup::ddpm(&c, None);
+        let mut sum = 0.0;
+        let mut n = 0;
+        for step in 0..4000 {
+            m.step(1e-4).unwrap();
+            let th = m.theta_mass_average();
+            assert!(th.is_finite() && th >= 0.0);
+            if step >= 2000 {
+                sum += th;
+                n += 1;
+            }
+        }
+        assert!(
+            m.parcels.theta.iter().all(|t| t.is_finite() && *t >= 0.0),
+            "{variant}: Θ_p not finite and ≥ 0"
+        );
+        assert!(
+            m.ktgf_fields
+                .theta
+                .data
+                .iter()
+                .all(|t| t.is_finite() && *t >= 0.0)
+        );
+        avg.push(sum / n as f64);
+    }
+    println!(
+        "mass-averaged Θ over 0.2–0.4 s: algebraic {:.3e}, transport-pressure {:.3e}, transport-full {:.3e}",
+        avg[0], avg[1], avg[2]
+    );
+    assert!(
+        avg[1] > avg[0] && avg[2] > avg[0],
+        "transported Θ not above algebraic: {avg:?}"
+    );
+}
