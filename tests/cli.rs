@@ -98,6 +98,15 @@ fn built_in_cases_are_listed_printed_and_valid() {
         .map(|l| l.split_whitespace().next().unwrap())
         .collect();
     assert!(names.len() >= 3);
+    // Every shipped case folder is a built-in case.
+    let shipped = fs::read_dir(Path::new(env!("CARGO_MANIFEST_DIR")).join("cases"))
+        .unwrap()
+        .count();
+    assert_eq!(
+        names.len(),
+        shipped,
+        "cases/ and `ddpm cases` differ: {names:?}"
+    );
     for name in names {
         let printed = ddpm().args(["case", name]).output().unwrap();
         assert!(printed.status.success());

@@ -183,9 +183,9 @@ fn dense_blob_near_packing_stays_finite() {
             id: id as u64,
         });
     }
-    let mut m = setup::ddpm(&c, Some(p));
+    let m = setup::ddpm(&c, Some(p));
     let mut sim = ddpm::simulation::Simulation::new(
-        Box::new(m) as Box<dyn Model>,
+        m,
         1e-4,
         0.02,
         ddpm::simulation::Schedule::EveryTime(1e-3),
@@ -206,7 +206,7 @@ fn dense_blob_near_packing_stays_finite() {
         get("g0_cap_count") + get("dt_reduced_steps") > 0.0,
         "near packing some limiter must act"
     );
-    m = *unsafe_downcast(sim.model);
+    let m = &sim.model;
     assert!(m.parcels.theta.iter().all(|t| t.is_finite() && *t >= 0.0));
     assert!(
         m.parcels
@@ -215,12 +215,6 @@ fn dense_blob_near_packing_stays_finite() {
             .chain(&m.parcels.v)
             .all(|v| v.is_finite())
     );
-}
-
-/// The simulation owns the model as a trait object; the test built it as a DDPM.
-fn unsafe_downcast(b: Box<dyn Model>) -> Box<Ddpm> {
-    // A `Box<dyn Model>` made from a `Box<Ddpm>` two lines above; no other type.
-    unsafe { Box::from_raw(Box::into_raw(b) as *mut Ddpm) }
 }
 
 /// The three variants of MODEL.md Section 2 on the periodic riser at 0.01 (a reduced
@@ -268,4 +262,30 @@ fn three_variants_run_the_riser() {
         avg[1] > avg[0] && avg[2] > avg[0],
         "transported Θ not above algebraic: {avg:?}"
     );
+}
+
+/// The shipped `riser-ktgf` case at full size (67 × 133 cells, 89,110 parcels) in the
+/// three variants for 2 s each. Slow (about an hour here): `cargo test --release --
+/// --ignored`.
+#[test]
+#[ignore]
+fn slow_three_variants_at_full_size() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/riser-ktgf/case.toml");
+    let mut avg = Vec::new();
+    for variant in ["algebraic-pressure", "transport-pressure", "transport-full"] {
+        let c = Case::from_file(&path, &[format!("ktgf.variant={variant}")]).unwrap();
+        let mut m = setup::ddpm(&c, None);
+        let (mut sum, mut n) = (0.0, 0);
+        for step in 0..20000 {
+            m.step(c.dt).unwrap();
+            if step >= 10000 {
+                sum += m.theta_mass_average();
+                n += 1;
+            }
+        }
+        assert!(m.parcels.theta.iter().all(|t| t.is_finite() && *t >= 0.0));
+        avg.push(sum / n as f64);
+    }
+    println!("mass-averaged Θ over 1–2 s: {avg:?}");
+    assert!(avg[1] > avg[0] && avg[2] > avg[0]);
 }

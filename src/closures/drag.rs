@@ -26,6 +26,7 @@ pub enum DragLaw {
     /// Syamlal & O'Brien (1989): K = ¾ α_s α_g ρ_g C_D(Re/v_r) |slip| / (v_r² d),
     /// C_D = (0.63 + 4.8 (Re/v_r)^−½)², v_r = ½(A − 0.06Re + √((0.06Re)² + 0.12Re(2B−A) + A²)),
     /// A = α_g^4.14, B = 0.8 α_g^1.28 (α_g ≤ 0.85) or α_g^2.65.
+    #[serde(rename = "syamlal-obrien")]
     SyamlalOBrien,
     /// Schiller & Naumann (1933), no hindrance: F_D = 18μ/(ρ_p d²)(1 + 0.15 Re^0.687)
     /// (C_D = 0.44 above Re = 1000).

@@ -30,6 +30,7 @@ pub enum RadialDistribution {
     /// Lun & Savage (1986): g0 = (1 − α/α_max)^{−2.5 α_max}.
     LunSavage,
     /// Syamlal, Rogers & O'Brien (1993, MFiX): g0 = 1/(1−α) + 3α/(2(1−α)²).
+    #[serde(rename = "syamlal-obrien")]
     SyamlalOBrien,
     /// Ma & Ahmadi (1986): g0 = (1 + 2.5α + 4.5904α² + 4.515439α³) / [1 − (α/α_max)³]^0.67802.
     MaAhmadi,
@@ -43,6 +44,7 @@ pub enum Viscosity {
     Gidaspow,
     /// Syamlal, Rogers & O'Brien (1993), Fluent's form: the collisional part of
     /// Gidaspow and μ_kin = α d ρ √(Θπ) / (6(3−e)) · [1 + ⅖(1+e)(3e−1) α g0].
+    #[serde(rename = "syamlal-rogers-obrien")]
     SyamlalRogersOBrien,
 }
 

@@ -1317,6 +1317,14 @@ pub fn builtin() -> &'static [Builtin] {
             "channel-inlet-outlet",
             "developing laminar flow from a velocity inlet to a pressure outlet"
         ),
+        builtin!(
+            "riser-drag-only",
+            "DDPM periodic riser (CASES.md A at 0.01) with drag only: clusters form without KTGF"
+        ),
+        builtin!(
+            "riser-ktgf",
+            "the improved DDPM (transported Θ, full KTGF stress) on the periodic riser of CASES.md A at 0.01"
+        ),
     ];
     CASES
 }
