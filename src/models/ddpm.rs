@@ -51,7 +51,7 @@ use crate::boundary::{Boundary, Side};
 use crate::closures::drag::{ALPHA_G_MIN, DragLaw, DragState};
 use crate::fields::{CellField, XFaceField, YFaceField};
 use crate::parcels::random::{Purpose, Stream};
-use crate::parcels::shape::{Deposition, Shapes};
+use crate::parcels::shape::{Deposition, Shapes, Stencil4};
 use crate::parcels::smoothing::{Neighbours, Smoother};
 use crate::parcels::{NewParcel, Parcels, SortScratch};
 use std::time::Instant;
@@ -486,6 +486,27 @@ impl Ddpm {
     }
 }
 
+/// The acceleration of a parcel by everything but drag: gravity, the KTGF force (when
+/// given) and the gas pressure gradient (the parcels' share, per cell).
+#[inline(always)]
+fn body_acceleration(
+    grav: [f64; 2],
+    ktgf: Option<&KtgfFields>,
+    pgrad: &[Vec<f64>; 2],
+    rho: f64,
+    sx: &Stencil4,
+    sy: &Stencil4,
+    sc: &Stencil4,
+) -> [f64; 2] {
+    let (kx, ky) = ktgf.map_or((0.0, 0.0), |f| {
+        (sx.gather(&f.accel_x.data), sy.gather(&f.accel_y.data))
+    });
+    [
+        grav[0] + kx - sc.gather(&pgrad[0]) / rho,
+        grav[1] + ky - sc.gather(&pgrad[1]) / rho,
+    ]
+}
+
 /// Copies face 0 onto the periodic seam face of face fields that were deposited into.
 fn sync_seams(
     g: &crate::grid::Grid,
@@ -590,16 +611,9 @@ impl Model for Ddpm {
             let beta = mk * f_d / (1.0 + dt * f_d);
             self.f_d[k] = f_d;
             sc.scatter(&mut self.k_cell, mk * f_d);
-            let (kx, ky) = if with_ktgf {
-                (
-                    sx.gather(&self.ktgf_fields.accel_x.data),
-                    sy.gather(&self.ktgf_fields.accel_y.data),
-                )
-            } else {
-                (0.0, 0.0)
-            };
-            let uo = p.u[k] + dt * (grav[0] + kx - sc.gather(&self.pgrad[0]) / p.rho[k]);
-            let vo = p.v[k] + dt * (grav[1] + ky - sc.gather(&self.pgrad[1]) / p.rho[k]);
+            let ktgf = with_ktgf.then_some(&self.ktgf_fields);
+            let [ax, ay] = body_acceleration(grav, ktgf, &self.pgrad, p.rho[k], &sx, &sy, &sc);
+            let (uo, vo) = (p.u[k] + dt * ax, p.v[k] + dt * ay);
             self.u_old[0][k] = uo;
             self.u_old[1][k] = vo;
             sx.scatter(&mut c.k_x.data, beta);
@@ -642,16 +656,9 @@ impl Model for Ddpm {
             );
             let ug = sx.gather(&self.gas.u.data);
             let vg = sy.gather(&self.gas.v.data);
-            let (kx, ky) = if with_ktgf {
-                (
-                    sx.gather(&self.ktgf_fields.accel_x.data),
-                    sy.gather(&self.ktgf_fields.accel_y.data),
-                )
-            } else {
-                (0.0, 0.0)
-            };
-            let un = p.u[k] + dt * (grav[0] + kx - sc.gather(&self.pgrad[0]) / p.rho[k]);
-            let vn = p.v[k] + dt * (grav[1] + ky - sc.gather(&self.pgrad[1]) / p.rho[k]);
+            let ktgf = with_ktgf.then_some(&self.ktgf_fields);
+            let [ax, ay] = body_acceleration(grav, ktgf, &self.pgrad, p.rho[k], &sx, &sy, &sc);
+            let (un, vn) = (p.u[k] + dt * ax, p.v[k] + dt * ay);
             p.u[k] = un + self.b[k] * (ug - self.u_old[0][k]);
             p.v[k] = vn + self.b[k] * (vg - self.u_old[1][k]);
             p.x[k] += dt * p.u[k];
