@@ -179,6 +179,14 @@ fn run_writes_outputs_and_protects_them() {
     let summary: serde_json::Value =
         serde_json::from_str(&fs::read_to_string(out_dir.join("summary.json")).unwrap()).unwrap();
     assert_eq!(summary["steps"], 10);
+    // Every monitor has its time average with a standard error and the averaged range.
+    let ke = &summary["gas_kinetic_energy_j_m"];
+    assert!(
+        ke["mean"].as_f64().unwrap() > 0.0 && ke["stderr"].as_f64().is_some(),
+        "{ke}"
+    );
+    assert!(ke["from_s"].as_f64().unwrap() <= ke["to_s"].as_f64().unwrap());
+    assert!(summary["wall_seconds"].as_f64().unwrap() > 0.0);
     let csv = fs::read_to_string(out_dir.join("monitors.csv")).unwrap();
     assert!(csv.starts_with("time_s,dt_s,"));
     // The case copy holds the overrides.

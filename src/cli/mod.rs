@@ -13,6 +13,7 @@ use crate::io::case::{self, Case, CaseError};
 use crate::io::output::{prepare_folder, write_atomic};
 use crate::io::setup;
 use crate::models::Monitor;
+use crate::simulation::statistics;
 use crate::simulation::verification::{self, Check};
 use crate::simulation::{MonitorTable, Observer, Progress, Schedule, Simulation};
 
@@ -278,14 +279,15 @@ fn run(args: RunArgs) -> ExitCode {
     }
 
     let checks = verification::checks(analytic, sim.model.gas(), sim.time);
-    print_summary(&sim, &checks);
+    let stats = time_averages(&sim.monitors, case.statistics_start);
+    print_summary(&sim, &checks, &stats);
     let t = &sim.totals;
     let finals: serde_json::Map<String, serde_json::Value> = sim
         .latest()
         .iter()
         .map(|m| (m.name.to_string(), json!(m.value)))
         .collect();
-    let summary = json!({
+    let mut summary = json!({
         "case": case.name,
         "description": case.description,
         "code_version": env!("CARGO_PKG_VERSION"),
@@ -299,6 +301,10 @@ fn run(args: RunArgs) -> ExitCode {
             "quantity": c.quantity, "measured": c.measured, "analytic": c.analytic, "relative_error": c.relative_error()
         })).collect::<Vec<_>>(),
     });
+    for (name, a) in &stats {
+        summary[name.as_str()] = json!(a);
+    }
+    summary["case_file"] = json!(case.source);
     let text = serde_json::to_string_pretty(&summary).expect("serialisable") + "\n";
     if let Err(e) = write_atomic(&out.join("summary.json"), text.as_bytes()) {
         eprintln!("error: cannot write summary.json: {e}");
@@ -311,7 +317,26 @@ fn run(args: RunArgs) -> ExitCode {
     ExitCode::SUCCESS
 }
 
-fn print_summary<M: crate::models::Model>(sim: &Simulation<M>, checks: &[Check]) {
+/// Time averages of every monitor column, from the statistics start (or the detected
+/// end of the transient of the solids flux, or of the first monitor).
+fn time_averages(table: &MonitorTable, start: Option<f64>) -> Vec<(String, statistics::Average)> {
+    let col = |k: usize| table.rows.iter().map(|r| r[k]).collect::<Vec<f64>>();
+    let time = col(0);
+    let columns: Vec<(&str, Vec<f64>)> = (2..table.header.len())
+        .map(|k| (table.header[k].as_str(), col(k)))
+        .collect();
+    let reference = columns
+        .iter()
+        .position(|(n, _)| *n == "solids_flux_kg_m2s")
+        .unwrap_or(0);
+    statistics::averages(&time, &columns, reference, start)
+}
+
+fn print_summary<M: crate::models::Model>(
+    sim: &Simulation<M>,
+    checks: &[Check],
+    stats: &[(String, statistics::Average)],
+) {
     let t = &sim.totals;
     let per = |x: f64| 1e3 * x / t.steps.max(1) as f64;
     println!(
@@ -338,9 +363,16 @@ fn print_summary<M: crate::models::Model>(sim: &Simulation<M>, checks: &[Check])
             t.parcel_steps as f64 / t.wall_seconds
         );
     }
-    println!("\n  {:<32} {:>14}", "monitor (final)", "value");
-    for m in sim.latest() {
-        println!("  {:<32} {:>14.6e}", m.name, m.value);
+    let from = stats.first().map_or(0.0, |(_, a)| a.from_s);
+    println!(
+        "\n  {:<32} {:>14} {:>14}   ± stderr (mean from {from:.4} s)",
+        "monitor", "final", "mean"
+    );
+    for (m, (_, a)) in sim.latest().iter().zip(stats) {
+        println!(
+            "  {:<32} {:>14.6e} {:>14.6e}   ± {:.2e}",
+            m.name, m.value, a.mean, a.stderr
+        );
     }
     if !checks.is_empty() {
         println!(

@@ -465,6 +465,8 @@ pub struct OutputSpec {
     /// Simulated time between rows of `monitors.csv`, s.
     #[serde(default = "default_monitor_interval")]
     pub monitor_interval: f64,
+    /// Start of the time averages, s (default: detected, MSER on the solids flux).
+    pub statistics_start: Option<f64>,
 }
 
 fn default_monitor_interval() -> f64 {
@@ -475,6 +477,7 @@ impl Default for OutputSpec {
     fn default() -> Self {
         OutputSpec {
             monitor_interval: default_monitor_interval(),
+            statistics_start: None,
         }
     }
 }
@@ -515,6 +518,8 @@ pub struct Case {
     pub dt: f64,
     pub end: f64,
     pub monitor_interval: f64,
+    /// Start of the time averages, s (`None`: detected).
+    pub statistics_start: Option<f64>,
     /// The solids of a DDPM case.
     pub solids: Option<Solids>,
     /// The KTGF of a DDPM case (none: drag only).
@@ -818,6 +823,14 @@ fn validate(raw: CaseFile, text: &str) -> Result<Case, Invalid> {
         raw.output.monitor_interval,
         "seconds",
     )?;
+    if let Some(t0) = raw.output.statistics_start
+        && !(t0 >= 0.0 && t0 < t.end)
+    {
+        return bad(
+            "output.statistics_start",
+            format!("must lie in [0, time.end = {}) s, got {t0}", t.end),
+        );
+    }
     if let Some(v) = raw.initial.velocity {
         finite("initial.velocity", v[0])?;
         finite("initial.velocity", v[1])?;
@@ -882,6 +895,7 @@ fn validate(raw: CaseFile, text: &str) -> Result<Case, Invalid> {
         dt: t.dt,
         end: t.end,
         monitor_interval: raw.output.monitor_interval,
+        statistics_start: raw.output.statistics_start,
         ktgf,
         solids,
         source: text.to_string(),

@@ -3,6 +3,7 @@
 //! [`Observer`] (the command line's progress bar and writers) is told of every step
 //! and every monitor row.
 
+pub mod statistics;
 pub mod verification;
 
 use std::time::Instant;
