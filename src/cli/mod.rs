@@ -12,7 +12,9 @@ use serde_json::json;
 use crate::io::case::{self, Case, CaseError};
 use crate::io::output::{prepare_folder, write_atomic};
 use crate::io::setup;
+use crate::io::{picture, vtk};
 use crate::models::Monitor;
+use crate::models::OutputField;
 use crate::simulation::statistics;
 use crate::simulation::verification::{self, Check};
 use crate::simulation::{MonitorTable, Observer, Progress, Schedule, Simulation};
@@ -144,11 +146,72 @@ struct Terminal {
     bar: ProgressBar,
     monitors_path: PathBuf,
     last_write: Instant,
+    fields: FieldWriter,
+}
+
+/// Writes VTK fields, parcels and PNG pictures on a schedule of simulated time.
+struct FieldWriter {
+    out: PathBuf,
+    grid: crate::grid::Grid,
+    interval: Option<f64>,
+    next: f64,
+    parcels_every: usize,
+    count: usize,
+    fields_pvd: vtk::PvdSeries,
+    parcels_pvd: vtk::PvdSeries,
+    error: Option<String>,
+}
+
+impl FieldWriter {
+    fn write(&mut self, time: f64, model: &dyn crate::models::Model) -> std::io::Result<()> {
+        self.count += 1;
+        let n = self.count;
+        let fields = model.output_fields();
+        let vti = format!("vtk/fields_{n:06}.vti");
+        vtk::write_vti(&self.out.join(&vti), &self.grid, &fields, time)?;
+        self.fields_pvd.add(time, &vti)?;
+        if let (Some(p), true) = (model.parcels(), self.parcels_every > 0) {
+            let vtp = format!("vtk/parcels_{n:06}.vtp");
+            vtk::write_vtp(&self.out.join(&vtp), p, self.parcels_every, time)?;
+            self.parcels_pvd.add(time, &vtp)?;
+        }
+        // The picture: α_s where there are solids, else the gas speed.
+        let alpha = fields.iter().find_map(|f| match f {
+            OutputField::Scalar("alpha_s", v) => Some(("alpha_s", v.clone())),
+            _ => None,
+        });
+        let speed = || {
+            fields.iter().find_map(|f| match f {
+                OutputField::Vector("gas_velocity_m_s", v) => {
+                    Some(("gas_speed", v.iter().map(|a| a[0].hypot(a[1])).collect()))
+                }
+                _ => None,
+            })
+        };
+        if let Some((name, values)) = alpha.or_else(speed) {
+            let png = self.out.join(format!("pictures/{name}_{n:06}.png"));
+            picture::write_png(&png, &self.grid, &values, name, time)?;
+        }
+        Ok(())
+    }
 }
 
 impl Observer for Terminal {
-    fn step(&mut self, p: &Progress) {
+    fn step(&mut self, p: &Progress, model: &dyn crate::models::Model) {
         self.bar.set_position(p.step);
+        let f = &mut self.fields;
+        let due = f.interval.is_some_and(|dt| p.time >= f.next - 1e-9 * dt)
+            || p.time >= p.end * (1.0 - 1e-12);
+        if due && f.error.is_none() {
+            if let Err(e) = f.write(p.time, model) {
+                f.error = Some(e.to_string());
+            }
+            if let Some(dt) = f.interval {
+                while f.next <= p.time + 1e-9 * dt {
+                    f.next += dt;
+                }
+            }
+        }
     }
 
     fn monitor(&mut self, p: &Progress, table: &MonitorTable) {
@@ -258,15 +321,42 @@ fn run(args: RunArgs) -> ExitCode {
         .expect("valid template"),
     );
     let monitors_path = out.join("monitors.csv");
+    for sub in ["vtk", "pictures"] {
+        if let Err(e) = std::fs::create_dir_all(out.join(sub)) {
+            eprintln!("error: cannot create {}: {e}", out.join(sub).display());
+            return ExitCode::FAILURE;
+        }
+    }
+    let fields = FieldWriter {
+        out: out.clone(),
+        grid: case.grid.clone(),
+        interval: case.fields_interval,
+        next: case.fields_interval.unwrap_or(f64::INFINITY),
+        parcels_every: case.parcels_every,
+        count: 0,
+        fields_pvd: vtk::PvdSeries::new(out.join("fields.pvd")),
+        parcels_pvd: vtk::PvdSeries::new(out.join("parcels.pvd")),
+        error: None,
+    };
     let mut term = Terminal {
         bar,
         monitors_path: monitors_path.clone(),
         last_write: Instant::now(),
+        fields,
     };
+    // The initial state.
+    if let Err(e) = term.fields.write(0.0, &sim.model) {
+        eprintln!("error: cannot write the initial fields: {e}");
+        return ExitCode::FAILURE;
+    }
     let result = sim.run(&mut term);
     term.bar.finish_and_clear();
     if let Err(e) = write_atomic(&monitors_path, sim.monitors.to_csv().as_bytes()) {
         eprintln!("error: cannot write {}: {e}", monitors_path.display());
+        return ExitCode::FAILURE;
+    }
+    if let Some(e) = &term.fields.error {
+        eprintln!("error: writing the fields failed: {e}");
         return ExitCode::FAILURE;
     }
     if let Err(e) = result {
@@ -311,8 +401,14 @@ fn run(args: RunArgs) -> ExitCode {
         return ExitCode::FAILURE;
     }
     println!(
-        "  wrote {}/{{case.toml, monitors.csv, summary.json}}",
-        out.display()
+        "  wrote {}/{{case.toml, monitors.csv, summary.json, fields.pvd{}}}; {} field outputs in vtk/ and pictures/",
+        out.display(),
+        if term.fields.parcels_pvd.is_empty() {
+            ""
+        } else {
+            ", parcels.pvd"
+        },
+        term.fields.fields_pvd.len()
     );
     ExitCode::SUCCESS
 }

@@ -467,6 +467,15 @@ pub struct OutputSpec {
     pub monitor_interval: f64,
     /// Start of the time averages, s (default: detected, MSER on the solids flux).
     pub statistics_start: Option<f64>,
+    /// Simulated time between VTK fields and PNG pictures, s (default: at the end only).
+    pub fields_interval: Option<f64>,
+    /// Every how many parcels go into the parcel files (0: none).
+    #[serde(default = "default_parcels_every")]
+    pub parcels_every: i64,
+}
+
+fn default_parcels_every() -> i64 {
+    1
 }
 
 fn default_monitor_interval() -> f64 {
@@ -478,6 +487,8 @@ impl Default for OutputSpec {
         OutputSpec {
             monitor_interval: default_monitor_interval(),
             statistics_start: None,
+            fields_interval: None,
+            parcels_every: default_parcels_every(),
         }
     }
 }
@@ -520,6 +531,10 @@ pub struct Case {
     pub monitor_interval: f64,
     /// Start of the time averages, s (`None`: detected).
     pub statistics_start: Option<f64>,
+    /// Simulated time between field outputs (`None`: at the end only).
+    pub fields_interval: Option<f64>,
+    /// Every how many parcels go into the parcel files (0: none).
+    pub parcels_every: usize,
     /// The solids of a DDPM case.
     pub solids: Option<Solids>,
     /// The KTGF of a DDPM case (none: drag only).
@@ -831,6 +846,18 @@ fn validate(raw: CaseFile, text: &str) -> Result<Case, Invalid> {
             format!("must lie in [0, time.end = {}) s, got {t0}", t.end),
         );
     }
+    if let Some(dt_out) = raw.output.fields_interval {
+        positive("output.fields_interval", dt_out, "seconds")?;
+    }
+    if raw.output.parcels_every < 0 {
+        return bad(
+            "output.parcels_every",
+            format!(
+                "must be 0 (no parcel files) or more, got {}",
+                raw.output.parcels_every
+            ),
+        );
+    }
     if let Some(v) = raw.initial.velocity {
         finite("initial.velocity", v[0])?;
         finite("initial.velocity", v[1])?;
@@ -896,6 +923,8 @@ fn validate(raw: CaseFile, text: &str) -> Result<Case, Invalid> {
         end: t.end,
         monitor_interval: raw.output.monitor_interval,
         statistics_start: raw.output.statistics_start,
+        fields_interval: raw.output.fields_interval,
+        parcels_every: raw.output.parcels_every.max(0) as usize,
         ktgf,
         solids,
         source: text.to_string(),

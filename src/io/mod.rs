@@ -3,4 +3,6 @@
 
 pub mod case;
 pub mod output;
+pub mod picture;
 pub mod setup;
+pub mod vtk;

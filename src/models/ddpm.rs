@@ -46,7 +46,7 @@
 use super::gas::{Coupling, GasSolver};
 use super::gas_only::gas_monitors;
 use super::ktgf_fields::{KtgfFields, KtgfSettings};
-use super::{Model, ModelError, Monitor, SolidsTimings, StepReport};
+use super::{Model, ModelError, Monitor, OutputField, SolidsTimings, StepReport};
 use crate::boundary::{Boundary, Side};
 use crate::closures::drag::{ALPHA_G_MIN, DragLaw, DragState};
 use crate::fields::{CellField, XFaceField, YFaceField};
@@ -805,5 +805,34 @@ impl Model for Ddpm {
 
     fn note_reduced_step(&mut self) {
         self.counters.dt_reduced += 1;
+    }
+
+    fn output_fields(&self) -> Vec<OutputField> {
+        let mut f = super::gas_only::gas_output_fields(&self.gas);
+        let us: Vec<[f64; 2]> = self.us[0]
+            .data
+            .iter()
+            .zip(&self.us[1].data)
+            .map(|(a, b)| [*a, *b])
+            .collect();
+        f.insert(0, OutputField::Scalar("alpha_s", self.alpha_s.data.clone()));
+        f.extend([
+            OutputField::Scalar("alpha_s_raw", self.alpha_s_raw.data.clone()),
+            OutputField::Vector("solids_velocity_m_s", us),
+            OutputField::Scalar("parcels_per_cell", self.count.clone()),
+        ]);
+        if self.ktgf.is_some() {
+            let k = &self.ktgf_fields;
+            f.extend([
+                OutputField::Scalar("theta_m2_s2", k.theta.data.clone()),
+                OutputField::Scalar("solids_pressure_pa", k.pressure.data.clone()),
+                OutputField::Scalar("theta_production_w_m3", k.production.data.clone()),
+            ]);
+        }
+        f
+    }
+
+    fn parcels(&self) -> Option<&Parcels> {
+        Some(&self.parcels)
     }
 }

@@ -2,7 +2,7 @@
 //! gas solver and for single-phase flows.
 
 use super::gas::{Coupling, GasSolver};
-use super::{Model, ModelError, Monitor, StepReport};
+use super::{Model, ModelError, Monitor, OutputField, StepReport};
 use crate::fields::CellField;
 
 /// Single-phase gas flow.
@@ -117,5 +117,28 @@ pub fn gas_monitors(gas: &GasSolver, continuity_residual: f64, last: &StepReport
             name: "momentum_iterations",
             value: last.momentum_iterations as f64,
         },
+    ]
+}
+
+/// The gas fields at the cell centres: the full pressure p′ − G y, the velocity (mean
+/// of the two faces of each component) and α_g.
+pub fn gas_output_fields(gas: &GasSolver) -> Vec<OutputField> {
+    let g = &gas.grid;
+    let mut p = Vec::with_capacity(g.n_cells());
+    let mut u = Vec::with_capacity(g.n_cells());
+    for j in 0..g.ny {
+        for i in 0..g.nx {
+            let y = g.cell_center(i, j).1;
+            p.push(gas.p.at(i, j) - gas.g_mean * y);
+            u.push([
+                0.5 * (gas.u.at(i, j) + gas.u.at(i + 1, j)),
+                0.5 * (gas.v.at(i, j) + gas.v.at(i, j + 1)),
+            ]);
+        }
+    }
+    vec![
+        OutputField::Scalar("gas_pressure_pa", p),
+        OutputField::Vector("gas_velocity_m_s", u),
+        OutputField::Scalar("alpha_g", gas.alpha().data.clone()),
     ]
 }

@@ -17,6 +17,13 @@ pub struct Monitor {
     pub value: f64,
 }
 
+/// A cell-centred field written to the output files.
+#[derive(Debug, Clone, PartialEq)]
+pub enum OutputField {
+    Scalar(&'static str, Vec<f64>),
+    Vector(&'static str, Vec<[f64; 2]>),
+}
+
 /// What one model step did.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct StepReport {
@@ -80,6 +87,14 @@ pub trait Model {
     }
     /// Told that the coming step was shortened to [`Model::max_dt`] (for the counts).
     fn note_reduced_step(&mut self) {}
+    /// The cell fields for the output files.
+    fn output_fields(&self) -> Vec<OutputField> {
+        gas_only::gas_output_fields(self.gas())
+    }
+    /// The parcels, for models that have them.
+    fn parcels(&self) -> Option<&crate::parcels::Parcels> {
+        None
+    }
 }
 
 impl<M: Model + ?Sized> Model for Box<M> {
@@ -97,5 +112,11 @@ impl<M: Model + ?Sized> Model for Box<M> {
     }
     fn note_reduced_step(&mut self) {
         (**self).note_reduced_step()
+    }
+    fn output_fields(&self) -> Vec<OutputField> {
+        (**self).output_fields()
+    }
+    fn parcels(&self) -> Option<&crate::parcels::Parcels> {
+        (**self).parcels()
     }
 }

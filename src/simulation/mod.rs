@@ -32,8 +32,8 @@ impl Schedule {
 
 /// Told of the progress of a run.
 pub trait Observer {
-    /// After every step.
-    fn step(&mut self, _sim: &Progress) {}
+    /// After every step, with the model (for writers of fields).
+    fn step(&mut self, _sim: &Progress, _model: &dyn Model) {}
     /// After a monitor row was added to `table`.
     fn monitor(&mut self, _sim: &Progress, _table: &MonitorTable) {}
 }
@@ -185,7 +185,7 @@ impl<M: Model> Simulation<M> {
                 end: self.end,
                 latest: &self.latest,
             };
-            observer.step(&progress);
+            observer.step(&progress, &self.model);
             if on_monitor {
                 observer.monitor(&progress, &self.monitors);
             }

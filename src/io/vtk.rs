@@ -1,0 +1,168 @@
+//! VTK XML output for ParaView: the grid fields as ImageData (`.vti`), the parcels as
+//! PolyData (`.vtp`), and a `.pvd` collection per series so that a whole run opens in
+//! one step. Arrays are stored as appended raw little-endian binary (header UInt64).
+//! Extents count points: a grid of nx × ny cells is `0 nx 0 ny 0 0`, with the fields
+//! as CellData.
+
+use std::io;
+use std::path::{Path, PathBuf};
+
+use crate::grid::Grid;
+use crate::io::output::write_atomic;
+use crate::models::OutputField;
+use crate::parcels::Parcels;
+
+/// Collects DataArray headers and the appended binary block.
+struct Appended {
+    xml: String,
+    data: Vec<u8>,
+}
+
+impl Appended {
+    fn new() -> Self {
+        Appended {
+            xml: String::new(),
+            data: Vec::new(),
+        }
+    }
+
+    fn array_f64(&mut self, name: &str, components: usize, values: impl Iterator<Item = f64>) {
+        let offset = self.data.len();
+        let start = self.data.len();
+        self.data.extend_from_slice(&0u64.to_le_bytes());
+        for v in values {
+            self.data.extend_from_slice(&v.to_le_bytes());
+        }
+        let bytes = (self.data.len() - start - 8) as u64;
+        self.data[start..start + 8].copy_from_slice(&bytes.to_le_bytes());
+        self.xml.push_str(&format!(
+            "        <DataArray type=\"Float64\" Name=\"{name}\" NumberOfComponents=\"{components}\" format=\"appended\" offset=\"{offset}\"/>\n"
+        ));
+    }
+
+    fn array_i64(&mut self, name: &str, values: impl Iterator<Item = i64>) {
+        let offset = self.data.len();
+        let start = self.data.len();
+        self.data.extend_from_slice(&0u64.to_le_bytes());
+        for v in values {
+            self.data.extend_from_slice(&v.to_le_bytes());
+        }
+        let bytes = (self.data.len() - start - 8) as u64;
+        self.data[start..start + 8].copy_from_slice(&bytes.to_le_bytes());
+        self.xml.push_str(&format!(
+            "        <DataArray type=\"Int64\" Name=\"{name}\" NumberOfComponents=\"1\" format=\"appended\" offset=\"{offset}\"/>\n"
+        ));
+    }
+
+    fn take_xml(&mut self) -> String {
+        std::mem::take(&mut self.xml)
+    }
+}
+
+fn finish(head: String, ap: Appended) -> Vec<u8> {
+    let mut out = head.into_bytes();
+    out.extend_from_slice(b"  <AppendedData encoding=\"raw\">\n_");
+    out.extend_from_slice(&ap.data);
+    out.extend_from_slice(b"\n  </AppendedData>\n</VTKFile>\n");
+    out
+}
+
+/// Writes the cell fields of one time as ImageData.
+pub fn write_vti(path: &Path, grid: &Grid, fields: &[OutputField], time: f64) -> io::Result<()> {
+    let mut ap = Appended::new();
+    for f in fields {
+        match f {
+            OutputField::Scalar(name, v) => ap.array_f64(name, 1, v.iter().copied()),
+            OutputField::Vector(name, v) => {
+                ap.array_f64(name, 3, v.iter().flat_map(|a| [a[0], a[1], 0.0]))
+            }
+        }
+    }
+    let arrays = ap.take_xml();
+    let first_scalar = fields.iter().find_map(|f| match f {
+        OutputField::Scalar(n, _) => Some(*n),
+        _ => None,
+    });
+    let head = format!(
+        "<?xml version=\"1.0\"?>\n<VTKFile type=\"ImageData\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\">\n  <ImageData WholeExtent=\"0 {nx} 0 {ny} 0 0\" Origin=\"0 0 0\" Spacing=\"{dx:e} {dy:e} 1\">\n  <FieldData>\n    <DataArray type=\"Float64\" Name=\"TimeValue\" NumberOfTuples=\"1\" format=\"ascii\">{time:e}</DataArray>\n  </FieldData>\n    <Piece Extent=\"0 {nx} 0 {ny} 0 0\">\n      <CellData{scalars}>\n{arrays}      </CellData>\n    </Piece>\n  </ImageData>\n",
+        nx = grid.nx,
+        ny = grid.ny,
+        dx = grid.dx,
+        dy = grid.dy,
+        scalars = first_scalar
+            .map(|n| format!(" Scalars=\"{n}\""))
+            .unwrap_or_default(),
+    );
+    write_atomic(path, &finish(head, ap))
+}
+
+/// Writes every `every`-th parcel as PolyData points with their properties.
+pub fn write_vtp(path: &Path, parcels: &Parcels, every: usize, time: f64) -> io::Result<()> {
+    let every = every.max(1);
+    let idx: Vec<usize> = (0..parcels.len()).step_by(every).collect();
+    let n = idx.len();
+    let mut ap = Appended::new();
+    ap.array_f64(
+        "Points",
+        3,
+        idx.iter().flat_map(|&k| [parcels.x[k], parcels.y[k], 0.0]),
+    );
+    let points = ap.take_xml();
+    ap.array_i64("connectivity", 0..n as i64);
+    ap.array_i64("offsets", 1..=n as i64);
+    let verts = ap.take_xml();
+    ap.array_f64(
+        "velocity",
+        3,
+        idx.iter().flat_map(|&k| [parcels.u[k], parcels.v[k], 0.0]),
+    );
+    ap.array_f64("theta", 1, idx.iter().map(|&k| parcels.theta[k]));
+    ap.array_f64("diameter", 1, idx.iter().map(|&k| parcels.d[k]));
+    ap.array_f64("weight", 1, idx.iter().map(|&k| parcels.weight[k]));
+    ap.array_i64("tag", idx.iter().map(|&k| parcels.tag[k] as i64));
+    ap.array_i64("id", idx.iter().map(|&k| parcels.id[k] as i64));
+    let data = ap.take_xml();
+    let head = format!(
+        "<?xml version=\"1.0\"?>\n<VTKFile type=\"PolyData\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\">\n  <PolyData>\n  <FieldData>\n    <DataArray type=\"Float64\" Name=\"TimeValue\" NumberOfTuples=\"1\" format=\"ascii\">{time:e}</DataArray>\n  </FieldData>\n    <Piece NumberOfPoints=\"{n}\" NumberOfVerts=\"{n}\" NumberOfLines=\"0\" NumberOfStrips=\"0\" NumberOfPolys=\"0\">\n      <Points>\n{points}      </Points>\n      <Verts>\n{verts}      </Verts>\n      <PointData Scalars=\"theta\" Vectors=\"velocity\">\n{data}      </PointData>\n    </Piece>\n  </PolyData>\n"
+    );
+    write_atomic(path, &finish(head, ap))
+}
+
+/// A `.pvd` time series, rewritten (atomically) whenever a file is added.
+#[derive(Debug, Clone)]
+pub struct PvdSeries {
+    path: PathBuf,
+    entries: Vec<(f64, String)>,
+}
+
+impl PvdSeries {
+    pub fn new(path: PathBuf) -> Self {
+        PvdSeries {
+            path,
+            entries: Vec::new(),
+        }
+    }
+
+    /// Adds `file` (relative to the `.pvd`'s folder) at `time`.
+    pub fn add(&mut self, time: f64, file: &str) -> io::Result<()> {
+        self.entries.push((time, file.to_string()));
+        let mut s = String::from(
+            "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"1.0\" byte_order=\"LittleEndian\">\n  <Collection>\n",
+        );
+        for (t, f) in &self.entries {
+            s.push_str(&format!(
+                "    <DataSet timestep=\"{t:e}\" group=\"\" part=\"0\" file=\"{f}\"/>\n"
+            ));
+        }
+        s.push_str("  </Collection>\n</VTKFile>\n");
+        write_atomic(&self.path, s.as_bytes())
+    }
+
+    pub fn len(&self) -> usize {
+        self.entries.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.entries.is_empty()
+    }
+}
