@@ -9,7 +9,9 @@ use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
 use serde_json::json;
 
+use crate::fields::state::{StateError, StateReader, StateWriter};
 use crate::io::case::{self, Case, CaseError};
+use crate::io::checkpoint;
 use crate::io::output::{prepare_folder, write_atomic};
 use crate::io::setup;
 use crate::io::{picture, vtk};
@@ -18,6 +20,7 @@ use crate::models::OutputField;
 use crate::simulation::statistics;
 use crate::simulation::verification::{self, Check};
 use crate::simulation::{MonitorTable, Observer, Progress, Schedule, Simulation};
+use std::sync::atomic::{AtomicBool, Ordering};
 
 /// Gas–solid flow simulation: the improved dense discrete phase model and the
 /// two-fluid model.
@@ -39,6 +42,14 @@ enum Command {
         /// Override a key of the case: --set time.end=0.5 (repeatable).
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
+    },
+    /// Continue a stopped or killed run from its last checkpoint.
+    Resume {
+        /// The run's output folder.
+        dir: PathBuf,
+        /// A new end time, s (default: the case's).
+        #[arg(long)]
+        until: Option<f64>,
     },
     /// List the built-in cases.
     Cases,
@@ -89,6 +100,7 @@ pub fn main() -> ExitCode {
             }
             Err(e) => refuse(&e),
         },
+        Command::Resume { dir, until } => resume(dir, until),
         Command::Cases => {
             for b in case::builtin() {
                 println!("{:<22} {}", b.name, b.summary);
@@ -302,13 +314,120 @@ fn run(args: RunArgs) -> ExitCode {
         out.display()
     );
 
-    let (model, analytic) = setup::model(&case);
+    execute(&case, &out, None)
+}
+
+/// Set by Ctrl-C: the run stops after the current step and writes a checkpoint.
+static STOP: AtomicBool = AtomicBool::new(false);
+
+/// Continues a stopped or killed run from its last checkpoint.
+fn resume(dir: PathBuf, until: Option<f64>) -> ExitCode {
+    let set: Vec<String> = until
+        .map(|t| vec![format!("time.end={t}")])
+        .unwrap_or_default();
+    let case = match Case::from_file(&dir.join("case.toml"), &set) {
+        Ok(c) => c,
+        Err(e) => return refuse(&e),
+    };
+    let ckpt = dir.join("checkpoint.bin");
+    // The folder's case file records the end time the run now goes to.
+    if until.is_some()
+        && let Err(e) = write_atomic(&dir.join("case.toml"), case.source.as_bytes())
+    {
+        eprintln!(
+            "error: cannot update {}: {e}",
+            dir.join("case.toml").display()
+        );
+        return ExitCode::FAILURE;
+    }
+    match checkpoint::read(&ckpt) {
+        Ok(c) => execute(&case, &dir, Some(c)),
+        Err(e) => {
+            eprintln!("error: cannot resume from {}: {e}", ckpt.display());
+            ExitCode::from(BAD_INPUT)
+        }
+    }
+}
+
+/// Writes a checkpoint of the simulation and the field series.
+fn write_checkpoint<M: crate::models::Model>(
+    out: &Path,
+    case: &Case,
+    sim: &Simulation<M>,
+    f: &FieldWriter,
+) -> std::io::Result<()> {
+    let mut w = StateWriter::default();
+    sim.save_state(&mut w);
+    let header = json!({
+        "case": case.name,
+        "cells": [case.grid.nx, case.grid.ny],
+        "step": sim.step,
+        "time_s": sim.time,
+        "code_version": env!("CARGO_PKG_VERSION"),
+        "field_outputs": f.count,
+        "next_field_s": f.next,
+        "fields_pvd": f.fields_pvd.entries(),
+        "parcels_pvd": f.parcels_pvd.entries(),
+    });
+    checkpoint::write(&out.join("checkpoint.bin"), &header, &w.buf)
+}
+
+/// Runs (or, with a checkpoint, continues) a case into its output folder.
+fn execute(case: &Case, out: &Path, resume: Option<(serde_json::Value, Vec<u8>)>) -> ExitCode {
+    let (model, analytic) = setup::model(case);
     let mut sim = Simulation::new(
         model,
         case.dt,
         case.end,
         Schedule::EveryTime(case.monitor_interval),
     );
+    let mut fields = FieldWriter {
+        out: out.to_path_buf(),
+        grid: case.grid.clone(),
+        interval: case.fields_interval,
+        next: case.fields_interval.unwrap_or(f64::INFINITY),
+        parcels_every: case.parcels_every,
+        count: 0,
+        fields_pvd: vtk::PvdSeries::new(out.join("fields.pvd")),
+        parcels_pvd: vtk::PvdSeries::new(out.join("parcels.pvd")),
+        error: None,
+    };
+    for sub in ["vtk", "pictures"] {
+        if let Err(e) = std::fs::create_dir_all(out.join(sub)) {
+            eprintln!("error: cannot create {}: {e}", out.join(sub).display());
+            return ExitCode::FAILURE;
+        }
+    }
+    let resumed = resume.is_some();
+    if let Some((header, payload)) = resume {
+        let cells = json!([case.grid.nx, case.grid.ny]);
+        if header["case"] != json!(case.name) || header["cells"] != cells {
+            eprintln!(
+                "error: the checkpoint is of case {} on {} cells, not of this case",
+                header["case"], header["cells"]
+            );
+            return ExitCode::from(BAD_INPUT);
+        }
+        let mut r = StateReader::new(&payload);
+        if let Err(e) = sim.load_state(&mut r).and_then(|_| {
+            if r.finished() {
+                Ok(())
+            } else {
+                Err(StateError("it has data left over".into()))
+            }
+        }) {
+            eprintln!("error: {e}");
+            return ExitCode::from(BAD_INPUT);
+        }
+        fields.count = header["field_outputs"].as_u64().unwrap_or(0) as usize;
+        fields.next = header["next_field_s"].as_f64().unwrap_or(f64::INFINITY);
+        fields.fields_pvd.restore(&header["fields_pvd"]);
+        fields.parcels_pvd.restore(&header["parcels_pvd"]);
+        println!(
+            "  resuming at step {} (t = {:.6} s) towards t = {} s",
+            sim.step, sim.time, case.end
+        );
+    }
     let bar = if std::io::stderr().is_terminal() {
         ProgressBar::new(sim.total_steps())
     } else {
@@ -320,36 +439,40 @@ fn run(args: RunArgs) -> ExitCode {
         )
         .expect("valid template"),
     );
+    bar.set_position(sim.step);
     let monitors_path = out.join("monitors.csv");
-    for sub in ["vtk", "pictures"] {
-        if let Err(e) = std::fs::create_dir_all(out.join(sub)) {
-            eprintln!("error: cannot create {}: {e}", out.join(sub).display());
-            return ExitCode::FAILURE;
-        }
-    }
-    let fields = FieldWriter {
-        out: out.clone(),
-        grid: case.grid.clone(),
-        interval: case.fields_interval,
-        next: case.fields_interval.unwrap_or(f64::INFINITY),
-        parcels_every: case.parcels_every,
-        count: 0,
-        fields_pvd: vtk::PvdSeries::new(out.join("fields.pvd")),
-        parcels_pvd: vtk::PvdSeries::new(out.join("parcels.pvd")),
-        error: None,
-    };
     let mut term = Terminal {
         bar,
         monitors_path: monitors_path.clone(),
         last_write: Instant::now(),
         fields,
     };
-    // The initial state.
-    if let Err(e) = term.fields.write(0.0, &sim.model) {
+    if !resumed && let Err(e) = term.fields.write(0.0, &sim.model) {
         eprintln!("error: cannot write the initial fields: {e}");
         return ExitCode::FAILURE;
     }
-    let result = sim.run(&mut term);
+    // Ctrl-C stops the run cleanly after the current step (a second one kills it).
+    let _ = ctrlc::set_handler(|| {
+        if STOP.swap(true, Ordering::SeqCst) {
+            std::process::exit(130);
+        }
+    });
+    let mut result = Ok(());
+    while !sim.finished() && !STOP.load(Ordering::SeqCst) && result.is_ok() {
+        // Run to the next checkpoint (or the end), then write one.
+        let chunk_end = case
+            .checkpoint_interval
+            .map_or(case.end, |dt| ((sim.time / dt).floor() + 1.0) * dt)
+            .min(case.end);
+        sim.stop_at = Some(chunk_end);
+        result = sim.run(&mut term);
+        if result.is_ok()
+            && let Err(e) = write_checkpoint(out, case, &sim, &term.fields)
+        {
+            eprintln!("error: cannot write the checkpoint: {e}");
+            return ExitCode::FAILURE;
+        }
+    }
     term.bar.finish_and_clear();
     if let Err(e) = write_atomic(&monitors_path, sim.monitors.to_csv().as_bytes()) {
         eprintln!("error: cannot write {}: {e}", monitors_path.display());
@@ -362,10 +485,19 @@ fn run(args: RunArgs) -> ExitCode {
     if let Err(e) = result {
         eprintln!("error: the run stopped at {e}");
         eprintln!(
-            "  monitors up to the failure are in {}",
+            "  monitors up to the failure are in {}; the last good checkpoint is kept",
             monitors_path.display()
         );
         return ExitCode::FAILURE;
+    }
+    if !sim.finished() {
+        println!(
+            "\n  stopped at step {} (t = {:.6} s); checkpoint written. Continue with: ddpm resume {}",
+            sim.step,
+            sim.time,
+            out.display()
+        );
+        return ExitCode::from(130);
     }
 
     let checks = verification::checks(analytic, sim.model.gas(), sim.time);
@@ -401,7 +533,7 @@ fn run(args: RunArgs) -> ExitCode {
         return ExitCode::FAILURE;
     }
     println!(
-        "  wrote {}/{{case.toml, monitors.csv, summary.json, fields.pvd{}}}; {} field outputs in vtk/ and pictures/",
+        "  wrote {}/{{case.toml, monitors.csv, summary.json, checkpoint.bin, fields.pvd{}}}; {} field outputs in vtk/ and pictures/",
         out.display(),
         if term.fields.parcels_pvd.is_empty() {
             ""

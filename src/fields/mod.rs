@@ -3,6 +3,8 @@
 //! Cell-centred, x-face and y-face fields are different types so that a face value
 //! cannot be passed where a cell value is meant.
 
+pub mod state;
+
 use crate::grid::Grid;
 
 macro_rules! field_type {

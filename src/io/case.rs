@@ -472,6 +472,8 @@ pub struct OutputSpec {
     /// Every how many parcels go into the parcel files (0: none).
     #[serde(default = "default_parcels_every")]
     pub parcels_every: i64,
+    /// Simulated time between checkpoints, s (default: at the end, and on Ctrl-C).
+    pub checkpoint_interval: Option<f64>,
 }
 
 fn default_parcels_every() -> i64 {
@@ -489,6 +491,7 @@ impl Default for OutputSpec {
             statistics_start: None,
             fields_interval: None,
             parcels_every: default_parcels_every(),
+            checkpoint_interval: None,
         }
     }
 }
@@ -535,6 +538,8 @@ pub struct Case {
     pub fields_interval: Option<f64>,
     /// Every how many parcels go into the parcel files (0: none).
     pub parcels_every: usize,
+    /// Simulated time between checkpoints (`None`: at the end and on Ctrl-C only).
+    pub checkpoint_interval: Option<f64>,
     /// The solids of a DDPM case.
     pub solids: Option<Solids>,
     /// The KTGF of a DDPM case (none: drag only).
@@ -849,6 +854,9 @@ fn validate(raw: CaseFile, text: &str) -> Result<Case, Invalid> {
     if let Some(dt_out) = raw.output.fields_interval {
         positive("output.fields_interval", dt_out, "seconds")?;
     }
+    if let Some(dt_ck) = raw.output.checkpoint_interval {
+        positive("output.checkpoint_interval", dt_ck, "seconds")?;
+    }
     if raw.output.parcels_every < 0 {
         return bad(
             "output.parcels_every",
@@ -925,6 +933,7 @@ fn validate(raw: CaseFile, text: &str) -> Result<Case, Invalid> {
         statistics_start: raw.output.statistics_start,
         fields_interval: raw.output.fields_interval,
         parcels_every: raw.output.parcels_every.max(0) as usize,
+        checkpoint_interval: raw.output.checkpoint_interval,
         ktgf,
         solids,
         source: text.to_string(),

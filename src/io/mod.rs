@@ -2,6 +2,7 @@
 //! written atomically.
 
 pub mod case;
+pub mod checkpoint;
 pub mod output;
 pub mod picture;
 pub mod setup;

@@ -162,6 +162,23 @@ impl PvdSeries {
         self.entries.len()
     }
 
+    /// The entries, for a checkpoint.
+    pub fn entries(&self) -> &[(f64, String)] {
+        &self.entries
+    }
+
+    /// Restores the entries a checkpoint holds (a JSON list of [time, file]).
+    pub fn restore(&mut self, v: &serde_json::Value) {
+        self.entries = v
+            .as_array()
+            .map(|a| {
+                a.iter()
+                    .filter_map(|e| Some((e[0].as_f64()?, e[1].as_str()?.to_string())))
+                    .collect()
+            })
+            .unwrap_or_default();
+    }
+
     pub fn is_empty(&self) -> bool {
         self.entries.is_empty()
     }

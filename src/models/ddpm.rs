@@ -49,6 +49,7 @@ use super::ktgf_fields::{KtgfFields, KtgfSettings};
 use super::{Model, ModelError, Monitor, OutputField, SolidsTimings, StepReport};
 use crate::boundary::{Boundary, Side};
 use crate::closures::drag::{ALPHA_G_MIN, DragLaw, DragState};
+use crate::fields::state::{StateError, StateReader, StateWriter};
 use crate::fields::{CellField, XFaceField, YFaceField};
 use crate::parcels::random::{Purpose, Stream};
 use crate::parcels::shape::{Deposition, Shapes, Stencil4};
@@ -834,5 +835,100 @@ impl Model for Ddpm {
 
     fn parcels(&self) -> Option<&Parcels> {
         Some(&self.parcels)
+    }
+
+    fn save_state(&self, w: &mut StateWriter) {
+        self.gas.save_state(w);
+        let p = &self.parcels;
+        for f in [&p.x, &p.y, &p.u, &p.v, &p.d, &p.rho, &p.weight, &p.theta] {
+            w.f64s(f);
+        }
+        w.u32s(&p.tag);
+        w.u64s(&p.id);
+        w.f64s(&self.patch_carry);
+        w.f64s(&self.k_cell);
+        let c = &self.counters;
+        w.u64s(&[
+            self.step,
+            self.next_id,
+            c.alpha_cap,
+            c.drag_alpha_floor,
+            c.g0_cap,
+            c.theta_clip,
+            c.dt_reduced,
+            c.parcels_out,
+            c.parcels_in,
+        ]);
+        w.f64s(&[c.mass_out, c.mass_in, self.ktgf_fields.sound_speed_max]);
+    }
+
+    fn load_state(&mut self, r: &mut StateReader) -> Result<(), StateError> {
+        self.gas.load_state(r)?;
+        let p = &mut self.parcels;
+        for f in [
+            &mut p.x,
+            &mut p.y,
+            &mut p.u,
+            &mut p.v,
+            &mut p.d,
+            &mut p.rho,
+            &mut p.weight,
+            &mut p.theta,
+        ] {
+            r.f64s(f, None, "parcels")?;
+        }
+        r.u32s(&mut p.tag)?;
+        r.u64s(&mut p.id)?;
+        let n = p.x.len();
+        if [
+            p.y.len(),
+            p.u.len(),
+            p.v.len(),
+            p.d.len(),
+            p.rho.len(),
+            p.weight.len(),
+            p.theta.len(),
+            p.tag.len(),
+            p.id.len(),
+        ]
+        .iter()
+        .any(|&l| l != n)
+        {
+            return Err(StateError("the parcel arrays differ in length".into()));
+        }
+        let np = self.patch_carry.len();
+        r.f64s(&mut self.patch_carry, Some(np), "injection patches")?;
+        let nc = self.k_cell.len();
+        r.f64s(&mut self.k_cell, Some(nc), "K_gs")?;
+        let mut u = Vec::new();
+        r.u64s(&mut u)?;
+        let mut f = Vec::new();
+        r.f64s(&mut f, Some(3), "counters")?;
+        let [
+            step,
+            next_id,
+            alpha_cap,
+            drag_alpha_floor,
+            g0_cap,
+            theta_clip,
+            dt_reduced,
+            parcels_out,
+            parcels_in,
+        ] = u.try_into().map_err(|_| StateError("counters".into()))?;
+        self.step = step;
+        self.next_id = next_id;
+        self.counters = DdpmCounters {
+            alpha_cap,
+            drag_alpha_floor,
+            g0_cap,
+            theta_clip,
+            dt_reduced,
+            parcels_out,
+            parcels_in,
+            mass_out: f[0],
+            mass_in: f[1],
+        };
+        self.ktgf_fields.sound_speed_max = f[2];
+        Ok(())
     }
 }

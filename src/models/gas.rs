@@ -46,6 +46,7 @@ use std::time::Instant;
 use serde::{Deserialize, Serialize};
 
 use crate::boundary::{Boundaries, Boundary, Side};
+use crate::fields::state::{StateError, StateReader, StateWriter};
 use crate::fields::{CellField, XFaceField, YFaceField};
 use crate::grid::Grid;
 use crate::operators::Convection;
@@ -464,6 +465,49 @@ impl GasSolver {
         self.alpha.data.copy_from_slice(&alpha.data);
         self.alpha_prev.data.copy_from_slice(&alpha.data);
         self.steps = 0;
+    }
+
+    /// Writes the state that the next steps depend on (checkpoints).
+    pub fn save_state(&self, w: &mut StateWriter) {
+        for f in [&self.u.data, &self.u_prev.data] {
+            w.f64s(f);
+        }
+        for f in [&self.v.data, &self.v_prev.data] {
+            w.f64s(f);
+        }
+        w.f64s(&self.p.data);
+        w.f64s(&self.alpha.data);
+        w.f64s(&self.alpha_prev.data);
+        w.f64s(&self.work.phi);
+        w.f64(self.g_mean);
+        w.f64(self.last_dt);
+        w.u64(self.steps as u64);
+    }
+
+    /// Restores what [`GasSolver::save_state`] wrote; the continuation is bitwise
+    /// that of the run that wrote it.
+    pub fn load_state(&mut self, r: &mut StateReader) -> Result<(), StateError> {
+        let (nu, nv, nc) = (self.u.data.len(), self.v.data.len(), self.p.data.len());
+        r.f64s(&mut self.u.data, Some(nu), "u")?;
+        r.f64s(&mut self.u_prev.data, Some(nu), "u")?;
+        r.f64s(&mut self.v.data, Some(nv), "v")?;
+        r.f64s(&mut self.v_prev.data, Some(nv), "v")?;
+        r.f64s(&mut self.p.data, Some(nc), "p")?;
+        r.f64s(&mut self.alpha.data, Some(nc), "α_g")?;
+        r.f64s(&mut self.alpha_prev.data, Some(nc), "α_g")?;
+        r.f64s(&mut self.work.phi, Some(nc), "φ")?;
+        self.g_mean = r.f64()?;
+        self.last_dt = r.f64()?;
+        self.steps = r.u64()? as usize;
+        // The face volume fractions of tⁿ and tⁿ⁻¹, as the last steps left them (the
+        // step rotates them into levels 1 and 2).
+        let (g, bc) = (self.grid.clone(), self.boundaries);
+        let w = &mut self.work;
+        let [ax0, ax1, _] = &mut w.ax;
+        let [ay0, ay1, _] = &mut w.ay;
+        fill_face_alpha(&self.alpha, &g, &bc, ax0, ay0);
+        fill_face_alpha(&self.alpha_prev, &g, &bc, ax1, ay1);
+        Ok(())
     }
 
     /// The current gas volume fraction α_gⁿ.

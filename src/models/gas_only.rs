@@ -4,6 +4,7 @@
 use super::gas::{Coupling, GasSolver};
 use super::{Model, ModelError, Monitor, OutputField, StepReport};
 use crate::fields::CellField;
+use crate::fields::state::{StateError, StateReader, StateWriter};
 
 /// Single-phase gas flow.
 #[derive(Debug, Clone)]
@@ -48,6 +49,14 @@ impl Model for GasOnly {
 
     fn gas(&self) -> &GasSolver {
         &self.gas
+    }
+
+    fn save_state(&self, w: &mut StateWriter) {
+        self.gas.save_state(w);
+    }
+
+    fn load_state(&mut self, r: &mut StateReader) -> Result<(), StateError> {
+        self.gas.load_state(r)
     }
 }
 

@@ -7,6 +7,7 @@ pub mod gas;
 pub mod gas_only;
 pub mod ktgf_fields;
 
+use crate::fields::state::{StateError, StateReader, StateWriter};
 use gas::GasTimings;
 
 /// A named scalar a model reports every monitor interval; the name carries the SI
@@ -95,6 +96,10 @@ pub trait Model {
     fn parcels(&self) -> Option<&crate::parcels::Parcels> {
         None
     }
+    /// Writes the state the next steps depend on (checkpoints).
+    fn save_state(&self, w: &mut StateWriter);
+    /// Restores it; the continuation is bitwise that of the run that wrote it.
+    fn load_state(&mut self, r: &mut StateReader) -> Result<(), StateError>;
 }
 
 impl<M: Model + ?Sized> Model for Box<M> {
@@ -118,5 +123,11 @@ impl<M: Model + ?Sized> Model for Box<M> {
     }
     fn parcels(&self) -> Option<&crate::parcels::Parcels> {
         (**self).parcels()
+    }
+    fn save_state(&self, w: &mut StateWriter) {
+        (**self).save_state(w)
+    }
+    fn load_state(&mut self, r: &mut StateReader) -> Result<(), StateError> {
+        (**self).load_state(r)
     }
 }

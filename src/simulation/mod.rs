@@ -8,6 +8,7 @@ pub mod verification;
 
 use std::time::Instant;
 
+use crate::fields::state::{StateError, StateReader, StateWriter};
 use crate::models::gas::GasTimings;
 use crate::models::{Model, ModelError, Monitor, SolidsTimings};
 
@@ -34,6 +35,10 @@ impl Schedule {
 pub trait Observer {
     /// After every step, with the model (for writers of fields).
     fn step(&mut self, _sim: &Progress, _model: &dyn Model) {}
+    /// Asked after every step; `true` stops the run there (a clean stop, e.g. Ctrl-C).
+    fn stop_requested(&self) -> bool {
+        false
+    }
     /// After a monitor row was added to `table`.
     fn monitor(&mut self, _sim: &Progress, _table: &MonitorTable) {}
 }
@@ -86,6 +91,8 @@ pub struct Simulation<M: Model> {
     ticks: u64,
     /// The last step taken (s).
     pub last_dt: f64,
+    /// Where [`Simulation::run`] stops if before the end time (a checkpoint), s.
+    pub stop_at: Option<f64>,
 }
 
 /// How many times the time-step policy may halve the case's Δt.
@@ -108,6 +115,7 @@ impl<M: Model> Simulation<M> {
             totals: RunTotals::default(),
             ticks: 0,
             last_dt: dt,
+            stop_at: None,
         };
         sim.record();
         sim
@@ -116,6 +124,54 @@ impl<M: Model> Simulation<M> {
     /// Number of steps from t = 0 to the end time (the last step lands on it).
     pub fn total_steps(&self) -> u64 {
         (self.end / self.dt).round().max(1.0) as u64
+    }
+
+    /// True when the clock has reached the end time.
+    pub fn finished(&self) -> bool {
+        self.ticks >= self.total_steps() << MAX_HALVINGS
+    }
+
+    /// Writes the clock, the monitor rows and the model state (checkpoints).
+    pub fn save_state(&self, w: &mut StateWriter) {
+        w.u64s(&[
+            self.step,
+            self.ticks,
+            self.totals.steps,
+            self.totals.parcel_steps,
+        ]);
+        w.f64s(&[self.time, self.last_dt, self.totals.wall_seconds]);
+        w.u64(self.monitors.rows.len() as u64);
+        for row in &self.monitors.rows {
+            w.f64s(row);
+        }
+        self.model.save_state(w);
+    }
+
+    /// Restores what [`Simulation::save_state`] wrote.
+    pub fn load_state(&mut self, r: &mut StateReader) -> Result<(), StateError> {
+        let mut u = Vec::new();
+        r.u64s(&mut u)?;
+        let mut f = Vec::new();
+        r.f64s(&mut f, Some(3), "clock")?;
+        let [step, ticks, steps, parcel_steps] =
+            u.try_into().map_err(|_| StateError("clock".into()))?;
+        (
+            self.step,
+            self.ticks,
+            self.totals.steps,
+            self.totals.parcel_steps,
+        ) = (step, ticks, steps, parcel_steps);
+        (self.time, self.last_dt, self.totals.wall_seconds) = (f[0], f[1], f[2]);
+        let rows = r.u64()? as usize;
+        self.monitors.rows.clear();
+        for _ in 0..rows {
+            let mut row = Vec::new();
+            r.f64s(&mut row, Some(self.monitors.header.len()), "monitor row")?;
+            self.monitors.rows.push(row);
+        }
+        self.model.load_state(r)?;
+        self.latest = self.model.monitors();
+        Ok(())
     }
 
     pub fn latest(&self) -> &[Monitor] {
@@ -133,10 +189,15 @@ impl<M: Model> Simulation<M> {
         let total = self.total_steps();
         let period = self.monitor_schedule.period_steps(self.dt);
         let start = Instant::now();
+        let final_ticks = total << MAX_HALVINGS;
+        // This call may stop early, at a checkpoint time.
+        let stop_steps = self.stop_at.map_or(total, |t| {
+            ((t / self.dt).round().max(0.0) as u64).min(total)
+        });
         // Time is counted in units of the smallest step used (Δt / 2^k), so that it
         // stays exact: a run whose steps were never shortened has t = n Δt.
         let mut ticks: u64 = self.ticks;
-        let end_ticks = total << MAX_HALVINGS;
+        let end_ticks = stop_steps << MAX_HALVINGS;
         let mut next_monitor = (ticks / (period << MAX_HALVINGS) + 1) * (period << MAX_HALVINGS);
         while ticks < end_ticks {
             // The time-step policy: the case's Δt, halved while the model's stability
@@ -170,7 +231,7 @@ impl<M: Model> Simulation<M> {
             self.totals.parcel_steps += report.parcels as u64;
             self.totals.pressure_iterations += report.pressure_iterations as u64;
             self.totals.momentum_iterations += report.momentum_iterations as u64;
-            let on_monitor = ticks >= next_monitor || ticks == end_ticks;
+            let on_monitor = ticks >= next_monitor || ticks == final_ticks;
             if on_monitor {
                 while next_monitor <= ticks {
                     next_monitor += period << MAX_HALVINGS;
@@ -188,6 +249,9 @@ impl<M: Model> Simulation<M> {
             observer.step(&progress, &self.model);
             if on_monitor {
                 observer.monitor(&progress, &self.monitors);
+            }
+            if observer.stop_requested() {
+                break;
             }
         }
         self.totals.wall_seconds += start.elapsed().as_secs_f64();

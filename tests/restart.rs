@@ -1,0 +1,154 @@
+//! Checkpoint and restart through the binary: a run stopped (at its end time, by a
+//! kill, or by Ctrl-C) and resumed gives bit for bit the monitors and the final fields
+//! of a run that was never stopped.
+
+use assert_cmd::Command;
+use std::fs;
+use std::path::Path;
+use std::time::{Duration, Instant};
+
+const CASE: &[&str] = &[
+    "--set",
+    "grid.lx=0.024",
+    "--set",
+    "grid.ly=0.036",
+    "--set",
+    "ktgf.hot_square={center=[0.012,0.018],size=0.006,theta=1.0}",
+    "--set",
+    "output.monitor_interval=0.001",
+];
+
+fn run(out: &Path, extra: &[&str]) -> std::process::Output {
+    Command::cargo_bin("ddpm")
+        .unwrap()
+        .args(["run", "riser-ktgf"])
+        .args(CASE)
+        .args(extra)
+        .arg("--out")
+        .arg(out)
+        .output()
+        .unwrap()
+}
+
+fn resume(out: &Path, until: Option<&str>) -> std::process::Output {
+    let mut c = Command::cargo_bin("ddpm").unwrap();
+    c.arg("resume").arg(out);
+    if let Some(t) = until {
+        c.args(["--until", t]);
+    }
+    c.output().unwrap()
+}
+
+/// The last field file of a run's series.
+fn last_fields(out: &Path) -> Vec<u8> {
+    let pvd = fs::read_to_string(out.join("fields.pvd")).unwrap();
+    let f = pvd
+        .lines()
+        .filter_map(|l| l.split("file=\"").nth(1))
+        .map(|s| s.trim_end_matches("\"/>"))
+        .next_back()
+        .unwrap()
+        .to_string();
+    fs::read(out.join(f)).unwrap()
+}
+
+fn same(a: &Path, b: &Path) {
+    assert_eq!(
+        fs::read_to_string(a.join("monitors.csv")).unwrap(),
+        fs::read_to_string(b.join("monitors.csv")).unwrap(),
+        "monitors differ"
+    );
+    assert!(last_fields(a) == last_fields(b), "final fields differ");
+}
+
+#[test]
+fn stopped_and_resumed_equals_uninterrupted() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (a, b, c) = (
+        tmp.path().join("a"),
+        tmp.path().join("b"),
+        tmp.path().join("c"),
+    );
+    assert!(run(&b, &["--set", "time.end=0.008"]).status.success());
+    // Stopped at 4 ms (its end time then), resumed to 8 ms.
+    assert!(run(&a, &["--set", "time.end=0.004"]).status.success());
+    let r = resume(&a, Some("0.008"));
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    same(&a, &b);
+    // Checkpoints every 2 ms change nothing.
+    assert!(
+        run(
+            &c,
+            &[
+                "--set",
+                "time.end=0.008",
+                "--set",
+                "output.checkpoint_interval=0.002"
+            ]
+        )
+        .status
+        .success()
+    );
+    same(&c, &b);
+}
+
+/// Starts a long run in the background and waits for its first checkpoint.
+fn start_and_wait(out: &Path) -> std::process::Child {
+    let bin = assert_cmd::cargo::cargo_bin("ddpm");
+    let child = std::process::Command::new(bin)
+        .args(["run", "riser-ktgf"])
+        .args(CASE)
+        .args([
+            "--set",
+            "time.end=0.06",
+            "--set",
+            "output.checkpoint_interval=0.002",
+            "--out",
+        ])
+        .arg(out)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let start = Instant::now();
+    while !out.join("checkpoint.bin").exists() {
+        assert!(
+            start.elapsed() < Duration::from_secs(120),
+            "no checkpoint appeared"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    child
+}
+
+#[test]
+fn killed_or_interrupted_run_resumes_bit_for_bit() {
+    let tmp = tempfile::tempdir().unwrap();
+    let reference = tmp.path().join("ref");
+    assert!(
+        run(&reference, &["--set", "time.end=0.06"])
+            .status
+            .success()
+    );
+    // Killed outright (SIGKILL) after a checkpoint.
+    let killed = tmp.path().join("killed");
+    let mut child = start_and_wait(&killed);
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let r = resume(&killed, None);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    same(&killed, &reference);
+    // Interrupted (SIGINT, as Ctrl-C): a clean stop with a checkpoint, exit 130.
+    let interrupted = tmp.path().join("int");
+    let child = start_and_wait(&interrupted);
+    std::process::Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    let status = child.wait_with_output().unwrap().status;
+    // It may also have finished before the signal arrived.
+    assert!(status.code() == Some(130) || status.success(), "{status:?}");
+    let r = resume(&interrupted, None);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    same(&interrupted, &reference);
+}
