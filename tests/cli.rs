@@ -200,3 +200,92 @@ fn run_writes_outputs_and_protects_them() {
     assert!(String::from_utf8_lossy(&second.stderr).contains("exists"));
     assert!(run(&["--force"]).status.success());
 }
+
+/// `ddpm study` runs its cases into their folders, writes the combined report, and a
+/// second call skips what is finished; `ddpm report` prints the same rows as CSV.
+#[test]
+fn study_runs_skips_and_reports() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (c1, c2) = (tmp.path().join("tg.toml"), tmp.path().join("poi.toml"));
+    let tg = String::from_utf8(
+        ddpm()
+            .args(["case", "taylor-green"])
+            .output()
+            .unwrap()
+            .stdout,
+    )
+    .unwrap();
+    fs::write(
+        &c1,
+        tg.replace("nx = 64", "nx = 16")
+            .replace("ny = 64", "ny = 16")
+            .replace("end = 0.05", "end = 0.01"),
+    )
+    .unwrap();
+    let poi =
+        String::from_utf8(ddpm().args(["case", "poiseuille"]).output().unwrap().stdout).unwrap();
+    fs::write(&c2, poi.replace("end = 25.0", "end = 1.0")).unwrap();
+    let dir = tmp.path().join("study");
+    let first = ddpm()
+        .arg("study")
+        .arg(&dir)
+        .arg(&c1)
+        .arg(&c2)
+        .output()
+        .unwrap();
+    assert!(
+        first.status.success(),
+        "{}",
+        String::from_utf8_lossy(&first.stderr)
+    );
+    let report = fs::read_to_string(dir.join("report.md")).unwrap();
+    assert!(
+        report.contains("| taylor-green |") && report.contains("| poiseuille |"),
+        "{report}"
+    );
+    let second = ddpm()
+        .arg("study")
+        .arg(&dir)
+        .arg(&c1)
+        .arg(&c2)
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&second.stdout);
+    assert!(
+        second.status.success() && text.matches("finished, skipped").count() == 2,
+        "{text}"
+    );
+    let csv = ddpm()
+        .arg("report")
+        .arg(dir.join("taylor-green"))
+        .arg(dir.join("poiseuille"))
+        .args(["--format", "csv"])
+        .output()
+        .unwrap();
+    let csv = String::from_utf8_lossy(&csv.stdout);
+    assert_eq!(csv.lines().count(), 3);
+    assert!(csv.starts_with("run,solids_flux_kg_m2s_mean"));
+    // The monitor plot decodes as a PNG with one panel per monitor.
+    let plot = ddpm()
+        .arg("plot")
+        .arg(dir.join("poiseuille"))
+        .output()
+        .unwrap();
+    assert!(
+        plot.status.success(),
+        "{}",
+        String::from_utf8_lossy(&plot.stderr)
+    );
+    let dec = png::Decoder::new(std::io::BufReader::new(
+        fs::File::open(dir.join("poiseuille/monitors.png")).unwrap(),
+    ));
+    let info = dec.read_info().unwrap();
+    assert!(info.info().width >= 800 && info.info().height >= 4 * 150);
+    let bad = ddpm()
+        .arg("plot")
+        .arg(dir.join("poiseuille"))
+        .args(["--monitor", "nope"])
+        .output()
+        .unwrap();
+    assert_eq!(bad.status.code(), Some(2));
+}

@@ -14,7 +14,7 @@ use crate::io::case::{self, Case, CaseError};
 use crate::io::checkpoint;
 use crate::io::output::{prepare_folder, write_atomic};
 use crate::io::setup;
-use crate::io::{picture, vtk};
+use crate::io::{picture, report, vtk};
 use crate::models::Monitor;
 use crate::models::OutputField;
 use crate::simulation::statistics;
@@ -51,6 +51,31 @@ enum Command {
         #[arg(long)]
         until: Option<f64>,
     },
+    /// Print the study's measures of several runs side by side.
+    Report {
+        /// Run output folders.
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+        /// Table format.
+        #[arg(long, value_enum, default_value = "markdown")]
+        format: ReportFormat,
+    },
+    /// Run a list of cases one after another into DIR/<case> (finished runs are
+    /// skipped, interrupted ones resumed), then write DIR/report.md.
+    Study {
+        /// Folder of the study.
+        dir: PathBuf,
+        /// Case files or built-in names (default: every built-in `study-a-*` case).
+        cases: Vec<String>,
+    },
+    /// Draw the monitor time series of a run (DIR/monitors.png).
+    Plot {
+        /// The run's output folder.
+        dir: PathBuf,
+        /// Monitors to draw (default: the study's measures and G, or the gas monitors).
+        #[arg(long = "monitor")]
+        monitors: Vec<String>,
+    },
     /// List the built-in cases.
     Cases,
     /// Print a built-in case file (to start a new case from).
@@ -78,6 +103,12 @@ struct RunArgs {
     threads: Option<usize>,
 }
 
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum ReportFormat {
+    Markdown,
+    Csv,
+}
+
 /// Exit status of refused input (case files, arguments, output folders).
 const BAD_INPUT: u8 = 2;
 
@@ -101,9 +132,28 @@ pub fn main() -> ExitCode {
             Err(e) => refuse(&e),
         },
         Command::Resume { dir, until } => resume(dir, until),
+        Command::Report { dirs, format } => match report::load(&dirs) {
+            Ok(rows) => {
+                print!(
+                    "{}",
+                    if format == ReportFormat::Csv {
+                        report::csv(&rows)
+                    } else {
+                        report::markdown(&rows)
+                    }
+                );
+                ExitCode::SUCCESS
+            }
+            Err(e) => {
+                eprintln!("error: {e}");
+                ExitCode::from(BAD_INPUT)
+            }
+        },
+        Command::Study { dir, cases } => study(dir, cases),
+        Command::Plot { dir, monitors } => plot(&dir, &monitors),
         Command::Cases => {
             for b in case::builtin() {
-                println!("{:<22} {}", b.name, b.summary);
+                println!("{:<38} {}", b.name, b.summary);
             }
             ExitCode::SUCCESS
         }
@@ -315,6 +365,145 @@ fn run(args: RunArgs) -> ExitCode {
     );
 
     execute(&case, &out, None)
+}
+
+/// Runs a campaign: each case into its own folder, then the combined report.
+fn study(dir: PathBuf, cases: Vec<String>) -> ExitCode {
+    let cases: Vec<String> = if cases.is_empty() {
+        case::builtin()
+            .iter()
+            .filter(|b| b.name.starts_with("study-a-"))
+            .map(|b| b.name.to_string())
+            .collect()
+    } else {
+        cases
+    };
+    let mut loaded = Vec::new();
+    for arg in &cases {
+        match load(arg, &[]) {
+            Ok(c) => loaded.push(c),
+            Err(e) => return refuse(&e),
+        }
+    }
+    let mut dirs = Vec::new();
+    for case in &loaded {
+        let out = dir.join(&case.name);
+        dirs.push(out.clone());
+        if out.join("summary.json").is_file() {
+            println!("study: {} is finished, skipped", case.name);
+            continue;
+        }
+        let code = if out.join("checkpoint.bin").is_file() {
+            println!("study: resuming {}", case.name);
+            resume(out.clone(), None)
+        } else {
+            if let Err(e) = prepare_folder(&out, true) {
+                eprintln!("error: {e}");
+                return ExitCode::from(BAD_INPUT);
+            }
+            if let Err(e) = write_atomic(&out.join("case.toml"), case.source.as_bytes()) {
+                eprintln!(
+                    "error: cannot write {}: {e}",
+                    out.join("case.toml").display()
+                );
+                return ExitCode::FAILURE;
+            }
+            println!("study: running {}", case.name);
+            execute(case, &out, None)
+        };
+        if code != ExitCode::SUCCESS {
+            eprintln!(
+                "study: {} did not finish; `ddpm study` again continues it",
+                case.name
+            );
+            return code;
+        }
+    }
+    match report::load(&dirs) {
+        Ok(rows) => {
+            let text = format!("# Study report\n\n{}", report::markdown(&rows));
+            if let Err(e) = write_atomic(&dir.join("report.md"), text.as_bytes()) {
+                eprintln!("error: cannot write the report: {e}");
+                return ExitCode::FAILURE;
+            }
+            print!("{text}");
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+/// Draws monitors.csv of a run folder into monitors.png.
+fn plot(dir: &Path, wanted: &[String]) -> ExitCode {
+    let path = dir.join("monitors.csv");
+    let text = match std::fs::read_to_string(&path) {
+        Ok(t) => t,
+        Err(e) => {
+            eprintln!("error: {}: {e}", path.display());
+            return ExitCode::from(BAD_INPUT);
+        }
+    };
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| {
+            l.split(',')
+                .map(|v| v.parse().unwrap_or(f64::NAN))
+                .collect()
+        })
+        .collect();
+    let default: &[&str] = if header.contains(&"solids_flux_kg_m2s") {
+        &[
+            "solids_flux_kg_m2s",
+            "alpha_std",
+            "theta_mass_avg_m2_s2",
+            "mean_pressure_gradient_pa_m",
+        ]
+    } else {
+        &[
+            "mean_pressure_gradient_pa_m",
+            "superficial_velocity_m_s",
+            "gas_kinetic_energy_j_m",
+            "continuity_residual_1_s",
+        ]
+    };
+    let names: Vec<&str> = if wanted.is_empty() {
+        default.to_vec()
+    } else {
+        wanted.iter().map(String::as_str).collect()
+    };
+    let mut series = Vec::new();
+    for n in &names {
+        let Some(k) = header.iter().position(|h| h == n) else {
+            eprintln!(
+                "error: {} has no monitor `{n}`; it has: {}",
+                path.display(),
+                header[2..].join(", ")
+            );
+            return ExitCode::from(BAD_INPUT);
+        };
+        series.push((
+            *n,
+            rows.iter()
+                .map(|r| r.get(k).copied().unwrap_or(f64::NAN))
+                .collect::<Vec<f64>>(),
+        ));
+    }
+    let time: Vec<f64> = rows.iter().map(|r| r[0]).collect();
+    let out = dir.join("monitors.png");
+    match picture::write_time_series(&out, &time, &series) {
+        Ok(()) => {
+            println!("wrote {}", out.display());
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("error: cannot write {}: {e}", out.display());
+            ExitCode::FAILURE
+        }
+    }
 }
 
 /// Set by Ctrl-C: the run stops after the current step and writes a checkpoint.
@@ -589,6 +778,29 @@ fn print_summary<M: crate::models::Model>(
             per(t.solids.drag),
             per(t.solids.push),
             t.parcel_steps as f64 / t.wall_seconds
+        );
+    }
+    let get = |n: &str| stats.iter().find(|(k, _)| k == n).map(|(_, a)| *a);
+    if let (Some(flux), Some(std), Some(theta)) = (
+        get("solids_flux_kg_m2s"),
+        get("alpha_std"),
+        get("theta_mass_avg_m2_s2"),
+    ) {
+        println!(
+            "\n  the study's measures (MODEL.md Section 7), averaged over {:.3}–{:.3} s:",
+            flux.from_s, flux.to_s
+        );
+        println!(
+            "    solids flux                     {:>12.5e} ± {:.2e} kg/m²s",
+            flux.mean, flux.stderr
+        );
+        println!(
+            "    standard deviation of α_s       {:>12.5e} ± {:.2e}",
+            std.mean, std.stderr
+        );
+        println!(
+            "    mass-averaged Θ                 {:>12.5e} ± {:.2e} m²/s²",
+            theta.mean, theta.stderr
         );
     }
     let from = stats.first().map_or(0.0, |(_, a)| a.from_s);

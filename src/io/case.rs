@@ -1374,6 +1374,42 @@ pub fn builtin() -> &'static [Builtin] {
             "DDPM periodic riser (CASES.md A at 0.01) with drag only: clusters form without KTGF"
         ),
         builtin!(
+            "riser-short",
+            "CASES.md C: the short riser (DDPM transport-full at 0.01, 1 s), prints the three measures"
+        ),
+        builtin!(
+            "study-a-ddpm-0.01",
+            "study run: the improved DDPM (transport-full, second-order time stepping) at an overall solids volume fraction of 0.01"
+        ),
+        builtin!(
+            "study-a-ddpm-0.02",
+            "study run: the improved DDPM (transport-full, second-order time stepping) at an overall solids volume fraction of 0.02"
+        ),
+        builtin!(
+            "study-a-ddpm-0.03",
+            "study run: the improved DDPM (transport-full, second-order time stepping) at an overall solids volume fraction of 0.03"
+        ),
+        builtin!(
+            "study-a-ddpm-0.04",
+            "study run: the improved DDPM (transport-full, second-order time stepping) at an overall solids volume fraction of 0.04"
+        ),
+        builtin!(
+            "study-a-ddpm-0.05",
+            "study run: the improved DDPM (transport-full, second-order time stepping) at an overall solids volume fraction of 0.05"
+        ),
+        builtin!(
+            "study-a-ddpm-0.01-algebraic-pressure",
+            "study run: the DDPM variant algebraic-pressure at an overall solids volume fraction of 0.01"
+        ),
+        builtin!(
+            "study-a-ddpm-0.01-transport-pressure",
+            "study run: the DDPM variant transport-pressure at an overall solids volume fraction of 0.01"
+        ),
+        builtin!(
+            "study-a-ddpm-0.01-first-order",
+            "study run: the improved DDPM at 0.01 with first-order (BDF1) time stepping, against study-a-ddpm-0.01 (second order)"
+        ),
+        builtin!(
             "riser-ktgf",
             "the improved DDPM (transported Θ, full KTGF stress) on the periodic riser of CASES.md A at 0.01"
         ),

@@ -5,5 +5,6 @@ pub mod case;
 pub mod checkpoint;
 pub mod output;
 pub mod picture;
+pub mod report;
 pub mod setup;
 pub mod vtk;
