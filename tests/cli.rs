@@ -289,3 +289,37 @@ fn study_runs_skips_and_reports() {
         .unwrap();
     assert_eq!(bad.status.code(), Some(2));
 }
+
+/// The default case (CASES.md C, `riser-short`) runs with no case argument and prints
+/// the study's three measures (shortened here to 3 ms of simulated time).
+#[test]
+fn default_case_prints_the_three_measures() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = ddpm()
+        .args([
+            "run",
+            "--set",
+            "time.end=0.003",
+            "--set",
+            "output.statistics_start=0.0",
+            "--out",
+        ])
+        .arg(tmp.path().join("c"))
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(stdout.contains("case `riser-short`"), "{stdout}");
+    for measure in [
+        "the study's measures",
+        "solids flux",
+        "standard deviation of α_s",
+        "mass-averaged Θ",
+    ] {
+        assert!(stdout.contains(measure), "no `{measure}` in:\n{stdout}");
+    }
+}

@@ -1358,6 +1358,10 @@ macro_rules! builtin {
 pub fn builtin() -> &'static [Builtin] {
     const CASES: &[Builtin] = &[
         builtin!(
+            "riser-short",
+            "CASES.md C: the short riser (DDPM transport-full at 0.01, 1 s), prints the three measures"
+        ),
+        builtin!(
             "taylor-green",
             "Taylor–Green vortex decay on a periodic square; compares with the analytic decay"
         ),
@@ -1372,10 +1376,6 @@ pub fn builtin() -> &'static [Builtin] {
         builtin!(
             "riser-drag-only",
             "DDPM periodic riser (CASES.md A at 0.01) with drag only: clusters form without KTGF"
-        ),
-        builtin!(
-            "riser-short",
-            "CASES.md C: the short riser (DDPM transport-full at 0.01, 1 s), prints the three measures"
         ),
         builtin!(
             "study-a-ddpm-0.01",
