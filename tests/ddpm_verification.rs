@@ -407,3 +407,30 @@ fn slow_riser_clusters_at_full_size() {
 fn monitor(m: &Ddpm, name: &str) -> f64 {
     m.monitors().iter().find(|x| x.name == name).unwrap().value
 }
+
+/// The same case on 1 and on 2 threads gives the same numbers, bit for bit: every
+/// parcel array and every gas field after 100 steps of the riser with the KTGF.
+#[test]
+fn results_do_not_depend_on_the_thread_count() {
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        pool.install(|| {
+            let c = riser_case(20, 40, "[ktgf]\nhot_square = { center = [0.015, 0.03], size = 0.009, theta = 1.0 }\n");
+            let mut m = build(&c, None);
+            for _ in 0..100 {
+                m.step(1e-4).unwrap();
+            }
+            let p = &m.parcels;
+            let mut all: Vec<u64> = Vec::new();
+            for f in [&p.x, &p.y, &p.u, &p.v, &p.theta, &m.gas.u.data, &m.gas.v.data, &m.gas.p.data] {
+                all.extend(f.iter().map(|v| v.to_bits()));
+            }
+            all.push(m.gas.g_mean.to_bits());
+            all
+        })
+    };
+    let (one, two) = (run(1), run(2));
+    assert_eq!(one.len(), two.len());
+    let differ = one.iter().zip(&two).filter(|(a, b)| a != b).count();
+    assert_eq!(differ, 0, "{differ} values differ between 1 and 2 threads");
+}
