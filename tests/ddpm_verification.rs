@@ -413,16 +413,32 @@ fn monitor(m: &Ddpm, name: &str) -> f64 {
 #[test]
 fn results_do_not_depend_on_the_thread_count() {
     let run = |threads: usize| {
-        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
         pool.install(|| {
-            let c = riser_case(20, 40, "[ktgf]\nhot_square = { center = [0.015, 0.03], size = 0.009, theta = 1.0 }\n");
+            let c = riser_case(
+                20,
+                40,
+                "[ktgf]\nhot_square = { center = [0.015, 0.03], size = 0.009, theta = 1.0 }\n",
+            );
             let mut m = build(&c, None);
             for _ in 0..100 {
                 m.step(1e-4).unwrap();
             }
             let p = &m.parcels;
             let mut all: Vec<u64> = Vec::new();
-            for f in [&p.x, &p.y, &p.u, &p.v, &p.theta, &m.gas.u.data, &m.gas.v.data, &m.gas.p.data] {
+            for f in [
+                &p.x,
+                &p.y,
+                &p.u,
+                &p.v,
+                &p.theta,
+                &m.gas.u.data,
+                &m.gas.v.data,
+                &m.gas.p.data,
+            ] {
                 all.extend(f.iter().map(|v| v.to_bits()));
             }
             all.push(m.gas.g_mean.to_bits());

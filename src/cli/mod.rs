@@ -336,16 +336,8 @@ fn run(args: RunArgs) -> ExitCode {
         Some(dir) => dir.clone(),
         None => free_folder(&Path::new("runs").join(&case.name), args.force),
     };
-    if let Err(e) = prepare_folder(&out, args.force) {
-        eprintln!("error: {e}");
-        return ExitCode::from(BAD_INPUT);
-    }
-    if let Err(e) = write_atomic(&out.join("case.toml"), case.source.as_bytes()) {
-        eprintln!(
-            "error: cannot write {}: {e}",
-            out.join("case.toml").display()
-        );
-        return ExitCode::FAILURE;
+    if let Err(code) = start_folder(&out, &case, args.force) {
+        return code;
     }
     println!(
         "ddpm {}: case `{}` — {}",
@@ -365,6 +357,22 @@ fn run(args: RunArgs) -> ExitCode {
     );
 
     execute(&case, &out, None)
+}
+
+/// Prepares a run's output folder and writes the case into it.
+fn start_folder(out: &Path, case: &Case, force: bool) -> Result<(), ExitCode> {
+    if let Err(e) = prepare_folder(out, force) {
+        eprintln!("error: {e}");
+        return Err(ExitCode::from(BAD_INPUT));
+    }
+    if let Err(e) = write_atomic(&out.join("case.toml"), case.source.as_bytes()) {
+        eprintln!(
+            "error: cannot write {}: {e}",
+            out.join("case.toml").display()
+        );
+        return Err(ExitCode::FAILURE);
+    }
+    Ok(())
 }
 
 /// Runs a campaign: each case into its own folder, then the combined report.
@@ -397,16 +405,8 @@ fn study(dir: PathBuf, cases: Vec<String>) -> ExitCode {
             println!("study: resuming {}", case.name);
             resume(out.clone(), None)
         } else {
-            if let Err(e) = prepare_folder(&out, true) {
-                eprintln!("error: {e}");
-                return ExitCode::from(BAD_INPUT);
-            }
-            if let Err(e) = write_atomic(&out.join("case.toml"), case.source.as_bytes()) {
-                eprintln!(
-                    "error: cannot write {}: {e}",
-                    out.join("case.toml").display()
-                );
-                return ExitCode::FAILURE;
+            if let Err(code) = start_folder(&out, case, true) {
+                return code;
             }
             println!("study: running {}", case.name);
             execute(case, &out, None)

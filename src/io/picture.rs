@@ -71,6 +71,21 @@ impl Canvas {
         }
     }
 
+    /// Encodes the canvas as an 8-bit RGB PNG, written atomically.
+    fn save(&self, path: &Path) -> io::Result<()> {
+        let mut bytes = Vec::new();
+        {
+            let mut enc = png::Encoder::new(&mut bytes, self.w as u32, self.h as u32);
+            enc.set_color(png::ColorType::Rgb);
+            enc.set_depth(png::BitDepth::Eight);
+            let mut writer = enc.write_header().map_err(io::Error::other)?;
+            writer
+                .write_image_data(&self.rgb)
+                .map_err(io::Error::other)?;
+        }
+        write_atomic(path, &bytes)
+    }
+
     /// Writes `text` with its top-left corner at (x, y), each glyph pixel `s` × `s`.
     fn text(&mut self, x: usize, y: usize, s: usize, text: &str, c: [u8; 3]) {
         for (n, ch) in text.chars().enumerate() {
@@ -143,15 +158,7 @@ pub fn write_png(
     cv.text(bx + 18, y0, 1, &format!("{vmax:.3}"), black);
     cv.text(bx + 18, y0 + bh - 7, 1, "0", black);
     cv.text(x0, 8, 2, &format!("{name}  t = {time:.3} s"), black);
-    let mut bytes = Vec::new();
-    {
-        let mut enc = png::Encoder::new(&mut bytes, w as u32, h as u32);
-        enc.set_color(png::ColorType::Rgb);
-        enc.set_depth(png::BitDepth::Eight);
-        let mut writer = enc.write_header().map_err(io::Error::other)?;
-        writer.write_image_data(&cv.rgb).map_err(io::Error::other)?;
-    }
-    write_atomic(path, &bytes)
+    cv.save(path)
 }
 
 /// Writes a PNG with one panel per series (name, values) against `time`: the curve,
@@ -223,13 +230,5 @@ pub fn write_time_series(path: &Path, time: &[f64], series: &[(&str, Vec<f64>)])
             }
         }
     }
-    let mut bytes = Vec::new();
-    {
-        let mut enc = png::Encoder::new(&mut bytes, w as u32, h as u32);
-        enc.set_color(png::ColorType::Rgb);
-        enc.set_depth(png::BitDepth::Eight);
-        let mut writer = enc.write_header().map_err(io::Error::other)?;
-        writer.write_image_data(&cv.rgb).map_err(io::Error::other)?;
-    }
-    write_atomic(path, &bytes)
+    cv.save(path)
 }

@@ -26,32 +26,32 @@ impl Appended {
         }
     }
 
-    fn array_f64(&mut self, name: &str, components: usize, values: impl Iterator<Item = f64>) {
+    /// Appends one array of 8-byte values and declares it.
+    fn array(
+        &mut self,
+        ty: &str,
+        name: &str,
+        components: usize,
+        values: impl Iterator<Item = [u8; 8]>,
+    ) {
         let offset = self.data.len();
-        let start = self.data.len();
         self.data.extend_from_slice(&0u64.to_le_bytes());
         for v in values {
-            self.data.extend_from_slice(&v.to_le_bytes());
+            self.data.extend_from_slice(&v);
         }
-        let bytes = (self.data.len() - start - 8) as u64;
-        self.data[start..start + 8].copy_from_slice(&bytes.to_le_bytes());
+        let bytes = (self.data.len() - offset - 8) as u64;
+        self.data[offset..offset + 8].copy_from_slice(&bytes.to_le_bytes());
         self.xml.push_str(&format!(
-            "        <DataArray type=\"Float64\" Name=\"{name}\" NumberOfComponents=\"{components}\" format=\"appended\" offset=\"{offset}\"/>\n"
+            "        <DataArray type=\"{ty}\" Name=\"{name}\" NumberOfComponents=\"{components}\" format=\"appended\" offset=\"{offset}\"/>\n"
         ));
     }
 
+    fn array_f64(&mut self, name: &str, components: usize, values: impl Iterator<Item = f64>) {
+        self.array("Float64", name, components, values.map(f64::to_le_bytes));
+    }
+
     fn array_i64(&mut self, name: &str, values: impl Iterator<Item = i64>) {
-        let offset = self.data.len();
-        let start = self.data.len();
-        self.data.extend_from_slice(&0u64.to_le_bytes());
-        for v in values {
-            self.data.extend_from_slice(&v.to_le_bytes());
-        }
-        let bytes = (self.data.len() - start - 8) as u64;
-        self.data[start..start + 8].copy_from_slice(&bytes.to_le_bytes());
-        self.xml.push_str(&format!(
-            "        <DataArray type=\"Int64\" Name=\"{name}\" NumberOfComponents=\"1\" format=\"appended\" offset=\"{offset}\"/>\n"
-        ));
+        self.array("Int64", name, 1, values.map(i64::to_le_bytes));
     }
 
     fn take_xml(&mut self) -> String {
