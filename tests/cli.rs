@@ -323,3 +323,34 @@ fn default_case_prints_the_three_measures() {
         assert!(stdout.contains(measure), "no `{measure}` in:\n{stdout}");
     }
 }
+
+/// `ddpm bench` times steps of a case and ends with a JSON line of the same numbers.
+#[test]
+fn bench_prints_text_and_json() {
+    let out = ddpm()
+        .args([
+            "bench",
+            "taylor-green",
+            "--steps",
+            "5",
+            "--warmup",
+            "2",
+            "--set",
+            "grid.nx=16",
+            "--set",
+            "grid.ny=16",
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(stdout.contains("ms per step: median"));
+    let json: serde_json::Value = serde_json::from_str(stdout.lines().last().unwrap()).unwrap();
+    assert_eq!(json["steps"], 5);
+    assert!(json["ms_per_step_median"].as_f64().unwrap() > 0.0);
+    assert!(json["stages_ms"]["gas_pressure_solve"].as_f64().unwrap() >= 0.0);
+}
