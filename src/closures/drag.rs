@@ -110,6 +110,36 @@ impl DragLaw {
         }
     }
 
+    /// The hindrance factor α_g^−1.65 (Wen–Yu) or α_g^−3.65 (literal), for laws whose
+    /// F_D separates as F_D = F̂_D(slip, α_g) · hindrance(α_g) with the power alone in
+    /// the hindrance; a caller that evaluates many parcels in one cell computes it
+    /// once per cell. `None` for the other laws.
+    #[inline(always)]
+    pub fn hindrance(self, alpha_g: f64) -> Option<f64> {
+        let ag = alpha_g.max(ALPHA_G_MIN);
+        match self {
+            DragLaw::WenYu => Some(ag.powf(-1.65)),
+            DragLaw::WenYuLiteral => Some(ag.powf(-3.65)),
+            _ => None,
+        }
+    }
+
+    /// F_D with the hindrance factor given (as [`DragLaw::hindrance`] computes it for
+    /// `s.alpha_g`); bit for bit the same as [`DragLaw::f_d`].
+    #[inline(always)]
+    pub fn f_d_hindered(self, s: &DragState, hindrance: f64) -> f64 {
+        match self {
+            DragLaw::WenYu | DragLaw::WenYuLiteral => {
+                let ag = s.alpha_g.max(ALPHA_G_MIN);
+                let re = ag * s.rho_g * s.d * s.slip / s.mu_g;
+                let stokes = 18.0 * s.mu_g / (s.rho_p * s.d * s.d);
+                let correction = if re < 1000.0 { 1.0 + 0.15 * re.powf(0.687) } else { 0.44 * re / 24.0 };
+                stokes * correction / ag * hindrance
+            }
+            _ => self.f_d(s),
+        }
+    }
+
     /// K_gs = α_s ρ_p F_D, kg/m³s.
     #[inline(always)]
     pub fn k_gs(self, s: &DragState) -> f64 {
@@ -168,6 +198,13 @@ mod tests {
             );
         }
         assert_eq!(DragLaw::None.k_gs(&state(0.7, 1.0)), 0.0);
+        // The hoisted hindrance gives the same bits.
+        for law in [DragLaw::WenYu, DragLaw::WenYuLiteral] {
+            for (ag, slip) in [(0.99, 0.5), (0.6, 1.0), (0.02, 0.3)] {
+                let st = state(ag, slip);
+                assert_eq!(law.f_d_hindered(&st, law.hindrance(ag).unwrap()).to_bits(), law.f_d(&st).to_bits());
+            }
+        }
     }
 
     #[test]

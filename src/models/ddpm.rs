@@ -137,6 +137,8 @@ pub struct Ddpm {
     k_cell: Vec<f64>,
     /// F_D of every parcel in the current step.
     f_d: Vec<f64>,
+    /// The drag law's hindrance factor per cell (nearest-cell kernel).
+    hindrance: Vec<f64>,
     pub patches: Vec<InjectionPatch>,
     patch_carry: Vec<f64>,
     seed: u64,
@@ -218,6 +220,7 @@ impl Ddpm {
             granular_cfl: 0.5,
             k_cell: vec![0.0; n],
             f_d: Vec::new(),
+            hindrance: Vec::new(),
             patches,
             seed,
             step: 0,
@@ -583,6 +586,13 @@ impl Model for Ddpm {
         ] {
             f.iter_mut().for_each(|v| *v = 0.0);
         }
+        let hoisted = self.solids.deposition == Deposition::NearestCell && drag.hindrance(1.0).is_some();
+        if hoisted {
+            self.hindrance.resize(g.n_cells(), 0.0);
+            for (h, &a) in self.hindrance.iter_mut().zip(&self.alpha_g.data) {
+                *h = drag.hindrance(a).unwrap_or(1.0);
+            }
+        }
         let p = &self.parcels;
         let mut floor_hits = 0;
         for k in 0..n {
@@ -599,14 +609,9 @@ impl Model for Ddpm {
                 floor_hits += 1;
             }
             let slip = ((ug - p.u[k]).powi(2) + (vg - p.v[k]).powi(2)).sqrt();
-            let f_d = drag.f_d(&DragState {
-                alpha_g,
-                slip,
-                d: p.d[k],
-                rho_p: p.rho[k],
-                rho_g,
-                mu_g,
-            });
+            let state = DragState { alpha_g, slip, d: p.d[k], rho_p: p.rho[k], rho_g, mu_g };
+            // With the nearest-cell kernel α_g is the cell's: its hindrance is per cell.
+            let f_d = if hoisted { drag.f_d_hindered(&state, self.hindrance[sc.idx[0] as usize]) } else { drag.f_d(&state) };
             let mk = p.mass(k);
             self.b[k] = dt * f_d / (1.0 + dt * f_d);
             let beta = mk * f_d / (1.0 + dt * f_d);

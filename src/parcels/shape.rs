@@ -69,9 +69,19 @@ fn linear(s: f64, n: usize, periodic: bool) -> (usize, usize, f64) {
     let i0 = f0 as isize;
     let n = n as isize;
     if periodic {
-        let a = i0.rem_euclid(n) as usize;
-        let b = (i0 + 1).rem_euclid(n) as usize;
-        (a, b, f)
+        // Inside the domain i0 ∈ [−1, n−1]: one correction instead of a division.
+        let wrap = |i: isize| {
+            if (0..n).contains(&i) {
+                i as usize
+            } else if i == -1 {
+                (n - 1) as usize
+            } else if i == n {
+                0
+            } else {
+                i.rem_euclid(n) as usize
+            }
+        };
+        (wrap(i0), wrap(i0 + 1), f)
     } else if i0 < 0 {
         (0, 0, f)
     } else if i0 + 1 >= n {
