@@ -133,7 +133,11 @@ impl DragLaw {
                 let ag = s.alpha_g.max(ALPHA_G_MIN);
                 let re = ag * s.rho_g * s.d * s.slip / s.mu_g;
                 let stokes = 18.0 * s.mu_g / (s.rho_p * s.d * s.d);
-                let correction = if re < 1000.0 { 1.0 + 0.15 * re.powf(0.687) } else { 0.44 * re / 24.0 };
+                let correction = if re < 1000.0 {
+                    1.0 + 0.15 * re.powf(0.687)
+                } else {
+                    0.44 * re / 24.0
+                };
                 stokes * correction / ag * hindrance
             }
             _ => self.f_d(s),
@@ -202,7 +206,10 @@ mod tests {
         for law in [DragLaw::WenYu, DragLaw::WenYuLiteral] {
             for (ag, slip) in [(0.99, 0.5), (0.6, 1.0), (0.02, 0.3)] {
                 let st = state(ag, slip);
-                assert_eq!(law.f_d_hindered(&st, law.hindrance(ag).unwrap()).to_bits(), law.f_d(&st).to_bits());
+                assert_eq!(
+                    law.f_d_hindered(&st, law.hindrance(ag).unwrap()).to_bits(),
+                    law.f_d(&st).to_bits()
+                );
             }
         }
     }

@@ -586,7 +586,8 @@ impl Model for Ddpm {
         ] {
             f.iter_mut().for_each(|v| *v = 0.0);
         }
-        let hoisted = self.solids.deposition == Deposition::NearestCell && drag.hindrance(1.0).is_some();
+        let hoisted =
+            self.solids.deposition == Deposition::NearestCell && drag.hindrance(1.0).is_some();
         if hoisted {
             self.hindrance.resize(g.n_cells(), 0.0);
             for (h, &a) in self.hindrance.iter_mut().zip(&self.alpha_g.data) {
@@ -609,9 +610,20 @@ impl Model for Ddpm {
                 floor_hits += 1;
             }
             let slip = ((ug - p.u[k]).powi(2) + (vg - p.v[k]).powi(2)).sqrt();
-            let state = DragState { alpha_g, slip, d: p.d[k], rho_p: p.rho[k], rho_g, mu_g };
+            let state = DragState {
+                alpha_g,
+                slip,
+                d: p.d[k],
+                rho_p: p.rho[k],
+                rho_g,
+                mu_g,
+            };
             // With the nearest-cell kernel α_g is the cell's: its hindrance is per cell.
-            let f_d = if hoisted { drag.f_d_hindered(&state, self.hindrance[sc.idx[0] as usize]) } else { drag.f_d(&state) };
+            let f_d = if hoisted {
+                drag.f_d_hindered(&state, self.hindrance[sc.idx[0] as usize])
+            } else {
+                drag.f_d(&state)
+            };
             let mk = p.mass(k);
             self.b[k] = dt * f_d / (1.0 + dt * f_d);
             let beta = mk * f_d / (1.0 + dt * f_d);
