@@ -3,6 +3,8 @@
 //! needs nothing more), the `.pvd` series name files that exist, the PNGs decode to
 //! the stated size, monitors.csv and summary.json parse.
 
+mod common;
+
 use assert_cmd::Command;
 use std::fs;
 use std::path::Path;
@@ -83,13 +85,8 @@ fn short_run_writes_fields_parcels_pictures_and_series() {
     );
     let (nx, ny) = (16usize, 24usize);
     // Four outputs: t = 0, 1, 2, 3 ms.
-    let pvd = fs::read_to_string(out.join("fields.pvd")).unwrap();
-    let files: Vec<&str> = pvd
-        .lines()
-        .filter_map(|l| l.split("file=\"").nth(1))
-        .map(|s| s.trim_end_matches("\"/>"))
-        .collect();
-    assert_eq!(files.len(), 4, "{pvd}");
+    let files = common::pvd_files(&out.join("fields.pvd"));
+    assert_eq!(files.len(), 4, "{files:?}");
     for f in &files {
         let (arr, bytes, start) = arrays(&out.join(f));
         let names: Vec<&str> = arr.iter().map(|a| a.0.as_str()).collect();
@@ -123,14 +120,7 @@ fn short_run_writes_fields_parcels_pictures_and_series() {
             "{f}: appended block size"
         );
     }
-    let ppvd = fs::read_to_string(out.join("parcels.pvd")).unwrap();
-    let pfile = ppvd
-        .lines()
-        .filter_map(|l| l.split("file=\"").nth(1))
-        .map(|s| s.trim_end_matches("\"/>"))
-        .next_back()
-        .unwrap()
-        .to_string();
+    let pfile = common::pvd_files(&out.join("parcels.pvd")).pop().unwrap();
     let (arr, bytes, start) = arrays(&out.join(&pfile));
     let points = arr.iter().find(|a| a.0 == "Points").unwrap();
     let n = u64::from_le_bytes(

@@ -2,6 +2,8 @@
 //! kill, or by Ctrl-C) and resumed gives bit for bit the monitors and the final fields
 //! of a run that was never stopped.
 
+mod common;
+
 use assert_cmd::Command;
 use std::fs;
 use std::path::Path;
@@ -41,14 +43,7 @@ fn resume(out: &Path, until: Option<&str>) -> std::process::Output {
 
 /// The last field file of a run's series.
 fn last_fields(out: &Path) -> Vec<u8> {
-    let pvd = fs::read_to_string(out.join("fields.pvd")).unwrap();
-    let f = pvd
-        .lines()
-        .filter_map(|l| l.split("file=\"").nth(1))
-        .map(|s| s.trim_end_matches("\"/>"))
-        .next_back()
-        .unwrap()
-        .to_string();
+    let f = common::pvd_files(&out.join("fields.pvd")).pop().unwrap();
     fs::read(out.join(f)).unwrap()
 }
 
