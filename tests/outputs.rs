@@ -58,15 +58,9 @@ fn short_run_writes_fields_parcels_pictures_and_series() {
     let out = tmp.path().join("run");
     let st = Command::cargo_bin("ddpm")
         .unwrap()
+        .args(["run", "riser-ktgf"])
+        .args(common::SMALL_RISER)
         .args([
-            "run",
-            "riser-ktgf",
-            "--set",
-            "grid.lx=0.024",
-            "--set",
-            "grid.ly=0.036",
-            "--set",
-            "ktgf.hot_square={center=[0.012,0.018],size=0.006,theta=1.0}",
             "--set",
             "time.end=0.003",
             "--set",

@@ -9,22 +9,14 @@ use std::fs;
 use std::path::Path;
 use std::time::{Duration, Instant};
 
-const CASE: &[&str] = &[
-    "--set",
-    "grid.lx=0.024",
-    "--set",
-    "grid.ly=0.036",
-    "--set",
-    "ktgf.hot_square={center=[0.012,0.018],size=0.006,theta=1.0}",
-    "--set",
-    "output.monitor_interval=0.001",
-];
+const MONITORS: &[&str] = &["--set", "output.monitor_interval=0.001"];
 
 fn run(out: &Path, extra: &[&str]) -> std::process::Output {
     Command::cargo_bin("ddpm")
         .unwrap()
         .args(["run", "riser-ktgf"])
-        .args(CASE)
+        .args(common::SMALL_RISER)
+        .args(MONITORS)
         .args(extra)
         .arg("--out")
         .arg(out)
@@ -92,7 +84,8 @@ fn start_and_wait(out: &Path) -> std::process::Child {
     let bin = assert_cmd::cargo::cargo_bin("ddpm");
     let child = std::process::Command::new(bin)
         .args(["run", "riser-ktgf"])
-        .args(CASE)
+        .args(common::SMALL_RISER)
+        .args(MONITORS)
         .args([
             "--set",
             "time.end=0.06",

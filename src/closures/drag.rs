@@ -53,31 +53,48 @@ pub struct DragState {
 /// The smallest α_g the drag laws are evaluated at (α_g^−2.65 diverges at 0).
 pub const ALPHA_G_MIN: f64 = 0.05;
 
+/// 18 μ / (ρ_p d²): the inverse Stokes relaxation time.
+#[inline(always)]
+fn stokes_rate(s: &DragState) -> f64 {
+    18.0 * s.mu_g / (s.rho_p * s.d * s.d)
+}
+
+/// C_D Re / 24 of a single sphere: 1 + 0.15 Re^0.687, or 0.44 Re/24 above Re = 1000.
+#[inline(always)]
+fn reynolds_correction(re: f64) -> f64 {
+    if re < 1000.0 {
+        1.0 + 0.15 * re.powf(0.687)
+    } else {
+        0.44 * re / 24.0
+    }
+}
+
+/// Wen–Yu without its hindrance factor: ¾ C_D ρ_g |slip| / (ρ_p d) with
+/// C_D = 24/(α_g Re)·(1 + 0.15 (α_g Re)^0.687), i.e. 18 μ / (ρ_p d² α_g) ·
+/// (1 + 0.15 (α_g Re)^0.687); finite as slip → 0.
+#[inline(always)]
+fn wen_yu_unhindered(s: &DragState) -> f64 {
+    let ag = s.alpha_g.max(ALPHA_G_MIN);
+    let re = ag * s.rho_g * s.d * s.slip / s.mu_g;
+    stokes_rate(s) * reynolds_correction(re) / ag
+}
+
 impl DragLaw {
     /// F_D, 1/s.
     #[inline(always)]
     pub fn f_d(self, s: &DragState) -> f64 {
         let ag = s.alpha_g.max(ALPHA_G_MIN);
-        let re = ag * s.rho_g * s.d * s.slip / s.mu_g;
-        // ¾ C_D ρ_g |slip| / (ρ_p d) with C_D = 24/(α_g Re)·(1 + 0.15 (α_g Re)^0.687)
-        // is 18 μ / (ρ_p d² α_g) · (1 + 0.15 (α_g Re)^0.687); finite as slip → 0.
-        let stokes = 18.0 * s.mu_g / (s.rho_p * s.d * s.d);
-        let correction = if re < 1000.0 {
-            1.0 + 0.15 * re.powf(0.687)
-        } else {
-            0.44 * re / 24.0
-        };
-        let base = stokes * correction / ag;
         match self {
-            DragLaw::WenYu => base * ag.powf(-1.65),
-            DragLaw::WenYuLiteral => base * ag.powf(-3.65),
+            DragLaw::WenYu | DragLaw::WenYuLiteral => {
+                wen_yu_unhindered(s) * self.hindrance(ag).expect("a Wen–Yu law")
+            }
             DragLaw::Gidaspow => {
                 if ag < 0.8 {
                     let alpha_s = 1.0 - ag;
                     150.0 * alpha_s * s.mu_g / (ag * s.d * s.d * s.rho_p)
                         + 1.75 * s.rho_g * s.slip / (s.d * s.rho_p)
                 } else {
-                    base * ag.powf(-1.65)
+                    wen_yu_unhindered(s) * ag.powf(-1.65)
                 }
             }
             DragLaw::SyamlalOBrien => {
@@ -98,13 +115,7 @@ impl DragLaw {
                 0.75 * ag * s.rho_g * cd_slip / (vr * vr * s.d * s.rho_p)
             }
             DragLaw::SchillerNaumann => {
-                let re = s.rho_g * s.d * s.slip / s.mu_g;
-                let f = if re < 1000.0 {
-                    1.0 + 0.15 * re.powf(0.687)
-                } else {
-                    0.44 * re / 24.0
-                };
-                stokes * f
+                stokes_rate(s) * reynolds_correction(s.rho_g * s.d * s.slip / s.mu_g)
             }
             DragLaw::None => 0.0,
         }
@@ -129,17 +140,7 @@ impl DragLaw {
     #[inline(always)]
     pub fn f_d_hindered(self, s: &DragState, hindrance: f64) -> f64 {
         match self {
-            DragLaw::WenYu | DragLaw::WenYuLiteral => {
-                let ag = s.alpha_g.max(ALPHA_G_MIN);
-                let re = ag * s.rho_g * s.d * s.slip / s.mu_g;
-                let stokes = 18.0 * s.mu_g / (s.rho_p * s.d * s.d);
-                let correction = if re < 1000.0 {
-                    1.0 + 0.15 * re.powf(0.687)
-                } else {
-                    0.44 * re / 24.0
-                };
-                stokes * correction / ag * hindrance
-            }
+            DragLaw::WenYu | DragLaw::WenYuLiteral => wen_yu_unhindered(s) * hindrance,
             _ => self.f_d(s),
         }
     }
