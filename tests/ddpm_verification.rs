@@ -408,8 +408,9 @@ fn monitor(m: &Ddpm, name: &str) -> f64 {
     m.monitors().iter().find(|x| x.name == name).unwrap().value
 }
 
-/// The same case on 1 and on 2 threads gives the same numbers, bit for bit: every
-/// parcel array and every gas field after 100 steps of the riser with the KTGF.
+/// The same case on 1, 2 and 3 threads gives the same numbers, bit for bit: every
+/// parcel array and every gas field after 100 steps of the riser with the KTGF (8,000
+/// parcels: four chunks of the parcel passes, shared unevenly by 3 threads).
 #[test]
 fn results_do_not_depend_on_the_thread_count() {
     let run = |threads: usize| {
@@ -445,8 +446,14 @@ fn results_do_not_depend_on_the_thread_count() {
             all
         })
     };
-    let (one, two) = (run(1), run(2));
-    assert_eq!(one.len(), two.len());
-    let differ = one.iter().zip(&two).filter(|(a, b)| a != b).count();
-    assert_eq!(differ, 0, "{differ} values differ between 1 and 2 threads");
+    let one = run(1);
+    for threads in [2, 3] {
+        let other = run(threads);
+        assert_eq!(one.len(), other.len());
+        let differ = one.iter().zip(&other).filter(|(a, b)| a != b).count();
+        assert_eq!(
+            differ, 0,
+            "{differ} values differ between 1 and {threads} threads"
+        );
+    }
 }

@@ -382,7 +382,14 @@ fn run(args: RunArgs) -> ExitCode {
         out.display()
     );
 
-    execute(&case, &out, None)
+    on_pool(|| execute(&case, &out, None))
+}
+
+/// Runs `f` on a worker of the global thread pool, so that the parallel kernels it
+/// calls split their chunks among the workers directly: called from outside the pool,
+/// every kernel would hand its work over to the pool and wait for it.
+fn on_pool<R: Send>(f: impl FnOnce() -> R + Send) -> R {
+    rayon::scope(|_| f())
 }
 
 /// Times `steps` steps of a case after `warmup` steps; prints text and JSON.
@@ -403,7 +410,11 @@ fn bench(
             .num_threads(n.max(1))
             .build_global();
     }
-    let (mut model, _) = setup::model(&case);
+    on_pool(|| time_steps(&case, steps, warmup))
+}
+
+fn time_steps(case: &Case, steps: u64, warmup: u64) -> ExitCode {
+    let (mut model, _) = setup::model(case);
     for _ in 0..warmup {
         if let Err(e) = model.step(case.dt) {
             eprintln!("error: warm-up step failed: {e}");
@@ -527,7 +538,7 @@ fn study(dir: PathBuf, cases: Vec<String>) -> ExitCode {
                 return code;
             }
             println!("study: running {}", case.name);
-            execute(case, &out, None)
+            on_pool(|| execute(case, &out, None))
         };
         if code != ExitCode::SUCCESS {
             eprintln!(
@@ -648,7 +659,7 @@ fn resume(dir: PathBuf, until: Option<f64>) -> ExitCode {
         return ExitCode::FAILURE;
     }
     match checkpoint::read(&ckpt) {
-        Ok(c) => execute(&case, &dir, Some(c)),
+        Ok(c) => on_pool(|| execute(&case, &dir, Some(c))),
         Err(e) => {
             eprintln!("error: cannot resume from {}: {e}", ckpt.display());
             ExitCode::from(BAD_INPUT)

@@ -108,27 +108,31 @@ impl Ktgf {
         (self.g0(hi) - self.g0(lo)) / (hi - lo)
     }
 
+    /// The closures at one α_s, with g0 evaluated once for all of them.
+    #[inline(always)]
+    pub fn at(&self, alpha: f64) -> AtAlpha<'_> {
+        AtAlpha {
+            k: self,
+            alpha,
+            g0: self.g0(alpha),
+        }
+    }
+
     /// Solids pressure, Lun et al.: p_s = α ρ Θ + 2 ρ (1+e) α² g0 Θ (Pa).
     #[inline(always)]
     pub fn pressure(&self, alpha: f64, theta: f64) -> f64 {
-        self.pressure_coefficient(alpha) * theta
+        self.at(alpha).pressure_coefficient() * theta
     }
 
     /// p_s / Θ.
     #[inline(always)]
     pub fn pressure_coefficient(&self, alpha: f64) -> f64 {
-        let e = self.restitution;
-        alpha * self.rho * (1.0 + 2.0 * (1.0 + e) * alpha * self.g0(alpha))
+        self.at(alpha).pressure_coefficient()
     }
 
     /// The granular sound speed squared, c² = (1/ρ) ∂p_s/∂α at fixed Θ (m²/s²).
     pub fn sound_speed_squared(&self, alpha: f64, theta: f64) -> f64 {
-        let e = self.restitution;
-        let g0 = self.g0(alpha);
-        theta
-            * (1.0
-                + 4.0 * (1.0 + e) * alpha * g0
-                + 2.0 * (1.0 + e) * alpha * alpha * self.dg0(alpha))
+        self.at(alpha).sound_speed_squared(theta)
     }
 
     /// Shear viscosity per unit volume fraction μ_s (Pa·s).
@@ -140,23 +144,7 @@ impl Ktgf {
     /// μ_s / √Θ.
     #[inline(always)]
     pub fn mu_coefficient(&self, alpha: f64) -> f64 {
-        let (e, rho, d) = (self.restitution, self.rho, self.d);
-        let g0 = self.g0(alpha);
-        let col = 0.8 * alpha * rho * d * g0 * (1.0 + e) / PI.sqrt();
-        let kin = match self.viscosity {
-            Viscosity::Gidaspow => {
-                if alpha <= 0.0 {
-                    return col;
-                }
-                10.0 * rho * d * PI.sqrt() / (96.0 * alpha * (1.0 + e) * g0)
-                    * (1.0 + 0.8 * g0 * alpha * (1.0 + e)).powi(2)
-            }
-            Viscosity::SyamlalRogersOBrien => {
-                alpha * d * rho * PI.sqrt() / (6.0 * (3.0 - e))
-                    * (1.0 + 0.4 * (1.0 + e) * (3.0 * e - 1.0) * alpha * g0)
-            }
-        };
-        col + kin
+        self.at(alpha).mu_coefficient()
     }
 
     /// The total shear viscosity α_s μ_s of Gidaspow's book and of MFiX/OpenFOAM.
@@ -173,30 +161,13 @@ impl Ktgf {
 
     #[inline(always)]
     pub fn lambda_coefficient(&self, alpha: f64) -> f64 {
-        4.0 / 3.0 * alpha * self.rho * self.d * self.g0(alpha) * (1.0 + self.restitution)
-            / PI.sqrt()
+        self.at(alpha).lambda_coefficient()
     }
 
     /// Granular conductivity k_Θ (kg/(m·s)), used as it stands in ∇·(k_Θ ∇Θ).
     #[inline(always)]
     pub fn conductivity(&self, alpha: f64, theta: f64) -> f64 {
-        let (e, rho, d) = (self.restitution, self.rho, self.d);
-        let g0 = self.g0(alpha);
-        let sq = theta.max(0.0).sqrt();
-        match self.conductivity {
-            Conductivity::Gidaspow => {
-                150.0 * rho * d * (PI.sqrt() * sq) / (384.0 * (1.0 + e) * g0)
-                    * (1.0 + 1.2 * alpha * g0 * (1.0 + e)).powi(2)
-                    + 2.0 * rho * alpha * alpha * d * (1.0 + e) * g0 * sq / PI.sqrt()
-            }
-            Conductivity::Syamlal => {
-                let eta = 0.5 * (1.0 + e);
-                15.0 * d * rho * alpha * PI.sqrt() * sq / (4.0 * (41.0 - 33.0 * eta))
-                    * (1.0
-                        + 2.4 * eta * eta * (4.0 * eta - 3.0) * alpha * g0
-                        + 16.0 / (15.0 * PI) * (41.0 - 33.0 * eta) * eta * alpha * g0)
-            }
-        }
+        self.at(alpha).conductivity(theta)
     }
 
     /// Collisional dissipation, Lun et al.: γ_Θ = 12(1−e²) g0 / (d√π) ρ α² Θ^{3/2}
@@ -209,8 +180,7 @@ impl Ktgf {
     /// γ_Θ / Θ^{3/2}.
     #[inline(always)]
     pub fn dissipation_coefficient(&self, alpha: f64) -> f64 {
-        let e = self.restitution;
-        12.0 * (1.0 - e * e) * self.g0(alpha) / (self.d * PI.sqrt()) * self.rho * alpha * alpha
+        self.at(alpha).dissipation_coefficient()
     }
 
     /// The algebraic granular temperature of MODEL.md 3b: the non-negative root of
@@ -229,11 +199,12 @@ impl Ktgf {
         if alpha <= 0.0 {
             return 0.0;
         }
-        let mu = self.mu_coefficient(alpha);
-        let lambda = self.lambda_coefficient(alpha);
+        let at = self.at(alpha);
+        let mu = at.mu_coefficient();
+        let lambda = at.lambda_coefficient();
         let v = (alpha * mu * shear + alpha * (lambda - 2.0 / 3.0 * mu) * div * div).max(0.0);
-        let g = self.dissipation_coefficient(alpha);
-        let b = self.pressure_coefficient(alpha) * div + if damping { 3.0 * k_gs } else { 0.0 };
+        let g = at.dissipation_coefficient();
+        let b = at.pressure_coefficient() * div + if damping { 3.0 * k_gs } else { 0.0 };
         let x = if g > 0.0 {
             let disc = (b * b + 4.0 * g * v).sqrt();
             // The form without cancellation for b > 0.
@@ -248,6 +219,98 @@ impl Ktgf {
             0.0
         };
         x * x
+    }
+}
+
+/// The closures of a [`Ktgf`] at one α_s, g0(α_s) evaluated once ([`Ktgf::at`]); the
+/// formulas are those documented on the [`Ktgf`] methods of the same names.
+#[derive(Debug, Clone, Copy)]
+pub struct AtAlpha<'a> {
+    k: &'a Ktgf,
+    alpha: f64,
+    g0: f64,
+}
+
+impl AtAlpha<'_> {
+    pub fn g0(&self) -> f64 {
+        self.g0
+    }
+
+    /// p_s / Θ.
+    #[inline(always)]
+    pub fn pressure_coefficient(&self) -> f64 {
+        let (k, alpha) = (self.k, self.alpha);
+        alpha * k.rho * (1.0 + 2.0 * (1.0 + k.restitution) * alpha * self.g0)
+    }
+
+    /// c² = (1/ρ) ∂p_s/∂α at fixed Θ.
+    #[inline(always)]
+    pub fn sound_speed_squared(&self, theta: f64) -> f64 {
+        let (k, alpha) = (self.k, self.alpha);
+        let e = k.restitution;
+        theta
+            * (1.0
+                + 4.0 * (1.0 + e) * alpha * self.g0
+                + 2.0 * (1.0 + e) * alpha * alpha * k.dg0(alpha))
+    }
+
+    /// μ_s / √Θ.
+    #[inline(always)]
+    pub fn mu_coefficient(&self) -> f64 {
+        let (k, alpha, g0) = (self.k, self.alpha, self.g0);
+        let (e, rho, d) = (k.restitution, k.rho, k.d);
+        let col = 0.8 * alpha * rho * d * g0 * (1.0 + e) / PI.sqrt();
+        let kin = match k.viscosity {
+            Viscosity::Gidaspow => {
+                if alpha <= 0.0 {
+                    return col;
+                }
+                10.0 * rho * d * PI.sqrt() / (96.0 * alpha * (1.0 + e) * g0)
+                    * (1.0 + 0.8 * g0 * alpha * (1.0 + e)).powi(2)
+            }
+            Viscosity::SyamlalRogersOBrien => {
+                alpha * d * rho * PI.sqrt() / (6.0 * (3.0 - e))
+                    * (1.0 + 0.4 * (1.0 + e) * (3.0 * e - 1.0) * alpha * g0)
+            }
+        };
+        col + kin
+    }
+
+    /// λ_s / √Θ.
+    #[inline(always)]
+    pub fn lambda_coefficient(&self) -> f64 {
+        let k = self.k;
+        4.0 / 3.0 * self.alpha * k.rho * k.d * self.g0 * (1.0 + k.restitution) / PI.sqrt()
+    }
+
+    /// k_Θ.
+    #[inline(always)]
+    pub fn conductivity(&self, theta: f64) -> f64 {
+        let (k, alpha, g0) = (self.k, self.alpha, self.g0);
+        let (e, rho, d) = (k.restitution, k.rho, k.d);
+        let sq = theta.max(0.0).sqrt();
+        match k.conductivity {
+            Conductivity::Gidaspow => {
+                150.0 * rho * d * (PI.sqrt() * sq) / (384.0 * (1.0 + e) * g0)
+                    * (1.0 + 1.2 * alpha * g0 * (1.0 + e)).powi(2)
+                    + 2.0 * rho * alpha * alpha * d * (1.0 + e) * g0 * sq / PI.sqrt()
+            }
+            Conductivity::Syamlal => {
+                let eta = 0.5 * (1.0 + e);
+                15.0 * d * rho * alpha * PI.sqrt() * sq / (4.0 * (41.0 - 33.0 * eta))
+                    * (1.0
+                        + 2.4 * eta * eta * (4.0 * eta - 3.0) * alpha * g0
+                        + 16.0 / (15.0 * PI) * (41.0 - 33.0 * eta) * eta * alpha * g0)
+            }
+        }
+    }
+
+    /// γ_Θ / Θ^{3/2}.
+    #[inline(always)]
+    pub fn dissipation_coefficient(&self) -> f64 {
+        let (k, alpha) = (self.k, self.alpha);
+        let e = k.restitution;
+        12.0 * (1.0 - e * e) * self.g0 / (k.d * PI.sqrt()) * k.rho * alpha * alpha
     }
 }
 

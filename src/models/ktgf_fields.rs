@@ -178,9 +178,11 @@ impl KtgfFields {
                 th.min(set.theta_max)
             };
             self.theta.data[c] = th;
-            let ps = k.pressure(a, th);
-            let mu = k.mu(a, th);
-            let lam = k.lambda(a, th);
+            let at = k.at(a);
+            let sq = th.max(0.0).sqrt();
+            let ps = at.pressure_coefficient() * th;
+            let mu = at.mu_coefficient() * sq;
+            let lam = at.lambda_coefficient() * sq;
             let bulk = a * (lam - 2.0 / 3.0 * mu) * div;
             let (txx, tyy, txy) = (
                 a * mu * 2.0 * ux + bulk,
@@ -192,10 +194,10 @@ impl KtgfFields {
             self.tau[2][c] = txy;
             self.pressure.data[c] = ps;
             self.production.data[c] = -ps * div + txx * ux + tyy * vy + txy * (uy + vx);
-            self.dissipation_coefficient.data[c] = k.dissipation_coefficient(a);
-            self.conductivity[c] = k.conductivity(a, th);
+            self.dissipation_coefficient.data[c] = at.dissipation_coefficient();
+            self.conductivity[c] = at.conductivity(th);
             if a > 0.0 {
-                cmax = cmax.max(k.sound_speed_squared(a, th));
+                cmax = cmax.max(at.sound_speed_squared(th));
             }
         }
         self.sound_speed_max = cmax.sqrt();

@@ -11,6 +11,8 @@ pub mod random;
 pub mod shape;
 pub mod smoothing;
 
+use rayon::prelude::*;
+
 use crate::grid::Grid;
 
 /// The parcels, one entry per parcel in each array.
@@ -31,6 +33,18 @@ pub struct Parcels {
     pub tag: Vec<u32>,
     /// Unique id, for random streams and tracing.
     pub id: Vec<u64>,
+}
+
+/// One chunk of consecutive parcels: what a pass that moves them may change, and what
+/// it reads.
+pub struct ChunkMut<'a> {
+    pub x: &'a mut [f64],
+    pub y: &'a mut [f64],
+    pub u: &'a mut [f64],
+    pub v: &'a mut [f64],
+    pub theta: &'a mut [f64],
+    pub rho: &'a [f64],
+    pub id: &'a [u64],
 }
 
 /// Everything needed to add one parcel.
@@ -68,6 +82,33 @@ impl Parcels {
         self.theta.push(p.theta);
         self.tag.push(p.tag);
         self.id.push(p.id);
+    }
+
+    /// The parcels in chunks of `size` consecutive parcels (the last may be shorter),
+    /// for a pass that moves them in parallel.
+    pub fn par_chunks_mut(
+        &mut self,
+        size: usize,
+    ) -> impl IndexedParallelIterator<Item = ChunkMut<'_>> {
+        (
+            self.x.par_chunks_mut(size),
+            self.y.par_chunks_mut(size),
+            self.u.par_chunks_mut(size),
+            self.v.par_chunks_mut(size),
+            self.theta.par_chunks_mut(size),
+            self.rho.par_chunks(size),
+            self.id.par_chunks(size),
+        )
+            .into_par_iter()
+            .map(|(x, y, u, v, theta, rho, id)| ChunkMut {
+                x,
+                y,
+                u,
+                v,
+                theta,
+                rho,
+                id,
+            })
     }
 
     /// Removes parcel k by moving the last one into its place.

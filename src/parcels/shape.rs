@@ -56,8 +56,13 @@ impl Stencil4 {
 #[inline(always)]
 pub fn cell_of(g: &Grid, x: f64, y: f64) -> usize {
     let i = ((x / g.dx).floor().max(0.0) as usize).min(g.nx - 1);
-    let j = ((y / g.dy).floor().max(0.0) as usize).min(g.ny - 1);
-    g.cell(i, j)
+    g.cell(i, cell_row(g, y))
+}
+
+/// The row of cells that contains height y, clamped into the grid.
+#[inline(always)]
+pub fn cell_row(g: &Grid, y: f64) -> usize {
+    ((y / g.dy).floor().max(0.0) as usize).min(g.ny - 1)
 }
 
 /// Linear weights along one axis at position s (in units of the spacing, measured
@@ -110,21 +115,39 @@ impl Shapes {
         }
     }
 
+    pub fn grid(&self) -> &Grid {
+        &self.grid
+    }
+
+    pub fn periodic_y(&self) -> bool {
+        self.py
+    }
+
     /// Cell-centred stencil of the chosen deposition.
     #[inline(always)]
     pub fn cell(&self, x: f64, y: f64) -> Stencil4 {
-        let g = &self.grid;
         match self.deposition {
-            Deposition::NearestCell => Stencil4 {
-                idx: [cell_of(g, x, y) as u32; 4],
-                w: [1.0, 0.0, 0.0, 0.0],
-            },
-            Deposition::AreaWeighting => {
-                let (i0, i1, fx) = linear(x / g.dx - 0.5, g.nx, self.px);
-                let (j0, j1, fy) = linear(y / g.dy - 0.5, g.ny, self.py);
-                bilinear([i0, i1], [j0, j1], fx, fy, g.nx)
-            }
+            Deposition::NearestCell => self.nearest_cell(x, y),
+            Deposition::AreaWeighting => self.area_weighting(x, y),
         }
+    }
+
+    /// The nearest-cell stencil: the cell the parcel is in, with weight 1.
+    #[inline(always)]
+    pub fn nearest_cell(&self, x: f64, y: f64) -> Stencil4 {
+        Stencil4 {
+            idx: [cell_of(&self.grid, x, y) as u32; 4],
+            w: [1.0, 0.0, 0.0, 0.0],
+        }
+    }
+
+    /// The area-weighting stencil: bilinear over the four nearest cell centres.
+    #[inline(always)]
+    pub fn area_weighting(&self, x: f64, y: f64) -> Stencil4 {
+        let g = &self.grid;
+        let (i0, i1, fx) = linear(x / g.dx - 0.5, g.nx, self.px);
+        let (j0, j1, fy) = linear(y / g.dy - 0.5, g.ny, self.py);
+        bilinear([i0, i1], [j0, j1], fx, fy, g.nx)
     }
 
     /// Stencil on the x-faces (layout of [`crate::fields::XFaceField`]); on a periodic

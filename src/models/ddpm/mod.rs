@@ -47,15 +47,17 @@ use super::gas::{Coupling, GasSolver};
 use super::gas_only::gas_monitors;
 use super::ktgf_fields::{KtgfFields, KtgfSettings};
 use super::{Model, ModelError, Monitor, OutputField, SolidsTimings, StepReport};
-use crate::boundary::{Boundary, Side};
-use crate::closures::drag::{ALPHA_G_MIN, DragLaw, DragState};
+use crate::boundary::Side;
+use crate::closures::drag::DragLaw;
 use crate::fields::state::{StateError, StateReader, StateWriter};
 use crate::fields::{CellField, XFaceField, YFaceField};
 use crate::parcels::random::{Purpose, Stream};
-use crate::parcels::shape::{Deposition, Shapes, Stencil4};
+use crate::parcels::shape::{Deposition, Shapes};
 use crate::parcels::smoothing::{Neighbours, Smoother};
 use crate::parcels::{NewParcel, Parcels, SortScratch};
 use std::time::Instant;
+
+mod passes;
 
 /// Properties and numerical choices of the solids phase.
 #[derive(Debug, Clone, PartialEq)]
@@ -135,8 +137,6 @@ pub struct Ddpm {
     pub granular_cfl: f64,
     /// K_gs per cell from the last drag deposition (for the algebraic Θ's damping).
     k_cell: Vec<f64>,
-    /// F_D of every parcel in the current step.
-    f_d: Vec<f64>,
     /// The drag law's hindrance factor per cell (nearest-cell kernel).
     hindrance: Vec<f64>,
     pub patches: Vec<InjectionPatch>,
@@ -172,8 +172,10 @@ pub struct Ddpm {
     /// (Σ α_s smoothed − Σ α_s raw) / Σ α_s raw of the last deposition.
     smoothing_volume_error: f64,
     coupling: Coupling,
-    b: Vec<f64>,
-    u_old: [Vec<f64>; 2],
+    /// The parcels in fixed chunks: their buffers and what passes between the passes.
+    chunks: Vec<passes::Chunk>,
+    /// Parcels that left through an outlet in the last push.
+    leaving: Vec<usize>,
     pub counters: DdpmCounters,
     last: StepReport,
     continuity_residual: f64,
@@ -212,14 +214,13 @@ impl Ddpm {
             cap_factor: vec![1.0; n],
             smoothing_volume_error: 0.0,
             coupling: Coupling::none(&g),
-            b: Vec::new(),
-            u_old: [Vec::new(), Vec::new()],
+            chunks: Vec::new(),
+            leaving: Vec::new(),
             patch_carry: vec![0.0; patches.len()],
             ktgf,
             ktgf_fields: KtgfFields::new(&g),
             granular_cfl: 0.5,
             k_cell: vec![0.0; n],
-            f_d: Vec::new(),
             hindrance: Vec::new(),
             patches,
             seed,
@@ -241,27 +242,18 @@ impl Ddpm {
     fn deposit(&mut self) {
         let g = self.gas.grid.clone();
         let [mx, my] = &mut self.mom;
-        for v in [
-            &mut self.count,
-            &mut self.volume,
-            &mut self.mass,
-            mx,
-            my,
-            &mut self.mtheta,
-        ] {
-            v.iter_mut().for_each(|x| *x = 0.0);
-        }
-        let p = &self.parcels;
-        for k in 0..p.len() {
-            let (vk, mk) = (p.volume(k), p.mass(k));
-            let sc = self.shapes.cell(p.x[k], p.y[k]);
-            sc.scatter(&mut self.count, 1.0);
-            sc.scatter(&mut self.volume, vk);
-            sc.scatter(&mut self.mass, mk);
-            sc.scatter(&mut self.mom[0], mk * p.u[k]);
-            sc.scatter(&mut self.mom[1], mk * p.v[k]);
-            sc.scatter(&mut self.mtheta, mk * p.theta[k]);
-        }
+        passes::deposit(
+            &self.shapes,
+            &self.parcels,
+            &mut self.chunks,
+            passes::CellSums {
+                count: &mut self.count,
+                volume: &mut self.volume,
+                mass: &mut self.mass,
+                mom: [mx, my],
+                mtheta: &mut self.mtheta,
+            },
+        );
         let vol = g.cell_volume();
         for c in 0..g.n_cells() {
             self.alpha_s_raw.data[c] = self.volume[c] / vol;
@@ -429,49 +421,6 @@ impl Ddpm {
         }
     }
 
-    /// Applies the sides to parcels that left the domain.
-    fn apply_boundaries(&mut self) {
-        let g = &self.gas.grid;
-        let (lx, ly) = (g.lx(), g.ly());
-        let bc = self.gas.boundaries;
-        let e = self.solids.wall_restitution;
-        let mut k = self.parcels.len();
-        while k > 0 {
-            k -= 1;
-            let p = &mut self.parcels;
-            let mut remove = false;
-            for (pos, vel, len, lo, hi) in [
-                (&mut p.x[k], &mut p.u[k], lx, bc.left, bc.right),
-                (&mut p.y[k], &mut p.v[k], ly, bc.bottom, bc.top),
-            ] {
-                let side = if *pos < 0.0 {
-                    Some((lo, 0.0))
-                } else if *pos >= len {
-                    Some((hi, len))
-                } else {
-                    None
-                };
-                let Some((b, at)) = side else { continue };
-                match b {
-                    Boundary::Periodic => *pos = if at == 0.0 { *pos + len } else { *pos - len },
-                    Boundary::PressureOutlet { .. } => remove = true,
-                    // Walls and inlets reflect the parcel specularly.
-                    _ => {
-                        *pos = 2.0 * at - *pos;
-                        *vel *= -e;
-                    }
-                }
-                // A reflection can only overshoot for a move longer than the domain.
-                *pos = pos.clamp(0.0, len * (1.0 - 1e-15));
-            }
-            if remove {
-                self.counters.parcels_out += 1;
-                self.counters.mass_out += self.parcels.mass(k);
-                self.parcels.swap_remove(k);
-            }
-        }
-    }
-
     /// The mass-averaged granular temperature Σ α_s Θ / Σ α_s over the cells (MODEL.md
     /// Section 7), of the Θ field the closures use.
     pub fn theta_mass_average(&self) -> f64 {
@@ -488,27 +437,6 @@ impl Ddpm {
         let (g, p) = (self.gas.momentum(), self.parcels.momentum());
         [g[0] + p[0], g[1] + p[1]]
     }
-}
-
-/// The acceleration of a parcel by everything but drag: gravity, the KTGF force (when
-/// given) and the gas pressure gradient (the parcels' share, per cell).
-#[inline(always)]
-fn body_acceleration(
-    grav: [f64; 2],
-    ktgf: Option<&KtgfFields>,
-    pgrad: &[Vec<f64>; 2],
-    rho: f64,
-    sx: &Stencil4,
-    sy: &Stencil4,
-    sc: &Stencil4,
-) -> [f64; 2] {
-    let (kx, ky) = ktgf.map_or((0.0, 0.0), |f| {
-        (sx.gather(&f.accel_x.data), sy.gather(&f.accel_y.data))
-    });
-    [
-        grav[0] + kx - sc.gather(&pgrad[0]) / rho,
-        grav[1] + ky - sc.gather(&pgrad[1]) / rho,
-    ]
 }
 
 /// Copies face 0 onto the periodic seam face of face fields that were deposited into.
@@ -570,22 +498,6 @@ impl Model for Ddpm {
         lap(&mut t.ktgf);
 
         // 2. Implicit drag, linearised: β̃ and ũ_old per parcel, deposited to the faces.
-        let n = self.parcels.len();
-        self.b.resize(n, 0.0);
-        self.f_d.resize(n, 0.0);
-        self.k_cell.iter_mut().for_each(|v| *v = 0.0);
-        let with_ktgf = self.ktgf.is_some();
-        self.u_old[0].resize(n, 0.0);
-        self.u_old[1].resize(n, 0.0);
-        let c = &mut self.coupling;
-        for f in [
-            &mut c.k_x.data,
-            &mut c.us_x.data,
-            &mut c.k_y.data,
-            &mut c.us_y.data,
-        ] {
-            f.iter_mut().for_each(|v| *v = 0.0);
-        }
         let hoisted =
             self.solids.deposition == Deposition::NearestCell && drag.hindrance(1.0).is_some();
         if hoisted {
@@ -594,51 +506,38 @@ impl Model for Ddpm {
                 *h = drag.hindrance(a).unwrap_or(1.0);
             }
         }
-        let p = &self.parcels;
-        let mut floor_hits = 0;
-        for k in 0..n {
-            let (x, y) = (p.x[k], p.y[k]);
-            let (sx, sy, sc) = (
-                self.shapes.xface(x, y),
-                self.shapes.yface(x, y),
-                self.shapes.cell(x, y),
-            );
-            let ug = sx.gather(&self.gas.u.data);
-            let vg = sy.gather(&self.gas.v.data);
-            let alpha_g = sc.gather(&self.alpha_g.data);
-            if alpha_g < ALPHA_G_MIN {
-                floor_hits += 1;
-            }
-            let slip = ((ug - p.u[k]).powi(2) + (vg - p.v[k]).powi(2)).sqrt();
-            let state = DragState {
-                alpha_g,
-                slip,
-                d: p.d[k],
-                rho_p: p.rho[k],
+        let ktgf_accel = self.ktgf.is_some().then_some([
+            &self.ktgf_fields.accel_x.data[..],
+            &self.ktgf_fields.accel_y.data[..],
+        ]);
+        let c = &mut self.coupling;
+        let floor_hits = passes::drag(
+            &passes::DragInputs {
+                shapes: &self.shapes,
+                u_g: &self.gas.u.data,
+                v_g: &self.gas.v.data,
+                alpha_g: &self.alpha_g.data,
+                hindrance: hoisted.then_some(&self.hindrance[..]),
+                forces: passes::BodyForces {
+                    gravity: grav,
+                    ktgf_accel,
+                    pgrad: [&self.pgrad[0], &self.pgrad[1]],
+                },
+                law: drag,
+                dt,
                 rho_g,
                 mu_g,
-            };
-            // With the nearest-cell kernel α_g is the cell's: its hindrance is per cell.
-            let f_d = if hoisted {
-                drag.f_d_hindered(&state, self.hindrance[sc.idx[0] as usize])
-            } else {
-                drag.f_d(&state)
-            };
-            let mk = p.mass(k);
-            self.b[k] = dt * f_d / (1.0 + dt * f_d);
-            let beta = mk * f_d / (1.0 + dt * f_d);
-            self.f_d[k] = f_d;
-            sc.scatter(&mut self.k_cell, mk * f_d);
-            let ktgf = with_ktgf.then_some(&self.ktgf_fields);
-            let [ax, ay] = body_acceleration(grav, ktgf, &self.pgrad, p.rho[k], &sx, &sy, &sc);
-            let (uo, vo) = (p.u[k] + dt * ax, p.v[k] + dt * ay);
-            self.u_old[0][k] = uo;
-            self.u_old[1][k] = vo;
-            sx.scatter(&mut c.k_x.data, beta);
-            sx.scatter(&mut c.us_x.data, beta * uo);
-            sy.scatter(&mut c.k_y.data, beta);
-            sy.scatter(&mut c.us_y.data, beta * vo);
-        }
+            },
+            &self.parcels,
+            &mut self.chunks,
+            passes::DragSums {
+                k_cell: &mut self.k_cell,
+                k_x: &mut c.k_x.data,
+                ku_x: &mut c.us_x.data,
+                k_y: &mut c.k_y.data,
+                kv_y: &mut c.us_y.data,
+            },
+        );
         self.counters.drag_alpha_floor += floor_hits;
         let vol = g.cell_volume();
         self.k_cell.iter_mut().for_each(|v| *v /= vol);
@@ -663,63 +562,54 @@ impl Model for Ddpm {
 
         // 4. Parcel velocities with the new gas, then positions.
         self.parcel_pressure_gradient();
-        let mut theta_clips = 0;
-        let p = &mut self.parcels;
-        for k in 0..n {
-            let (x, y) = (p.x[k], p.y[k]);
-            let (sx, sy, sc) = (
-                self.shapes.xface(x, y),
-                self.shapes.yface(x, y),
-                self.shapes.cell(x, y),
-            );
-            let ug = sx.gather(&self.gas.u.data);
-            let vg = sy.gather(&self.gas.v.data);
-            let ktgf = with_ktgf.then_some(&self.ktgf_fields);
-            let [ax, ay] = body_acceleration(grav, ktgf, &self.pgrad, p.rho[k], &sx, &sy, &sc);
-            let (un, vn) = (p.u[k] + dt * ax, p.v[k] + dt * ay);
-            p.u[k] = un + self.b[k] * (ug - self.u_old[0][k]);
-            p.v[k] = vn + self.b[k] * (vg - self.u_old[1][k]);
-            p.x[k] += dt * p.u[k];
-            p.y[k] += dt * p.v[k];
-            if let Some(set) = &self.ktgf {
-                let f = &self.ktgf_fields;
-                if set.variant.transported() {
-                    // MODEL.md (11): sources explicit from the grid, the sinks γ ∝ Θ^{3/2}
-                    // and φ_gs = −3K_gsΘ (per unit 1.5 α ρ: −2 F_D Θ) implicit in Θ_p, and
-                    // a negative net source implicit too, so that Θ_p stays ≥ 0.
-                    let alpha = sc.gather(&self.alpha_s.data).max(1e-12);
-                    let cap = 1.5 * alpha * p.rho[k];
-                    let q = sc.gather(&f.production.data) + sc.gather(&f.diffusion.data);
-                    let th = p.theta[k];
-                    let sink = sc.gather(&f.dissipation_coefficient.data) * th.sqrt() / cap
-                        + 2.0 * self.f_d[k]
-                        + (-q).max(0.0) / (cap * th.max(1e-12));
-                    let mut next = (th + dt * q.max(0.0) / cap) / (1.0 + dt * sink);
-                    if next > set.theta_max {
-                        next = set.theta_max;
-                        theta_clips += 1;
-                    }
-                    p.theta[k] = next;
-                } else {
-                    p.theta[k] = sc.gather(&f.theta.data);
-                }
-            }
+        let n = self.parcels.len();
+        let ktgf_accel = self.ktgf.is_some().then_some([
+            &self.ktgf_fields.accel_x.data[..],
+            &self.ktgf_fields.accel_y.data[..],
+        ]);
+        let f = &self.ktgf_fields;
+        let theta = self.ktgf.as_ref().map(|set| passes::ThetaInputs {
+            transported: set.variant.transported(),
+            theta_max: set.theta_max,
+            alpha_s: &self.alpha_s.data,
+            production: &f.production.data,
+            diffusion: &f.diffusion.data,
+            dissipation_coefficient: &f.dissipation_coefficient.data,
+            theta: &f.theta.data,
+        });
+        let pushed = passes::push(
+            &passes::PushInputs {
+                shapes: &self.shapes,
+                u_g: &self.gas.u.data,
+                v_g: &self.gas.v.data,
+                forces: passes::BodyForces {
+                    gravity: grav,
+                    ktgf_accel,
+                    pgrad: [&self.pgrad[0], &self.pgrad[1]],
+                },
+                theta,
+                boundaries: self.gas.boundaries,
+                wall_restitution: self.solids.wall_restitution,
+                dt,
+            },
+            &mut self.parcels,
+            &mut self.chunks,
+            &mut self.leaving,
+        );
+        self.counters.theta_clip += pushed.theta_clips;
+        // Outlets: removed last to first, each replaced by the last parcel.
+        for &k in self.leaving.iter().rev() {
+            self.counters.parcels_out += 1;
+            self.counters.mass_out += self.parcels.mass(k);
+            self.parcels.swap_remove(k);
         }
-        self.counters.theta_clip += theta_clips;
-        self.apply_boundaries();
         self.inject(dt);
         self.step += 1;
         if self.solids.sort_interval > 0 && self.step.is_multiple_of(self.solids.sort_interval) {
             self.parcels.sort_by_cell(&g, &mut self.sort_scratch);
         }
-        if let Some(k) = (0..self.parcels.len())
-            .find(|&k| !(self.parcels.u[k].is_finite() && self.parcels.v[k].is_finite()))
-        {
-            return Err(ModelError::NonFiniteParcel {
-                id: self.parcels.id[k],
-                x: self.parcels.x[k],
-                y: self.parcels.y[k],
-            });
+        if let Some((id, x, y)) = pushed.non_finite {
+            return Err(ModelError::NonFiniteParcel { id, x, y });
         }
         lap(&mut t.push);
         self.last = StepReport {

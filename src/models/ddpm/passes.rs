@@ -1,0 +1,624 @@
+//! The three passes of a DDPM step over the parcels, threaded over fixed chunks.
+//!
+//! The parcels are cut into chunks of [`CHUNK`] consecutive parcels, a size that does
+//! not depend on the number of threads. Each chunk deposits into buffers of its own
+//! that cover only the band of grid rows its parcels touch (the parcels are kept
+//! ordered by cell, so a chunk spans a few rows); the buffers are then added into the
+//! grid one chunk after the other, in chunk order. Every grid sum is thus the same
+//! sequence of floating-point additions whatever the number of threads, and a run gives
+//! the same numbers, bit for bit, on 1, 2 or N threads (no atomics, no per-thread
+//! partial sums).
+//!
+//! 1. [`deposit`]: parcel count, volume, mass, momentum and m Θ per cell.
+//! 2. [`drag`]: F_D, B = ΔtF_D/(1+ΔtF_D) and ũ_old of every parcel (kept in its
+//!    chunk for the push), β̃ and β̃ ũ_old on the faces, m F_D per cell.
+//! 3. [`push`]: the new velocity and position of every parcel, the sides (periodic
+//!    wrap, wall reflection, outlet flagged) and Θ_p.
+//!
+//! The band of a chunk is found in [`deposit`] and reused by [`drag`], which runs on
+//! the same positions (both come before the push of the step).
+
+use rayon::prelude::*;
+
+use crate::boundary::{Boundaries, Boundary};
+use crate::closures::drag::{ALPHA_G_MIN, DragLaw, DragState};
+use crate::grid::Grid;
+use crate::parcels::Parcels;
+use crate::parcels::shape::{Deposition, Shapes, Stencil4, cell_row};
+
+/// Parcels per chunk: small enough that two threads share the work evenly, large
+/// enough that a chunk's band (its rows plus one on either side) is mostly its own.
+pub const CHUNK: usize = 2048;
+
+/// The grid rows a chunk touches: `rows` rows from `base`, wrapping past the last row
+/// when y is periodic.
+#[derive(Debug, Clone, Copy, Default)]
+struct Band {
+    base: usize,
+    rows: usize,
+    ny: usize,
+    periodic: bool,
+}
+
+impl Band {
+    /// The band of the parcels at heights `y`: their cell rows and one more on either
+    /// side (the bilinear stencils reach the neighbouring row, the y-faces the row
+    /// above).
+    fn of(grid: &Grid, periodic: bool, y: &[f64]) -> Band {
+        let ny = grid.ny;
+        let (mut lo, mut hi) = (usize::MAX, 0);
+        for &yk in y {
+            let j = cell_row(grid, yk);
+            lo = lo.min(j);
+            hi = hi.max(j);
+        }
+        if y.is_empty() {
+            return Band {
+                base: 0,
+                rows: 0,
+                ny,
+                periodic,
+            };
+        }
+        let (base, rows) = if periodic {
+            if hi - lo + 3 >= ny {
+                (0, ny)
+            } else {
+                ((lo + ny - 1) % ny, hi - lo + 3)
+            }
+        } else {
+            // The y-faces have ny + 1 rows; the top wall face is row ny.
+            let base = lo.saturating_sub(1);
+            (base, (hi + 1).min(ny) + 1 - base)
+        };
+        Band {
+            base,
+            rows,
+            ny,
+            periodic,
+        }
+    }
+
+    /// The index in the band's buffer of grid index `idx` of a layout with `stride`
+    /// entries a row.
+    #[inline(always)]
+    fn local(&self, idx: u32, stride: usize) -> usize {
+        let (idx, off) = (idx as usize, self.base * stride);
+        if idx >= off {
+            idx - off
+        } else {
+            debug_assert!(self.periodic);
+            idx + self.ny * stride - off
+        }
+    }
+
+    /// (row in the band, row in the grid) of every band row that exists in a layout
+    /// of `n_rows` rows.
+    fn rows(&self, n_rows: usize) -> impl Iterator<Item = (usize, usize)> + '_ {
+        (0..self.rows).filter_map(move |r| {
+            let g = if self.periodic {
+                (self.base + r) % self.ny
+            } else {
+                self.base + r
+            };
+            (g < n_rows).then_some((r, g))
+        })
+    }
+}
+
+/// What one chunk of parcels keeps between the passes of a step.
+#[derive(Debug, Clone, Default)]
+pub struct Chunk {
+    band: Band,
+    /// Deposit: count, volume, mass, x and y momentum, m Θ per cell of the band.
+    cells: Vec<[f64; 6]>,
+    /// Drag: m F_D per cell, β̃ and β̃ ũ_old per x-face and per y-face of the band.
+    k_cell: Vec<f64>,
+    xf: Vec<[f64; 2]>,
+    yf: Vec<[f64; 2]>,
+    /// Per parcel of the chunk: B, F_D and ũ_old from the drag pass.
+    b: Vec<f64>,
+    f_d: Vec<f64>,
+    u_old: Vec<f64>,
+    v_old: Vec<f64>,
+    floor_hits: u64,
+    theta_clips: u64,
+    /// Parcels of the chunk (index within it) that left through an outlet.
+    leaving: Vec<u32>,
+    /// The first parcel of the chunk whose velocity is not finite: id, x, y.
+    non_finite: Option<(u64, f64, f64)>,
+}
+
+/// The chunks of `n` parcels, grown as needed (their buffers are reused step to step).
+pub fn chunks(all: &mut Vec<Chunk>, n: usize) -> &mut [Chunk] {
+    let m = n.div_ceil(CHUNK);
+    if all.len() < m {
+        all.resize_with(m, Chunk::default);
+    }
+    &mut all[..m]
+}
+
+fn zeroed<T: Copy>(v: &mut Vec<T>, n: usize, zero: T) {
+    v.clear();
+    v.resize(n, zero);
+}
+
+/// The cell sums a deposition fills.
+pub struct CellSums<'a> {
+    pub count: &'a mut [f64],
+    pub volume: &'a mut [f64],
+    pub mass: &'a mut [f64],
+    pub mom: [&'a mut [f64]; 2],
+    pub mtheta: &'a mut [f64],
+}
+
+/// Deposits the parcels onto the cells: count, volume, mass, momentum and m Θ.
+pub fn deposit(shapes: &Shapes, p: &Parcels, all: &mut Vec<Chunk>, out: CellSums) {
+    let g = shapes.grid();
+    let nx = g.nx;
+    let py = shapes.periodic_y();
+    let nearest = shapes.deposition == Deposition::NearestCell;
+    chunks(all, p.len())
+        .par_iter_mut()
+        .enumerate()
+        .for_each(|(c, ch)| {
+            let range = c * CHUNK..((c + 1) * CHUNK).min(p.len());
+            ch.band = Band::of(g, py, &p.y[range.clone()]);
+            zeroed(&mut ch.cells, ch.band.rows * nx, [0.0; 6]);
+            if nearest {
+                deposit_chunk::<true>(shapes, p, range, ch);
+            } else {
+                deposit_chunk::<false>(shapes, p, range, ch);
+            }
+        });
+    let [mx, my] = out.mom;
+    for f in [
+        &mut *out.count,
+        &mut *out.volume,
+        &mut *out.mass,
+        &mut *mx,
+        &mut *my,
+        &mut *out.mtheta,
+    ] {
+        f.fill(0.0);
+    }
+    for ch in &all[..p.len().div_ceil(CHUNK)] {
+        for (r, row) in ch.band.rows(g.ny) {
+            for i in 0..nx {
+                let (s, c) = (ch.cells[r * nx + i], row * nx + i);
+                out.count[c] += s[0];
+                out.volume[c] += s[1];
+                out.mass[c] += s[2];
+                mx[c] += s[3];
+                my[c] += s[4];
+                out.mtheta[c] += s[5];
+            }
+        }
+    }
+}
+
+fn deposit_chunk<const NEAREST: bool>(
+    shapes: &Shapes,
+    p: &Parcels,
+    range: std::ops::Range<usize>,
+    ch: &mut Chunk,
+) {
+    let nx = shapes.grid().nx;
+    for k in range {
+        let (vk, mk) = (p.volume(k), p.mass(k));
+        let a = [1.0, vk, mk, mk * p.u[k], mk * p.v[k], mk * p.theta[k]];
+        let sc = cell_stencil::<NEAREST>(shapes, p.x[k], p.y[k]);
+        for m in 0..if NEAREST { 1 } else { 4 } {
+            let s = &mut ch.cells[ch.band.local(sc.idx[m], nx)];
+            for q in 0..6 {
+                s[q] += if NEAREST { a[q] } else { sc.w[m] * a[q] };
+            }
+        }
+    }
+}
+
+#[inline(always)]
+fn cell_stencil<const NEAREST: bool>(shapes: &Shapes, x: f64, y: f64) -> Stencil4 {
+    if NEAREST {
+        shapes.nearest_cell(x, y)
+    } else {
+        shapes.area_weighting(x, y)
+    }
+}
+
+/// Σ w f over the cell stencil (only its first entry for the nearest cell).
+#[inline(always)]
+fn gather_cell<const NEAREST: bool>(s: &Stencil4, f: &[f64]) -> f64 {
+    if NEAREST {
+        f[s.idx[0] as usize]
+    } else {
+        s.gather(f)
+    }
+}
+
+/// What the parcels feel besides drag: gravity, the KTGF acceleration on the faces
+/// (when there is one) and the pressure gradient per cell (the parcels' share).
+#[derive(Clone, Copy)]
+pub struct BodyForces<'a> {
+    pub gravity: [f64; 2],
+    pub ktgf_accel: Option<[&'a [f64]; 2]>,
+    pub pgrad: [&'a [f64]; 2],
+}
+
+impl BodyForces<'_> {
+    #[inline(always)]
+    fn at<const NEAREST: bool>(
+        &self,
+        rho: f64,
+        sx: &Stencil4,
+        sy: &Stencil4,
+        sc: &Stencil4,
+    ) -> [f64; 2] {
+        let (kx, ky) = match self.ktgf_accel {
+            Some([ax, ay]) => (sx.gather(ax), sy.gather(ay)),
+            None => (0.0, 0.0),
+        };
+        [
+            self.gravity[0] + kx - gather_cell::<NEAREST>(sc, self.pgrad[0]) / rho,
+            self.gravity[1] + ky - gather_cell::<NEAREST>(sc, self.pgrad[1]) / rho,
+        ]
+    }
+}
+
+/// Inputs of the drag pass.
+pub struct DragInputs<'a> {
+    pub shapes: &'a Shapes,
+    pub u_g: &'a [f64],
+    pub v_g: &'a [f64],
+    pub alpha_g: &'a [f64],
+    /// The drag law's hindrance factor per cell, where it can be taken per cell
+    /// (nearest-cell kernel and a Wen–Yu law).
+    pub hindrance: Option<&'a [f64]>,
+    pub forces: BodyForces<'a>,
+    pub law: DragLaw,
+    pub dt: f64,
+    pub rho_g: f64,
+    pub mu_g: f64,
+}
+
+/// What the drag pass deposits: m F_D per cell, β̃ and β̃ ũ_old per face.
+pub struct DragSums<'a> {
+    pub k_cell: &'a mut [f64],
+    pub k_x: &'a mut [f64],
+    pub ku_x: &'a mut [f64],
+    pub k_y: &'a mut [f64],
+    pub kv_y: &'a mut [f64],
+}
+
+/// The linearised implicit drag of every parcel (see the module doc of the DDPM);
+/// returns how many parcels had their α_g raised to the drag laws' floor.
+pub fn drag(inp: &DragInputs, p: &Parcels, all: &mut Vec<Chunk>, out: DragSums) -> u64 {
+    let g = inp.shapes.grid();
+    let (nx, ny) = (g.nx, g.ny);
+    let nearest = inp.shapes.deposition == Deposition::NearestCell;
+    let n = p.len();
+    chunks(all, n)
+        .par_iter_mut()
+        .enumerate()
+        .for_each(|(c, ch)| {
+            let range = c * CHUNK..((c + 1) * CHUNK).min(n);
+            let rows = ch.band.rows;
+            zeroed(&mut ch.k_cell, rows * nx, 0.0);
+            zeroed(&mut ch.xf, rows * (nx + 1), [0.0; 2]);
+            zeroed(&mut ch.yf, rows * nx, [0.0; 2]);
+            let len = range.len();
+            for v in [&mut ch.b, &mut ch.f_d, &mut ch.u_old, &mut ch.v_old] {
+                zeroed(v, len, 0.0);
+            }
+            ch.floor_hits = if nearest {
+                drag_chunk::<true>(inp, p, range, ch)
+            } else {
+                drag_chunk::<false>(inp, p, range, ch)
+            };
+        });
+    for f in [
+        &mut *out.k_cell,
+        &mut *out.k_x,
+        &mut *out.ku_x,
+        &mut *out.k_y,
+        &mut *out.kv_y,
+    ] {
+        f.fill(0.0);
+    }
+    let mut floor_hits = 0;
+    for ch in &all[..n.div_ceil(CHUNK)] {
+        floor_hits += ch.floor_hits;
+        for (r, row) in ch.band.rows(ny) {
+            for i in 0..nx {
+                out.k_cell[row * nx + i] += ch.k_cell[r * nx + i];
+            }
+            let s = nx + 1;
+            for i in 0..s {
+                let v = ch.xf[r * s + i];
+                out.k_x[row * s + i] += v[0];
+                out.ku_x[row * s + i] += v[1];
+            }
+        }
+        for (r, row) in ch.band.rows(ny + 1) {
+            for i in 0..nx {
+                let v = ch.yf[r * nx + i];
+                out.k_y[row * nx + i] += v[0];
+                out.kv_y[row * nx + i] += v[1];
+            }
+        }
+    }
+    floor_hits
+}
+
+fn drag_chunk<const NEAREST: bool>(
+    inp: &DragInputs,
+    p: &Parcels,
+    range: std::ops::Range<usize>,
+    ch: &mut Chunk,
+) -> u64 {
+    let sh = inp.shapes;
+    let nx = sh.grid().nx;
+    let dt = inp.dt;
+    let first = range.start;
+    let band = ch.band;
+    let mut floor_hits = 0;
+    for k in range {
+        let (x, y) = (p.x[k], p.y[k]);
+        let (sx, sy, sc) = (
+            sh.xface(x, y),
+            sh.yface(x, y),
+            cell_stencil::<NEAREST>(sh, x, y),
+        );
+        let ug = sx.gather(inp.u_g);
+        let vg = sy.gather(inp.v_g);
+        let alpha_g = gather_cell::<NEAREST>(&sc, inp.alpha_g);
+        if alpha_g < ALPHA_G_MIN {
+            floor_hits += 1;
+        }
+        let slip = ((ug - p.u[k]).powi(2) + (vg - p.v[k]).powi(2)).sqrt();
+        let state = DragState {
+            alpha_g,
+            slip,
+            d: p.d[k],
+            rho_p: p.rho[k],
+            rho_g: inp.rho_g,
+            mu_g: inp.mu_g,
+        };
+        let f_d = match inp.hindrance {
+            Some(h) if NEAREST => inp.law.f_d_hindered(&state, h[sc.idx[0] as usize]),
+            _ => inp.law.f_d(&state),
+        };
+        let mk = p.mass(k);
+        let beta = mk * f_d / (1.0 + dt * f_d);
+        let [ax, ay] = inp.forces.at::<NEAREST>(p.rho[k], &sx, &sy, &sc);
+        let (uo, vo) = (p.u[k] + dt * ax, p.v[k] + dt * ay);
+        let l = k - first;
+        ch.b[l] = dt * f_d / (1.0 + dt * f_d);
+        ch.f_d[l] = f_d;
+        ch.u_old[l] = uo;
+        ch.v_old[l] = vo;
+        for m in 0..if NEAREST { 1 } else { 4 } {
+            let w = if NEAREST { 1.0 } else { sc.w[m] };
+            ch.k_cell[band.local(sc.idx[m], nx)] += w * (mk * f_d);
+        }
+        for m in 0..4 {
+            let s = &mut ch.xf[band.local(sx.idx[m], nx + 1)];
+            s[0] += sx.w[m] * beta;
+            s[1] += sx.w[m] * (beta * uo);
+            let s = &mut ch.yf[band.local(sy.idx[m], nx)];
+            s[0] += sy.w[m] * beta;
+            s[1] += sy.w[m] * (beta * vo);
+        }
+    }
+    floor_hits
+}
+
+/// The granular temperature fields the parcels' Θ_p equation reads.
+#[derive(Clone, Copy)]
+pub struct ThetaInputs<'a> {
+    /// Θ_p transported (MODEL.md equation 11), or taken from the grid Θ.
+    pub transported: bool,
+    /// The limiter Θ_max, m²/s².
+    pub theta_max: f64,
+    pub alpha_s: &'a [f64],
+    pub production: &'a [f64],
+    pub diffusion: &'a [f64],
+    pub dissipation_coefficient: &'a [f64],
+    pub theta: &'a [f64],
+}
+
+/// Inputs of the push.
+pub struct PushInputs<'a> {
+    pub shapes: &'a Shapes,
+    pub u_g: &'a [f64],
+    pub v_g: &'a [f64],
+    pub forces: BodyForces<'a>,
+    pub theta: Option<ThetaInputs<'a>>,
+    pub boundaries: Boundaries,
+    pub wall_restitution: f64,
+    pub dt: f64,
+}
+
+/// What the push found: Θ_p clipped, the first non-finite parcel (id, x, y), and the
+/// parcels that left through an outlet (indices, ascending).
+pub struct PushReport {
+    pub theta_clips: u64,
+    pub non_finite: Option<(u64, f64, f64)>,
+}
+
+/// New velocities and positions of every parcel with the new gas, then the sides and
+/// Θ_p. Parcels that left through an outlet are listed in `leaving` (ascending), for
+/// the caller to remove.
+pub fn push(
+    inp: &PushInputs,
+    p: &mut Parcels,
+    all: &mut Vec<Chunk>,
+    leaving: &mut Vec<usize>,
+) -> PushReport {
+    let nearest = inp.shapes.deposition == Deposition::NearestCell;
+    let n = p.len();
+    let chunks = chunks(all, n);
+    p.par_chunks_mut(CHUNK)
+        .zip(chunks.par_iter_mut())
+        .for_each(|(mut pc, ch)| {
+            if nearest {
+                push_chunk::<true>(inp, &mut pc, ch);
+            } else {
+                push_chunk::<false>(inp, &mut pc, ch);
+            }
+        });
+    leaving.clear();
+    let mut report = PushReport {
+        theta_clips: 0,
+        non_finite: None,
+    };
+    for (c, ch) in chunks.iter().enumerate() {
+        report.theta_clips += ch.theta_clips;
+        report.non_finite = report.non_finite.or(ch.non_finite);
+        leaving.extend(ch.leaving.iter().map(|&l| c * CHUNK + l as usize));
+    }
+    report
+}
+
+fn push_chunk<const NEAREST: bool>(
+    inp: &PushInputs,
+    p: &mut crate::parcels::ChunkMut,
+    ch: &mut Chunk,
+) {
+    let sh = inp.shapes;
+    let g = sh.grid();
+    let (lx, ly) = (g.lx(), g.ly());
+    let bc = inp.boundaries;
+    let dt = inp.dt;
+    ch.theta_clips = 0;
+    ch.non_finite = None;
+    ch.leaving.clear();
+    for l in 0..p.x.len() {
+        let (x, y) = (p.x[l], p.y[l]);
+        let (sx, sy, sc) = (
+            sh.xface(x, y),
+            sh.yface(x, y),
+            cell_stencil::<NEAREST>(sh, x, y),
+        );
+        let ug = sx.gather(inp.u_g);
+        let vg = sy.gather(inp.v_g);
+        let [ax, ay] = inp.forces.at::<NEAREST>(p.rho[l], &sx, &sy, &sc);
+        let (un, vn) = (p.u[l] + dt * ax, p.v[l] + dt * ay);
+        p.u[l] = un + ch.b[l] * (ug - ch.u_old[l]);
+        p.v[l] = vn + ch.b[l] * (vg - ch.v_old[l]);
+        p.x[l] += dt * p.u[l];
+        p.y[l] += dt * p.v[l];
+        if ch.non_finite.is_none() && !(p.u[l].is_finite() && p.v[l].is_finite()) {
+            ch.non_finite = Some((p.id[l], p.x[l], p.y[l]));
+        }
+        if let Some(t) = &inp.theta {
+            if t.transported {
+                // MODEL.md (11): sources explicit from the grid, the sinks γ ∝ Θ^{3/2}
+                // and φ_gs = −3K_gsΘ (per unit 1.5 α ρ: −2 F_D Θ) implicit in Θ_p, and
+                // a negative net source implicit too, so that Θ_p stays ≥ 0.
+                let alpha = gather_cell::<NEAREST>(&sc, t.alpha_s).max(1e-12);
+                let cap = 1.5 * alpha * p.rho[l];
+                let q = gather_cell::<NEAREST>(&sc, t.production)
+                    + gather_cell::<NEAREST>(&sc, t.diffusion);
+                let th = p.theta[l];
+                let sink = gather_cell::<NEAREST>(&sc, t.dissipation_coefficient) * th.sqrt() / cap
+                    + 2.0 * ch.f_d[l]
+                    + (-q).max(0.0) / (cap * th.max(1e-12));
+                let mut next = (th + dt * q.max(0.0) / cap) / (1.0 + dt * sink);
+                if next > t.theta_max {
+                    next = t.theta_max;
+                    ch.theta_clips += 1;
+                }
+                p.theta[l] = next;
+            } else {
+                p.theta[l] = gather_cell::<NEAREST>(&sc, t.theta);
+            }
+        }
+        let mut remove = false;
+        remove |= side(&mut p.x[l], &mut p.u[l], lx, bc.left, bc.right, inp);
+        remove |= side(&mut p.y[l], &mut p.v[l], ly, bc.bottom, bc.top, inp);
+        if remove {
+            ch.leaving.push(l as u32);
+        }
+    }
+}
+
+/// Applies the sides of one axis to a parcel at `pos` moving at `vel`: a periodic
+/// side wraps it, a wall or inlet reflects it specularly (normal restitution), an
+/// outlet lets it leave (returns true).
+#[inline(always)]
+fn side(
+    pos: &mut f64,
+    vel: &mut f64,
+    len: f64,
+    lo: Boundary,
+    hi: Boundary,
+    inp: &PushInputs,
+) -> bool {
+    let (b, at) = if *pos < 0.0 {
+        (lo, 0.0)
+    } else if *pos >= len {
+        (hi, len)
+    } else {
+        return false;
+    };
+    let mut leaves = false;
+    match b {
+        Boundary::Periodic => *pos = if at == 0.0 { *pos + len } else { *pos - len },
+        Boundary::PressureOutlet { .. } => leaves = true,
+        _ => {
+            *pos = 2.0 * at - *pos;
+            *vel *= -inp.wall_restitution;
+        }
+    }
+    // A reflection can only overshoot for a move longer than the domain.
+    *pos = pos.clamp(0.0, len * (1.0 - 1e-15));
+    leaves
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn band_maps_every_row_it_holds_once() {
+        let g = Grid::new(4, 10, 4.0, 10.0);
+        for periodic in [true, false] {
+            for ys in [
+                vec![0.5],
+                vec![9.5],
+                vec![0.2, 9.7],
+                vec![4.1, 5.9, 6.3],
+                vec![],
+            ] {
+                let b = Band::of(&g, periodic, &ys);
+                let n_rows = if periodic { g.ny } else { g.ny + 1 };
+                let mapped: Vec<(usize, usize)> = b.rows(n_rows).collect();
+                let mut grid_rows: Vec<usize> = mapped.iter().map(|m| m.1).collect();
+                grid_rows.sort();
+                grid_rows.dedup();
+                assert_eq!(grid_rows.len(), mapped.len(), "a grid row twice: {ys:?}");
+                // Every row a stencil of these parcels can reach is in the band, and
+                // its local index is the one the reduction reads.
+                for &y in &ys {
+                    let j = cell_row(&g, y) as isize;
+                    for dj in -1..=1 {
+                        let row = j + dj;
+                        let row = if periodic {
+                            row.rem_euclid(g.ny as isize) as usize
+                        } else if row < 0 || row > g.ny as isize {
+                            continue;
+                        } else {
+                            row as usize
+                        };
+                        let local = b.local((row * g.nx) as u32, g.nx) / g.nx;
+                        assert!(
+                            mapped.contains(&(local, row)),
+                            "row {row} of y = {y} not in the band {b:?}"
+                        );
+                    }
+                }
+            }
+        }
+    }
+}
