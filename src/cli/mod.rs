@@ -1,5 +1,7 @@
 //! The `ddpm` command line.
 
+mod bench;
+
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -16,8 +18,7 @@ use crate::io::output::{prepare_folder, write_atomic};
 use crate::io::setup;
 use crate::io::{picture, report, vtk};
 use crate::models::Monitor;
-use crate::models::gas::GasTimings;
-use crate::models::{OutputField, SolidsTimings};
+use crate::models::OutputField;
 use crate::simulation::statistics;
 use crate::simulation::verification::{self, Check};
 use crate::simulation::{MonitorTable, Observer, Progress, Schedule, Simulation};
@@ -176,7 +177,7 @@ pub fn main() -> ExitCode {
             warmup,
             threads,
             set,
-        } => bench(case, steps, warmup, threads, &set),
+        } => bench::bench(case, steps, warmup, threads, &set),
         Command::Cases => {
             for b in case::builtin() {
                 println!("{:<38} {}", b.name, b.summary);
@@ -390,102 +391,6 @@ fn run(args: RunArgs) -> ExitCode {
 /// every kernel would hand its work over to the pool and wait for it.
 fn on_pool<R: Send>(f: impl FnOnce() -> R + Send) -> R {
     rayon::scope(|_| f())
-}
-
-/// Times `steps` steps of a case after `warmup` steps; prints text and JSON.
-fn bench(
-    arg: Option<String>,
-    steps: u64,
-    warmup: u64,
-    threads: Option<usize>,
-    set: &[String],
-) -> ExitCode {
-    let arg = arg.unwrap_or_else(|| case::builtin()[0].name.to_string());
-    let case = match load(&arg, set) {
-        Ok(c) => c,
-        Err(e) => return refuse(&e),
-    };
-    if let Some(n) = threads {
-        let _ = rayon::ThreadPoolBuilder::new()
-            .num_threads(n.max(1))
-            .build_global();
-    }
-    on_pool(|| time_steps(&case, steps, warmup))
-}
-
-fn time_steps(case: &Case, steps: u64, warmup: u64) -> ExitCode {
-    let (mut model, _) = setup::model(case);
-    for _ in 0..warmup {
-        if let Err(e) = model.step(case.dt) {
-            eprintln!("error: warm-up step failed: {e}");
-            return ExitCode::FAILURE;
-        }
-    }
-    let (mut gas, mut solids, mut parcel_steps) =
-        (GasTimings::default(), SolidsTimings::default(), 0u64);
-    let mut per_step = Vec::with_capacity(steps as usize);
-    for _ in 0..steps {
-        let t0 = Instant::now();
-        match model.step(case.dt) {
-            Ok(r) => {
-                per_step.push(t0.elapsed().as_secs_f64());
-                gas.add(&r.gas_timings);
-                solids.add(&r.solids_timings);
-                parcel_steps += r.parcels as u64;
-            }
-            Err(e) => {
-                eprintln!("error: step failed: {e}");
-                return ExitCode::FAILURE;
-            }
-        }
-    }
-    let total: f64 = per_step.iter().sum();
-    let mut sorted = per_step.clone();
-    sorted.sort_by(f64::total_cmp);
-    let median = sorted.get(sorted.len() / 2).copied().unwrap_or(f64::NAN);
-    let ms = |x: f64| 1e3 * x / steps.max(1) as f64;
-    println!(
-        "ddpm bench: case `{}`, {} steps after {} warm-up, {} threads",
-        case.name,
-        steps,
-        warmup,
-        rayon::current_num_threads()
-    );
-    println!(
-        "  ms per step: median {:.3}, mean {:.3}; {:.3e} parcel steps/s",
-        1e3 * median,
-        ms(total),
-        parcel_steps as f64 / total
-    );
-    println!(
-        "  gas: momentum {:.3} + {:.3} solve, pressure {:.3} + {:.3} solve, correction {:.3} ms",
-        ms(gas.momentum_assembly),
-        ms(gas.momentum_solve),
-        ms(gas.pressure_setup),
-        ms(gas.pressure_solve),
-        ms(gas.correction)
-    );
-    println!(
-        "  solids: deposit {:.3}, smoothing {:.3}, KTGF {:.3}, drag {:.3}, push {:.3} ms",
-        ms(solids.deposit),
-        ms(solids.smoothing),
-        ms(solids.ktgf),
-        ms(solids.drag),
-        ms(solids.push)
-    );
-    let report = json!({
-        "case": case.name, "steps": steps, "warmup": warmup, "threads": rayon::current_num_threads(),
-        "ms_per_step_median": 1e3 * median, "ms_per_step_mean": ms(total),
-        "parcel_steps_per_second": parcel_steps as f64 / total,
-        "stages_ms": {
-            "gas_momentum_assembly": ms(gas.momentum_assembly), "gas_momentum_solve": ms(gas.momentum_solve),
-            "gas_pressure_setup": ms(gas.pressure_setup), "gas_pressure_solve": ms(gas.pressure_solve),
-            "gas_correction": ms(gas.correction), "deposit": ms(solids.deposit), "smoothing": ms(solids.smoothing),
-            "ktgf": ms(solids.ktgf), "drag": ms(solids.drag), "push": ms(solids.push),
-        },
-    });
-    println!("{}", serde_json::to_string(&report).expect("serialisable"));
-    ExitCode::SUCCESS
 }
 
 /// Prepares a run's output folder and writes the case into it.

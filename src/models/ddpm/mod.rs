@@ -59,6 +59,8 @@ use std::time::Instant;
 
 mod passes;
 
+pub use passes::PARCEL_BYTES_PER_STEP;
+
 /// Properties and numerical choices of the solids phase.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SolidsSettings {

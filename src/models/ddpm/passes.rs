@@ -26,6 +26,14 @@ use crate::grid::Grid;
 use crate::parcels::Parcels;
 use crate::parcels::shape::{Deposition, Shapes, Stencil4, cell_row};
 
+/// Bytes of the parcel arrays one DDPM step with the KTGF reads or writes per parcel
+/// (the grid fields, a few hundred kB, stay in cache and are not counted): the deposit
+/// reads x, y, u, v, d, ρ, weight, Θ (64); the drag reads x, y, u, v, d, ρ, weight
+/// (56) and writes B, F_D, ũ_old, ṽ_old (32); the push reads x, y, u, v, ρ, Θ and the
+/// four values of the drag (80) and writes x, y, u, v, Θ (40). The re-sort every few
+/// steps is not counted.
+pub const PARCEL_BYTES_PER_STEP: usize = 64 + (56 + 32) + (80 + 40);
+
 /// Parcels per chunk: small enough that two threads share the work evenly, large
 /// enough that a chunk's band (its rows plus one on either side) is mostly its own.
 pub const CHUNK: usize = 2048;
