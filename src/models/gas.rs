@@ -352,12 +352,8 @@ struct Work {
     v_star: YFaceField,
     beta_x: XFaceField,
     beta_y: YFaceField,
-    flux_cell: Vec<f64>,
-    flux_corner: Vec<f64>,
-    stencil: [Stencil5; 2],
-    sol: Vec<f64>,
-    resid: Vec<f64>,
-    bicg: BiCgStab,
+    /// The work arrays of the x- and the y-momentum equations (solved side by side).
+    momentum: [MomentumWork; 2],
     poisson: PoissonSolver,
     /// The pressure increment φ of the last step (the next step's initial guess).
     phi: Vec<f64>,
@@ -393,12 +389,14 @@ impl GasSolver {
             v_star: YFaceField::new(g, 0.0),
             beta_x: XFaceField::new(g, 0.0),
             beta_y: YFaceField::new(g, 0.0),
-            flux_cell: vec![0.0; g.n_cells()],
-            flux_corner: vec![0.0; ncorner],
-            stencil: [Stencil5::new(nu(&fx_)), Stencil5::new(nu(&fy_))],
-            sol: Vec::new(),
-            resid: Vec::new(),
-            bicg: BiCgStab::default(),
+            momentum: [&fx_, &fy_].map(|f| MomentumWork {
+                flux_cell: vec![0.0; g.n_cells()],
+                flux_corner: vec![0.0; ncorner],
+                stencil: Stencil5::new(nu(f)),
+                sol: Vec::new(),
+                resid: Vec::new(),
+                bicg: BiCgStab::default(),
+            }),
             poisson: PoissonSolver::new(
                 g.nx,
                 g.ny,
@@ -621,43 +619,20 @@ impl GasSolver {
             w.fy.data[k] = rho * w.ay[0].data[k] * w.v_ext.data[k];
         }
 
-        // Momentum predictor, one component at a time.
+        // Momentum predictor: the x and the y component are independent equations,
+        // assembled and solved side by side (each on its own arrays, so the result does
+        // not depend on which thread takes which).
+        lap(&mut timings.momentum_assembly);
         let frames = [Frame::x(&g, &bc), Frame::y(&g, &bc)];
-        let mut iters = [0usize; 2];
-        #[allow(clippy::type_complexity)]
-        for fr in frames {
-            let c = fr.comp;
-            let (un, up, uext, ustar, beta, kk, us): (
-                &[f64],
-                &[f64],
-                &[f64],
-                &mut [f64],
-                &mut [f64],
-                &[f64],
-                &[f64],
-            ) = if c == 0 {
+        let [mwx, mwy] = &mut w.momentum;
+        let shared = |c: usize| {
+            let (un, up, uext, kk, us, al, fn_, ft, wext) = if c == 0 {
                 (
-                    &self.u.data,
-                    &self.u_prev.data,
-                    &w.u_ext.data,
-                    &mut w.u_star.data,
-                    &mut w.beta_x.data,
-                    &coupling.k_x.data,
-                    &coupling.us_x.data,
-                )
-            } else {
-                (
-                    &self.v.data,
-                    &self.v_prev.data,
-                    &w.v_ext.data,
-                    &mut w.v_star.data,
-                    &mut w.beta_y.data,
-                    &coupling.k_y.data,
-                    &coupling.us_y.data,
-                )
-            };
-            let (al, fn_, ft, wext) = if c == 0 {
-                (
+                    &self.u.data[..],
+                    &self.u_prev.data[..],
+                    &w.u_ext.data[..],
+                    &coupling.k_x.data[..],
+                    &coupling.us_x.data[..],
                     [&w.ax[0].data[..], &w.ax[1].data, &w.ax[2].data],
                     &w.fx.data[..],
                     &w.fy.data[..],
@@ -665,13 +640,18 @@ impl GasSolver {
                 )
             } else {
                 (
+                    &self.v.data[..],
+                    &self.v_prev.data[..],
+                    &w.v_ext.data[..],
+                    &coupling.k_y.data[..],
+                    &coupling.us_y.data[..],
                     [&w.ay[0].data[..], &w.ay[1].data, &w.ay[2].data],
                     &w.fy.data[..],
                     &w.fx.data[..],
                     &w.u_ext.data[..],
                 )
             };
-            let inputs = FrameInputs {
+            FrameInputs {
                 un,
                 up,
                 uext,
@@ -684,82 +664,33 @@ impl GasSolver {
                 p: &self.p.data,
                 k: kk,
                 us,
-            };
-            explicit_fluxes(
-                &fr,
-                &inputs,
-                &self.settings,
-                &mut w.flux_cell,
-                &mut w.flux_corner,
-            );
-            let st = &mut w.stencil[c];
-            assemble(
-                &fr,
-                &inputs,
-                &self.settings,
-                dt,
-                (a0, a1, a2),
-                self.g_mean,
-                &w.flux_cell,
-                &w.flux_corner,
-                st,
-            );
-            lap(&mut timings.momentum_assembly);
-            let nrow = st.n();
-            w.sol.resize(nrow, 0.0);
-            w.resid.resize(nrow, 0.0);
-            let nua = fr.nua();
-            for b in 0..fr.nb {
-                for a in 0..nua {
-                    w.sol[a + nua * b] = uext[fr.n(a, b)];
-                }
             }
-            let stats = w.bicg.solve(
-                st,
-                &mut w.sol,
-                self.settings.momentum_tolerance,
-                self.settings.max_iterations,
-            );
-            if !stats.converged {
-                return Err(GasError::NotConverged {
-                    what: if c == 0 { "x-momentum" } else { "y-momentum" },
-                    residual: stats.relative_residual,
-                });
-            }
-            iters[c] = stats.iterations;
-            lap(&mut timings.momentum_solve);
-            // Conservative evaluation: u ← u + r / M, M the mass-and-drag diagonal.
-            st.apply(&w.sol, &mut w.resid);
-            for b in 0..fr.nb {
-                for a in 0..nua {
-                    let row = a + nua * b;
-                    let f = fr.n(a, b);
-                    let boundary = !fr.pa && (a == 0 || a == fr.na);
-                    let m = a0 * rho * al[0][f] / dt + kk[f];
-                    ustar[f] = if boundary {
-                        w.sol[row]
-                    } else {
-                        w.sol[row] + (st.b[row] - w.resid[row]) / m
-                    };
-                    beta[f] = if boundary { 0.0 } else { al[0][f] / m };
-                }
-            }
-            // Periodic copy, outlet faces (zero-gradient predictor, β of the face).
-            for b in 0..fr.nb {
-                if fr.pa {
-                    ustar[fr.n(fr.na, b)] = ustar[fr.n(0, b)];
-                    beta[fr.n(fr.na, b)] = beta[fr.n(0, b)];
-                }
-                for (side, a, inner) in [(fr.a_lo, 0, 1), (fr.a_hi, fr.na, fr.na - 1)] {
-                    if matches!(side, Boundary::PressureOutlet { .. }) {
-                        let f = fr.n(a, b);
-                        ustar[f] = ustar[fr.n(inner, b)];
-                        let m = a0 * rho * al[0][f] / dt + kk[f];
-                        beta[f] = al[0][f] / m;
-                    }
-                }
-            }
-        }
+        };
+        let (ix, iy) = (shared(0), shared(1));
+        let step = MomentumStep {
+            settings: &self.settings,
+            dt,
+            coefficients: (a0, a1, a2),
+            g_mean: self.g_mean,
+        };
+        let (rx, ry) = rayon::join(
+            || step.solve(&frames[0], &ix, mwx, &mut w.u_star.data, &mut w.beta_x.data),
+            || step.solve(&frames[1], &iy, mwy, &mut w.v_star.data, &mut w.beta_y.data),
+        );
+        let ([ax_s, sx_s, itx], [ay_s, sy_s, ity]) = (rx?, ry?);
+        // Wall time of the two side by side, split between assembly and solve as the
+        // two components' own times are.
+        let mut wall = 0.0;
+        lap(&mut wall);
+        let assembly = ax_s + ay_s;
+        let share = if assembly + sx_s + sy_s > 0.0 {
+            assembly / (assembly + sx_s + sy_s)
+        } else {
+            0.5
+        };
+        timings.momentum_assembly += wall * share;
+        timings.momentum_solve += wall * (1.0 - share);
+        let iters = [itx as usize, ity as usize];
 
         // Pressure equation.
         for k in 0..g.n_cells() {
@@ -1105,6 +1036,127 @@ fn node_alpha(a: &CellField, g: &Grid, bc: &Boundaries, out: &mut [f64]) {
             }
             out[i + (g.nx + 1) * j] = sum / n;
         }
+    }
+}
+
+/// The arrays of one momentum component's equation.
+#[derive(Debug, Clone)]
+struct MomentumWork {
+    flux_cell: Vec<f64>,
+    flux_corner: Vec<f64>,
+    stencil: Stencil5,
+    sol: Vec<f64>,
+    resid: Vec<f64>,
+    bicg: BiCgStab,
+}
+
+/// What the two momentum components of one step share.
+struct MomentumStep<'a> {
+    settings: &'a GasSettings,
+    dt: f64,
+    /// BDF coefficients (a0, a1, a2).
+    coefficients: (f64, f64, f64),
+    g_mean: f64,
+}
+
+impl MomentumStep<'_> {
+    /// Assembles and solves one component's predictor, then the conservative
+    /// evaluation u* = u + r/M and the face coefficient β = α/M of the pressure
+    /// equation. Returns the seconds of assembly and of solve, and the iterations.
+    fn solve(
+        &self,
+        fr: &Frame,
+        inputs: &FrameInputs,
+        w: &mut MomentumWork,
+        ustar: &mut [f64],
+        beta: &mut [f64],
+    ) -> Result<[f64; 3], GasError> {
+        let t0 = Instant::now();
+        let (a0, _, _) = self.coefficients;
+        let (dt, rho) = (self.dt, self.settings.density);
+        let (al, kk, uext) = (inputs.al, inputs.k, inputs.uext);
+        explicit_fluxes(
+            fr,
+            inputs,
+            self.settings,
+            &mut w.flux_cell,
+            &mut w.flux_corner,
+        );
+        let st = &mut w.stencil;
+        assemble(
+            fr,
+            inputs,
+            self.settings,
+            dt,
+            self.coefficients,
+            self.g_mean,
+            &w.flux_cell,
+            &w.flux_corner,
+            st,
+        );
+        let t1 = Instant::now();
+        let nrow = st.n();
+        w.sol.resize(nrow, 0.0);
+        w.resid.resize(nrow, 0.0);
+        let nua = fr.nua();
+        for b in 0..fr.nb {
+            for a in 0..nua {
+                w.sol[a + nua * b] = uext[fr.n(a, b)];
+            }
+        }
+        let stats = w.bicg.solve(
+            st,
+            &mut w.sol,
+            self.settings.momentum_tolerance,
+            self.settings.max_iterations,
+        );
+        if !stats.converged {
+            return Err(GasError::NotConverged {
+                what: if fr.comp == 0 {
+                    "x-momentum"
+                } else {
+                    "y-momentum"
+                },
+                residual: stats.relative_residual,
+            });
+        }
+        // Conservative evaluation: u ← u + r / M, M the mass-and-drag diagonal.
+        st.apply(&w.sol, &mut w.resid);
+        for b in 0..fr.nb {
+            for a in 0..nua {
+                let row = a + nua * b;
+                let f = fr.n(a, b);
+                let boundary = !fr.pa && (a == 0 || a == fr.na);
+                let m = a0 * rho * al[0][f] / dt + kk[f];
+                ustar[f] = if boundary {
+                    w.sol[row]
+                } else {
+                    w.sol[row] + (st.b[row] - w.resid[row]) / m
+                };
+                beta[f] = if boundary { 0.0 } else { al[0][f] / m };
+            }
+        }
+        // Periodic copy, outlet faces (zero-gradient predictor, β of the face).
+        for b in 0..fr.nb {
+            if fr.pa {
+                ustar[fr.n(fr.na, b)] = ustar[fr.n(0, b)];
+                beta[fr.n(fr.na, b)] = beta[fr.n(0, b)];
+            }
+            for (side, a, inner) in [(fr.a_lo, 0, 1), (fr.a_hi, fr.na, fr.na - 1)] {
+                if matches!(side, Boundary::PressureOutlet { .. }) {
+                    let f = fr.n(a, b);
+                    ustar[f] = ustar[fr.n(inner, b)];
+                    let m = a0 * rho * al[0][f] / dt + kk[f];
+                    beta[f] = al[0][f] / m;
+                }
+            }
+        }
+        let t2 = Instant::now();
+        Ok([
+            (t1 - t0).as_secs_f64(),
+            (t2 - t1).as_secs_f64(),
+            stats.iterations as f64,
+        ])
     }
 }
 
