@@ -21,6 +21,7 @@ pub fn bench(
     warmup: u64,
     threads: Option<usize>,
     set: &[String],
+    copy: bool,
 ) -> ExitCode {
     let arg = arg.unwrap_or_else(|| case::builtin()[0].name.to_string());
     let case = match load(&arg, set) {
@@ -32,10 +33,10 @@ pub fn bench(
             .num_threads(n.max(1))
             .build_global();
     }
-    on_pool(|| time_steps(&case, steps, warmup))
+    on_pool(|| time_steps(&case, steps, warmup, copy))
 }
 
-fn time_steps(case: &Case, steps: u64, warmup: u64) -> ExitCode {
+fn time_steps(case: &Case, steps: u64, warmup: u64, copy: bool) -> ExitCode {
     let (mut model, _) = setup::model(case);
     for _ in 0..warmup {
         if let Err(e) = model.step(case.dt) {
@@ -96,7 +97,7 @@ fn time_steps(case: &Case, steps: u64, warmup: u64) -> ExitCode {
         ms(solids.push)
     );
     let parcels = parcel_steps as f64 / steps.max(1) as f64;
-    let memory = (parcels > 0.0).then(|| memory_report(parcels, &solids, steps));
+    let memory = (copy && parcels > 0.0).then(|| memory_report(parcels, &solids, steps));
     if let Some(m) = &memory {
         println!(
             "  memory: copy {:.1} GB/s on 1 thread, {:.1} GB/s on {} (buffers of {:.0} MB); \

@@ -95,6 +95,9 @@ enum Command {
         /// Override a key of the case (repeatable).
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
+        /// Leave out the copy-bandwidth measurement (a few seconds, 2 GiB of memory).
+        #[arg(long)]
+        no_copy: bool,
     },
     /// List the built-in cases.
     Cases,
@@ -177,7 +180,8 @@ pub fn main() -> ExitCode {
             warmup,
             threads,
             set,
-        } => bench::bench(case, steps, warmup, threads, &set),
+            no_copy,
+        } => bench::bench(case, steps, warmup, threads, &set, !no_copy),
         Command::Cases => {
             for b in case::builtin() {
                 println!("{:<38} {}", b.name, b.summary);

@@ -235,6 +235,9 @@ impl Ddpm {
             last: StepReport::default(),
             continuity_residual: 0.0,
         };
+        // Ordered by cell from the start, so that each chunk of the passes spans a
+        // few grid rows.
+        s.parcels.sort_by_cell(&g, &mut s.sort_scratch);
         s.deposit();
         s.gas.reset_alpha(&s.alpha_g);
         s

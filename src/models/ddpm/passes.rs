@@ -29,10 +29,10 @@ use crate::parcels::shape::{Deposition, Shapes, Stencil4, cell_row};
 /// Bytes of the parcel arrays one DDPM step with the KTGF reads or writes per parcel
 /// (the grid fields, a few hundred kB, stay in cache and are not counted): the deposit
 /// reads x, y, u, v, d, ρ, weight, Θ (64); the drag reads x, y, u, v, d, ρ, weight
-/// (56) and writes B, F_D, ũ_old, ṽ_old (32); the push reads x, y, u, v, ρ, Θ and the
-/// four values of the drag (80) and writes x, y, u, v, Θ (40). The re-sort every few
-/// steps is not counted.
-pub const PARCEL_BYTES_PER_STEP: usize = 64 + (56 + 32) + (80 + 40);
+/// (56) and writes B, F_D, ũ_old, ṽ_old (32), the three stencils (144) and the KTGF
+/// acceleration (16); the push reads x, y, u, v, ρ, Θ (48) and what the drag wrote
+/// (192) and writes x, y, u, v, Θ (40). The re-sort every few steps is not counted.
+pub const PARCEL_BYTES_PER_STEP: usize = 64 + (56 + 32 + 144 + 16) + (48 + 192 + 40);
 
 /// Parcels per chunk: small enough that two threads share the work evenly, large
 /// enough that a chunk's band (its rows plus one on either side) is mostly its own.
@@ -129,6 +129,11 @@ pub struct Chunk {
     f_d: Vec<f64>,
     u_old: Vec<f64>,
     v_old: Vec<f64>,
+    /// Per parcel: its x-face, y-face and cell stencils and its KTGF acceleration,
+    /// found by the drag pass and used again by the push (same positions, same
+    /// KTGF fields).
+    stencils: Vec<[Stencil4; 3]>,
+    kacc: Vec<[f64; 2]>,
     floor_hits: u64,
     theta_clips: u64,
     /// Parcels of the chunk (index within it) that left through an outlet.
@@ -254,21 +259,21 @@ pub struct BodyForces<'a> {
 }
 
 impl BodyForces<'_> {
+    /// The KTGF acceleration at the parcel (zero without the KTGF).
     #[inline(always)]
-    fn at<const NEAREST: bool>(
-        &self,
-        rho: f64,
-        sx: &Stencil4,
-        sy: &Stencil4,
-        sc: &Stencil4,
-    ) -> [f64; 2] {
-        let (kx, ky) = match self.ktgf_accel {
-            Some([ax, ay]) => (sx.gather(ax), sy.gather(ay)),
-            None => (0.0, 0.0),
-        };
+    fn ktgf(&self, sx: &Stencil4, sy: &Stencil4) -> [f64; 2] {
+        match self.ktgf_accel {
+            Some([ax, ay]) => [sx.gather(ax), sy.gather(ay)],
+            None => [0.0, 0.0],
+        }
+    }
+
+    /// Gravity, the KTGF acceleration `k` and the pressure gradient over ρ_p.
+    #[inline(always)]
+    fn with<const NEAREST: bool>(&self, k: [f64; 2], rho: f64, sc: &Stencil4) -> [f64; 2] {
         [
-            self.gravity[0] + kx - gather_cell::<NEAREST>(sc, self.pgrad[0]) / rho,
-            self.gravity[1] + ky - gather_cell::<NEAREST>(sc, self.pgrad[1]) / rho,
+            self.gravity[0] + k[0] - gather_cell::<NEAREST>(sc, self.pgrad[0]) / rho,
+            self.gravity[1] + k[1] - gather_cell::<NEAREST>(sc, self.pgrad[1]) / rho,
         ]
     }
 }
@@ -318,6 +323,8 @@ pub fn drag(inp: &DragInputs, p: &Parcels, all: &mut Vec<Chunk>, out: DragSums) 
             for v in [&mut ch.b, &mut ch.f_d, &mut ch.u_old, &mut ch.v_old] {
                 zeroed(v, len, 0.0);
             }
+            zeroed(&mut ch.stencils, len, [Stencil4::default(); 3]);
+            zeroed(&mut ch.kacc, len, [0.0; 2]);
             ch.floor_hits = if nearest {
                 drag_chunk::<true>(inp, p, range, ch)
             } else {
@@ -398,9 +405,12 @@ fn drag_chunk<const NEAREST: bool>(
         };
         let mk = p.mass(k);
         let beta = mk * f_d / (1.0 + dt * f_d);
-        let [ax, ay] = inp.forces.at::<NEAREST>(p.rho[k], &sx, &sy, &sc);
+        let kacc = inp.forces.ktgf(&sx, &sy);
+        let [ax, ay] = inp.forces.with::<NEAREST>(kacc, p.rho[k], &sc);
         let (uo, vo) = (p.u[k] + dt * ax, p.v[k] + dt * ay);
         let l = k - first;
+        ch.stencils[l] = [sx, sy, sc];
+        ch.kacc[l] = kacc;
         ch.b[l] = dt * f_d / (1.0 + dt * f_d);
         ch.f_d[l] = f_d;
         ch.u_old[l] = uo;
@@ -502,15 +512,10 @@ fn push_chunk<const NEAREST: bool>(
     ch.non_finite = None;
     ch.leaving.clear();
     for l in 0..p.x.len() {
-        let (x, y) = (p.x[l], p.y[l]);
-        let (sx, sy, sc) = (
-            sh.xface(x, y),
-            sh.yface(x, y),
-            cell_stencil::<NEAREST>(sh, x, y),
-        );
+        let [sx, sy, sc] = &ch.stencils[l];
         let ug = sx.gather(inp.u_g);
         let vg = sy.gather(inp.v_g);
-        let [ax, ay] = inp.forces.at::<NEAREST>(p.rho[l], &sx, &sy, &sc);
+        let [ax, ay] = inp.forces.with::<NEAREST>(ch.kacc[l], p.rho[l], sc);
         let (un, vn) = (p.u[l] + dt * ax, p.v[l] + dt * ay);
         p.u[l] = un + ch.b[l] * (ug - ch.u_old[l]);
         p.v[l] = vn + ch.b[l] * (vg - ch.v_old[l]);
@@ -524,12 +529,12 @@ fn push_chunk<const NEAREST: bool>(
                 // MODEL.md (11): sources explicit from the grid, the sinks γ ∝ Θ^{3/2}
                 // and φ_gs = −3K_gsΘ (per unit 1.5 α ρ: −2 F_D Θ) implicit in Θ_p, and
                 // a negative net source implicit too, so that Θ_p stays ≥ 0.
-                let alpha = gather_cell::<NEAREST>(&sc, t.alpha_s).max(1e-12);
+                let alpha = gather_cell::<NEAREST>(sc, t.alpha_s).max(1e-12);
                 let cap = 1.5 * alpha * p.rho[l];
-                let q = gather_cell::<NEAREST>(&sc, t.production)
-                    + gather_cell::<NEAREST>(&sc, t.diffusion);
+                let q = gather_cell::<NEAREST>(sc, t.production)
+                    + gather_cell::<NEAREST>(sc, t.diffusion);
                 let th = p.theta[l];
-                let sink = gather_cell::<NEAREST>(&sc, t.dissipation_coefficient) * th.sqrt() / cap
+                let sink = gather_cell::<NEAREST>(sc, t.dissipation_coefficient) * th.sqrt() / cap
                     + 2.0 * ch.f_d[l]
                     + (-q).max(0.0) / (cap * th.max(1e-12));
                 let mut next = (th + dt * q.max(0.0) / cap) / (1.0 + dt * sink);
@@ -539,7 +544,7 @@ fn push_chunk<const NEAREST: bool>(
                 }
                 p.theta[l] = next;
             } else {
-                p.theta[l] = gather_cell::<NEAREST>(&sc, t.theta);
+                p.theta[l] = gather_cell::<NEAREST>(sc, t.theta);
             }
         }
         let mut remove = false;
