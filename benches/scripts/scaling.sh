@@ -17,7 +17,7 @@ declare -A CONF=(
   [threads-2]="--threads 2"
   [ppc-05]="--threads 2 --set solids.parcels_per_cell=5"
   [ppc-20]="--threads 2 --set solids.parcels_per_cell=20"
-  [cells-33x66]="--threads 2 --set grid.lx=0.0495 --set grid.ly=0.099 --set solids.parcels_per_cell=40"
+  [cells-33x66]="--threads 2 --set grid.lx=0.0495 --set grid.ly=0.099 --set ktgf.hot_square.center=[0.02475,0.0495] --set solids.parcels_per_cell=40"
   [cells-134x266]="--threads 2 --set grid.lx=0.201 --set grid.ly=0.399 --set solids.parcels_per_cell=2.5"
 )
 TMP=$(mktemp -d)

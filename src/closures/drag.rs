@@ -63,10 +63,19 @@ fn stokes_rate(s: &DragState) -> f64 {
 #[inline(always)]
 fn reynolds_correction(re: f64) -> f64 {
     if re < 1000.0 {
-        1.0 + 0.15 * re.powf(0.687)
+        1.0 + 0.15 * re_power(re)
     } else {
         0.44 * re / 24.0
     }
+}
+
+/// Re^0.687 as exp(0.687 ln Re): half the instructions of the general `powf`, which
+/// handles every exponent and sign; within a few ulp of it for 0 ≤ Re < 1000 (the
+/// error of ln is multiplied by 0.687 |ln Re| ≤ 4.8), far below the correlation's own
+/// accuracy. Re = 0 gives 0, as `powf` does.
+#[inline(always)]
+fn re_power(re: f64) -> f64 {
+    (0.687 * re.ln()).exp()
 }
 
 /// Wen–Yu without its hindrance factor: ¾ C_D ρ_g |slip| / (ρ_p d) with
@@ -213,6 +222,20 @@ mod tests {
                 );
             }
         }
+    }
+
+    #[test]
+    fn reynolds_power_agrees_with_powf() {
+        assert_eq!(re_power(0.0), 0.0);
+        let mut worst = 0.0f64;
+        for k in 0..=2000 {
+            // Re from 1e-10 to 1000, log-spaced.
+            let re = 10f64.powf(-10.0 + 13.0 * k as f64 / 2000.0);
+            let (a, b) = (re_power(re), re.powf(0.687));
+            worst = worst.max((a - b).abs() / b);
+        }
+        // A few ulp (ε = 2.2e-16) times at most 0.687 |ln Re| ≈ 16 at Re = 1e-10.
+        assert!(worst < 4e-15, "Re^0.687 off by {worst:e} (relative)");
     }
 
     #[test]

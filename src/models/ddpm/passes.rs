@@ -320,11 +320,12 @@ pub fn drag(inp: &DragInputs, p: &Parcels, all: &mut Vec<Chunk>, out: DragSums) 
             zeroed(&mut ch.xf, rows * (nx + 1), [0.0; 2]);
             zeroed(&mut ch.yf, rows * nx, [0.0; 2]);
             let len = range.len();
+            // Per-parcel values: every entry is written by the pass, none is summed.
             for v in [&mut ch.b, &mut ch.f_d, &mut ch.u_old, &mut ch.v_old] {
-                zeroed(v, len, 0.0);
+                v.resize(len, 0.0);
             }
-            zeroed(&mut ch.stencils, len, [Stencil4::default(); 3]);
-            zeroed(&mut ch.kacc, len, [0.0; 2]);
+            ch.stencils.resize(len, [Stencil4::default(); 3]);
+            ch.kacc.resize(len, [0.0; 2]);
             ch.floor_hits = if nearest {
                 drag_chunk::<true>(inp, p, range, ch)
             } else {
