@@ -37,6 +37,10 @@ pub struct Poisson5 {
     pub d: Vec<f64>,
     /// 1 / (Σ c_f + d), filled by [`Poisson5::update_diagonal`] (0 for an empty row).
     inv_diag: Vec<f64>,
+    /// The west and east coefficients over the diagonal, c_w/D and c_e/D per cell, for
+    /// the Gauss–Seidel recurrence along a row (filled with `inv_diag`).
+    west: Vec<f64>,
+    east: Vec<f64>,
 }
 
 impl Poisson5 {
@@ -48,6 +52,8 @@ impl Poisson5 {
             cy: vec![0.0; nx * (ny + 1)],
             d: vec![0.0; nx * ny],
             inv_diag: vec![0.0; nx * ny],
+            west: vec![0.0; nx * ny],
+            east: vec![0.0; nx * ny],
         }
     }
 
@@ -58,7 +64,10 @@ impl Poisson5 {
             for i in 0..self.nx {
                 let (cw, ce, cs, cn) = self.coeffs(i, j);
                 let diag = cw + ce + cs + cn + self.d[i + self.nx * j];
-                self.inv_diag[i + self.nx * j] = if diag > 0.0 { 1.0 / diag } else { 0.0 };
+                let inv = if diag > 0.0 { 1.0 / diag } else { 0.0 };
+                self.inv_diag[i + self.nx * j] = inv;
+                self.west[i + self.nx * j] = cw * inv;
+                self.east[i + self.nx * j] = ce * inv;
             }
         }
     }
@@ -124,39 +133,59 @@ impl Poisson5 {
 
     /// Gauss–Seidel over cell row j for L x = b, forward or backward in i; `s` is a
     /// scratch row.
+    ///
+    /// x_i ← (b_i + c_s x_s + c_n x_n + c_w x_{i−1} + c_e x_{i+1}) / D_i is split into
+    /// what does not depend on the neighbour updated just before, gathered first over
+    /// the whole row (vectorisable), and a recurrence of one fused multiply-add a cell:
+    /// forward x_i ← (c_w/D)_i x_{i−1} + t_i, backward x_i ← (c_e/D)_i x_{i+1} + t_i. The
+    /// dependency chain along the row, which sets the speed of this loop, is then one
+    /// FMA long instead of a multiply, two adds and a multiply.
     fn relax_row(&self, x: &mut [f64], b: &[f64], s: &mut [f64], j: usize, forward: bool) {
         let (nx, ny) = (self.nx, self.ny);
         let jm = if j == 0 { ny - 1 } else { j - 1 };
         let jp = if j + 1 == ny { 0 } else { j + 1 };
-        let (cx, cs, cn) = (
-            &self.cx[(nx + 1) * j..(nx + 1) * (j + 1)],
+        let (cs, cn) = (
             &self.cy[nx * j..nx * (j + 1)],
             &self.cy[nx * (j + 1)..nx * (j + 2)],
         );
-        let inv = &self.inv_diag[nx * j..nx * (j + 1)];
-        let br = &b[nx * j..nx * (j + 1)];
+        let r = nx * j..nx * (j + 1);
+        let (inv, west, east) = (
+            &self.inv_diag[r.clone()],
+            &self.west[r.clone()],
+            &self.east[r.clone()],
+        );
+        let br = &b[r.clone()];
         // The vertical neighbours (rows jm, jp ≠ j, as ny ≥ 2) do not change during
-        // this row's update: gather them first, then run the recurrence along the row.
+        // this row's update.
         {
             let (xs, xn) = (&x[nx * jm..nx * (jm + 1)], &x[nx * jp..nx * (jp + 1)]);
             for i in 0..nx {
-                s[i] = br[i] + cs[i] * xs[i] + cn[i] * xn[i];
+                s[i] = (br[i] + cs[i] * xs[i] + cn[i] * xn[i]) * inv[i];
             }
         }
-        let row = &mut x[nx * j..nx * (j + 1)];
-        let s = &s[..nx];
+        let row = &mut x[r];
+        let s = &mut s[..nx];
         if forward {
-            row[0] = (s[0] + cx[0] * row[nx - 1] + cx[1] * row[1]) * inv[0];
-            for i in 1..nx - 1 {
-                row[i] = (s[i] + cx[i] * row[i - 1] + cx[i + 1] * row[i + 1]) * inv[i];
+            // The first cell sees the old last one (periodic) and the old second one.
+            row[0] = s[0] + west[0] * row[nx - 1] + east[0] * row[1];
+            // Then every cell's east neighbour is still old, except the last one's,
+            // which is the new first.
+            for i in 1..nx {
+                let e = if i + 1 < nx { row[i + 1] } else { row[0] };
+                s[i] += east[i] * e;
             }
-            row[nx - 1] = (s[nx - 1] + cx[nx - 1] * row[nx - 2] + cx[nx] * row[0]) * inv[nx - 1];
+            for i in 1..nx {
+                row[i] = west[i] * row[i - 1] + s[i];
+            }
         } else {
-            row[nx - 1] = (s[nx - 1] + cx[nx - 1] * row[nx - 2] + cx[nx] * row[0]) * inv[nx - 1];
-            for i in (1..nx - 1).rev() {
-                row[i] = (s[i] + cx[i] * row[i - 1] + cx[i + 1] * row[i + 1]) * inv[i];
+            row[nx - 1] = s[nx - 1] + west[nx - 1] * row[nx - 2] + east[nx - 1] * row[0];
+            for i in 0..nx - 1 {
+                let w = if i > 0 { row[i - 1] } else { row[nx - 1] };
+                s[i] += west[i] * w;
             }
-            row[0] = (s[0] + cx[0] * row[nx - 1] + cx[1] * row[1]) * inv[0];
+            for i in (0..nx - 1).rev() {
+                row[i] = east[i] * row[i + 1] + s[i];
+            }
         }
     }
 
