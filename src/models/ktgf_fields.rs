@@ -14,6 +14,8 @@
 //! full τ_s:∇u_s in every variant; ∇·(k_Θ∇Θ) uses face conductivities (mean of the two
 //! cells) and no flux through walls or into cells without solids.
 
+use rayon::prelude::*;
+
 use serde::Deserialize;
 
 use crate::boundary::Boundaries;
@@ -152,54 +154,75 @@ impl KtgfFields {
                 self.grad[3][c] = (at(vs, n) - at(vs, s)) / (fy * g.dy);
             }
         }
-        self.g0_capped = 0;
-        self.theta_clipped = 0;
-        let mut cmax = 0.0f64;
-        for c in 0..g.n_cells() {
-            let a = alpha.data[c];
-            let [ux, uy, vx, vy] = [
-                self.grad[0][c],
-                self.grad[1][c],
-                self.grad[2][c],
-                self.grad[3][c],
-            ];
-            let div = ux + vy;
-            let shear = 2.0 * (ux * ux + vy * vy) + (uy + vx) * (uy + vx);
-            if a > k.g0_alpha_cap {
-                self.g0_capped += 1;
-            }
-            let th = if set.variant.transported() {
-                theta.data[c]
-            } else {
-                let th = k.algebraic_theta(a, shear, div, k_gs[c], set.algebraic_damping);
-                if th > set.theta_max {
-                    self.theta_clipped += 1;
-                }
-                th.min(set.theta_max)
-            };
-            self.theta.data[c] = th;
-            let at = k.at(a);
-            let sq = th.max(0.0).sqrt();
-            let ps = at.pressure_coefficient() * th;
-            let mu = at.mu_coefficient() * sq;
-            let lam = at.lambda_coefficient() * sq;
-            let bulk = a * (lam - 2.0 / 3.0 * mu) * div;
-            let (txx, tyy, txy) = (
-                a * mu * 2.0 * ux + bulk,
-                a * mu * 2.0 * vy + bulk,
-                a * mu * (uy + vx),
-            );
-            self.tau[0][c] = txx;
-            self.tau[1][c] = tyy;
-            self.tau[2][c] = txy;
-            self.pressure.data[c] = ps;
-            self.production.data[c] = -ps * div + txx * ux + tyy * vy + txy * (uy + vx);
-            self.dissipation_coefficient.data[c] = at.dissipation_coefficient();
-            self.conductivity[c] = at.conductivity(th);
-            if a > 0.0 {
-                cmax = cmax.max(at.sound_speed_squared(th));
-            }
-        }
+        // The closures cell by cell, over fixed blocks of rows in parallel (every cell
+        // is independent; the counts and the maximum do not depend on the order).
+        let block = 8 * nx;
+        let transported = set.variant.transported();
+        let grad = &self.grad;
+        let [t0, t1, t2] = &mut self.tau;
+        let (g0_capped, theta_clipped, cmax) = (
+            self.theta.data.par_chunks_mut(block),
+            t0.par_chunks_mut(block),
+            t1.par_chunks_mut(block),
+            t2.par_chunks_mut(block),
+            self.pressure.data.par_chunks_mut(block),
+            self.production.data.par_chunks_mut(block),
+            self.dissipation_coefficient.data.par_chunks_mut(block),
+            self.conductivity.par_chunks_mut(block),
+        )
+            .into_par_iter()
+            .enumerate()
+            .map(
+                |(blk, (th_o, txx_o, tyy_o, txy_o, ps_o, prod_o, diss_o, cond_o))| {
+                    let (mut g0c, mut clipped, mut cmax) = (0u64, 0u64, 0.0f64);
+                    for l in 0..th_o.len() {
+                        let c = blk * block + l;
+                        let a = alpha.data[c];
+                        let [ux, uy, vx, vy] = [grad[0][c], grad[1][c], grad[2][c], grad[3][c]];
+                        let div = ux + vy;
+                        let shear = 2.0 * (ux * ux + vy * vy) + (uy + vx) * (uy + vx);
+                        if a > k.g0_alpha_cap {
+                            g0c += 1;
+                        }
+                        let th = if transported {
+                            theta.data[c]
+                        } else {
+                            let th =
+                                k.algebraic_theta(a, shear, div, k_gs[c], set.algebraic_damping);
+                            if th > set.theta_max {
+                                clipped += 1;
+                            }
+                            th.min(set.theta_max)
+                        };
+                        th_o[l] = th;
+                        let at = k.at(a);
+                        let sq = th.max(0.0).sqrt();
+                        let ps = at.pressure_coefficient() * th;
+                        let mu = at.mu_coefficient() * sq;
+                        let lam = at.lambda_coefficient() * sq;
+                        let bulk = a * (lam - 2.0 / 3.0 * mu) * div;
+                        let (txx, tyy, txy) = (
+                            a * mu * 2.0 * ux + bulk,
+                            a * mu * 2.0 * vy + bulk,
+                            a * mu * (uy + vx),
+                        );
+                        txx_o[l] = txx;
+                        tyy_o[l] = tyy;
+                        txy_o[l] = txy;
+                        ps_o[l] = ps;
+                        prod_o[l] = -ps * div + txx * ux + tyy * vy + txy * (uy + vx);
+                        diss_o[l] = at.dissipation_coefficient();
+                        cond_o[l] = at.conductivity(th);
+                        if a > 0.0 {
+                            cmax = cmax.max(at.sound_speed_squared(th));
+                        }
+                    }
+                    (g0c, clipped, cmax)
+                },
+            )
+            .reduce(|| (0, 0, 0.0), |x, y| (x.0 + y.0, x.1 + y.1, x.2.max(y.2)));
+        self.g0_capped = g0_capped;
+        self.theta_clipped = theta_clipped;
         self.sound_speed_max = cmax.sqrt();
         // ∇·(k∇Θ), no flux through non-periodic sides.
         for j in 0..ny {

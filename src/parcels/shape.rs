@@ -150,6 +150,34 @@ impl Shapes {
         bilinear([i0, i1], [j0, j1], fx, fy, g.nx)
     }
 
+    /// The x-face, y-face and cell stencils of one position, as [`Shapes::xface`],
+    /// [`Shapes::yface`] and [`Shapes::nearest_cell`] (`NEAREST`) or
+    /// [`Shapes::area_weighting`] give them, bit for bit, with the divisions and
+    /// floors they share done once.
+    #[inline(always)]
+    pub fn all<const NEAREST: bool>(&self, x: f64, y: f64) -> [Stencil4; 3] {
+        let g = &self.grid;
+        let (sx, sy) = (x / g.dx, y / g.dy);
+        let (fi0, fi1, ffx) = face_axis(sx, g.nx, self.px);
+        let (fj0, fj1, ffy) = face_axis(sy, g.ny, self.py);
+        let (ci0, ci1, cfx) = linear(sx - 0.5, g.nx, self.px);
+        let (cj0, cj1, cfy) = linear(sy - 0.5, g.ny, self.py);
+        let cell = if NEAREST {
+            // face_axis's lower index is the clamped floor, the cell the point is in.
+            Stencil4 {
+                idx: [(fi0 + g.nx * fj0) as u32; 4],
+                w: [1.0, 0.0, 0.0, 0.0],
+            }
+        } else {
+            bilinear([ci0, ci1], [cj0, cj1], cfx, cfy, g.nx)
+        };
+        [
+            bilinear([fi0, fi1], [cj0, cj1], ffx, cfy, g.nx + 1),
+            bilinear([ci0, ci1], [fj0, fj1], cfx, ffy, g.nx),
+            cell,
+        ]
+    }
+
     /// Stencil on the x-faces (layout of [`crate::fields::XFaceField`]); on a periodic
     /// x the seam face is face 0.
     #[inline(always)]
@@ -261,6 +289,41 @@ mod tests {
         for dep in [Deposition::NearestCell, Deposition::AreaWeighting] {
             check_adjoint(Boundaries::periodic(), dep);
             check_adjoint(walls, dep);
+        }
+    }
+
+    #[test]
+    fn all_stencils_at_once_are_the_separate_ones() {
+        let g = Grid::new(7, 5, 0.7, 0.5);
+        let walls = Boundaries {
+            left: Boundary::NoSlipWall,
+            right: Boundary::NoSlipWall,
+            bottom: Boundary::NoSlipWall,
+            top: Boundary::NoSlipWall,
+        };
+        let mut rng = Stream::new(5, Purpose::InitialPositions, 0);
+        for bc in [Boundaries::periodic(), walls] {
+            let near = Shapes::new(&g, &bc, Deposition::NearestCell);
+            let area = Shapes::new(&g, &bc, Deposition::AreaWeighting);
+            // Random points, and the corners and edges of the domain.
+            let mut points: Vec<(f64, f64)> = (0..500)
+                .map(|_| (0.7 * rng.uniform(), 0.5 * rng.uniform()))
+                .collect();
+            points.extend([
+                (0.0, 0.0),
+                (0.7 * (1.0 - 1e-15), 0.5 * (1.0 - 1e-15)),
+                (0.35, 0.0),
+            ]);
+            for (x, y) in points {
+                assert_eq!(
+                    near.all::<true>(x, y),
+                    [near.xface(x, y), near.yface(x, y), near.cell(x, y)]
+                );
+                assert_eq!(
+                    area.all::<false>(x, y),
+                    [area.xface(x, y), area.yface(x, y), area.cell(x, y)]
+                );
+            }
         }
     }
 

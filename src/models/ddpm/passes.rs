@@ -375,28 +375,47 @@ fn drag_chunk<const NEAREST: bool>(
     let sh = inp.shapes;
     let nx = sh.grid().nx;
     let dt = inp.dt;
-    let first = range.start;
     let band = ch.band;
     let mut floor_hits = 0;
-    for k in range {
-        let (x, y) = (p.x[k], p.y[k]);
-        let (sx, sy, sc) = (
-            sh.xface(x, y),
-            sh.yface(x, y),
-            cell_stencil::<NEAREST>(sh, x, y),
-        );
+    // The chunk's slices, of one length, so that the loop indexes them unchecked.
+    let n = range.len();
+    let (x, y, u, v) = (
+        &p.x[range.clone()],
+        &p.y[range.clone()],
+        &p.u[range.clone()],
+        &p.v[range.clone()],
+    );
+    let (d, rho, weight) = (&p.d[range.clone()], &p.rho[range.clone()], &p.weight[range]);
+    let (b, fd, u_old, v_old) = (
+        &mut ch.b[..n],
+        &mut ch.f_d[..n],
+        &mut ch.u_old[..n],
+        &mut ch.v_old[..n],
+    );
+    let (stencils, kaccs) = (&mut ch.stencils[..n], &mut ch.kacc[..n]);
+    let (x, y, u, v, d, rho, weight) = (
+        &x[..n],
+        &y[..n],
+        &u[..n],
+        &v[..n],
+        &d[..n],
+        &rho[..n],
+        &weight[..n],
+    );
+    for l in 0..n {
+        let [sx, sy, sc] = sh.all::<NEAREST>(x[l], y[l]);
         let ug = sx.gather(inp.u_g);
         let vg = sy.gather(inp.v_g);
         let alpha_g = gather_cell::<NEAREST>(&sc, inp.alpha_g);
         if alpha_g < ALPHA_G_MIN {
             floor_hits += 1;
         }
-        let slip = ((ug - p.u[k]).powi(2) + (vg - p.v[k]).powi(2)).sqrt();
+        let slip = ((ug - u[l]).powi(2) + (vg - v[l]).powi(2)).sqrt();
         let state = DragState {
             alpha_g,
             slip,
-            d: p.d[k],
-            rho_p: p.rho[k],
+            d: d[l],
+            rho_p: rho[l],
             rho_g: inp.rho_g,
             mu_g: inp.mu_g,
         };
@@ -404,18 +423,17 @@ fn drag_chunk<const NEAREST: bool>(
             Some(h) if NEAREST => inp.law.f_d_hindered(&state, h[sc.idx[0] as usize]),
             _ => inp.law.f_d(&state),
         };
-        let mk = p.mass(k);
+        // As `Parcels::mass`.
+        let mk = rho[l] * (weight[l] * std::f64::consts::PI / 6.0 * d[l].powi(3));
         let beta = mk * f_d / (1.0 + dt * f_d);
         let kacc = inp.forces.ktgf(&sx, &sy);
-        let [ax, ay] = inp.forces.with::<NEAREST>(kacc, p.rho[k], &sc);
-        let (uo, vo) = (p.u[k] + dt * ax, p.v[k] + dt * ay);
-        let l = k - first;
-        ch.stencils[l] = [sx, sy, sc];
-        ch.kacc[l] = kacc;
-        ch.b[l] = dt * f_d / (1.0 + dt * f_d);
-        ch.f_d[l] = f_d;
-        ch.u_old[l] = uo;
-        ch.v_old[l] = vo;
+        let [ax, ay] = inp.forces.with::<NEAREST>(kacc, rho[l], &sc);
+        let (uo, vo) = (u[l] + dt * ax, v[l] + dt * ay);
+        b[l] = dt * f_d / (1.0 + dt * f_d);
+        fd[l] = f_d;
+        u_old[l] = uo;
+        v_old[l] = vo;
+        kaccs[l] = kacc;
         for m in 0..if NEAREST { 1 } else { 4 } {
             let w = if NEAREST { 1.0 } else { sc.w[m] };
             ch.k_cell[band.local(sc.idx[m], nx)] += w * (mk * f_d);
@@ -428,6 +446,7 @@ fn drag_chunk<const NEAREST: bool>(
             s[0] += sy.w[m] * beta;
             s[1] += sy.w[m] * (beta * vo);
         }
+        stencils[l] = [sx, sy, sc];
     }
     floor_hits
 }
