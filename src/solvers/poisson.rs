@@ -370,15 +370,18 @@ impl PoissonSolver {
     }
 
     fn factor_coarsest(&mut self) {
-        let op = &self.levels.last().unwrap().op;
+        let level = self.levels.last_mut().unwrap();
+        let op = &level.op;
         let n = op.n();
-        let mut a = vec![0.0; n * n];
-        let mut e = vec![0.0; n];
-        let mut col = vec![0.0; n];
+        // The factor and the unit vector and column are reused from one step to the next.
+        let mut a = std::mem::take(&mut self.coarse_factor);
+        a.clear();
+        a.resize(n * n, 0.0);
+        let (e, col) = (&mut level.x, &mut level.r);
         for k in 0..n {
             e.iter_mut().for_each(|v| *v = 0.0);
             e[k] = 1.0;
-            op.apply(&e, &mut col);
+            op.apply(e, col);
             for i in 0..n {
                 a[i + n * k] = col[i];
             }
