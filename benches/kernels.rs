@@ -1,0 +1,103 @@
+//! The hot kernels of a DDPM step, one by one, on the state of the study's
+//! full-physics case (CASES.md A at 0.01, transport-full: 67 × 133 cells, 89,110
+//! parcels) after 50 steps, ten after the last re-sort: the parcels' shape functions,
+//! the drag law per parcel, the KTGF fields per cell, the minimum-parcel smoothing, and
+//! the re-sort of the parcels by cell. Each is timed single-threaded; `ddpm bench`
+//! gives the passes and stages in place.
+
+use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
+use ddpm::closures::drag::{DragLaw, DragState};
+use ddpm::io::case::{Case, find_builtin};
+use ddpm::io::setup;
+use ddpm::models::Model;
+use ddpm::parcels::SortScratch;
+use ddpm::parcels::shape::{Deposition, Shapes, cell_of};
+use ddpm::parcels::smoothing::{Neighbours, Smoother};
+use std::hint::black_box;
+
+fn bench(c: &mut Criterion) {
+    let b = find_builtin("study-a-ddpm-0.01").unwrap();
+    let case = Case::from_str(b.text, b.name, &[]).unwrap();
+    let mut m = setup::ddpm(&case, None);
+    for _ in 0..50 {
+        m.step(case.dt).unwrap();
+    }
+    let g = m.gas.grid.clone();
+    let bc = m.gas.boundaries;
+    let p = m.parcels.clone();
+    let n = p.len();
+    let mut group = c.benchmark_group("kernels");
+    group.sample_size(30);
+
+    let shapes = Shapes::new(&g, &bc, Deposition::NearestCell);
+    group.bench_function("shape_functions_three_stencils_89k_parcels", |bch| {
+        bch.iter(|| {
+            let mut s = 0.0;
+            for k in 0..n {
+                let [sx, sy, sc] = shapes.all::<true>(p.x[k], p.y[k]);
+                s += sx.w[0] + sy.w[3] + sc.idx[0] as f64;
+            }
+            black_box(s)
+        })
+    });
+
+    group.bench_function("drag_law_wen_yu_89k_parcels", |bch| {
+        bch.iter(|| {
+            let mut s = 0.0;
+            for k in 0..n {
+                let state = DragState {
+                    alpha_g: m.alpha_g.data[cell_of(&g, p.x[k], p.y[k])],
+                    slip: (p.u[k] * p.u[k] + (5.0 - p.v[k]).powi(2)).sqrt(),
+                    d: p.d[k],
+                    rho_p: p.rho[k],
+                    rho_g: 1.225,
+                    mu_g: 1.7894e-5,
+                };
+                s += DragLaw::WenYu.f_d(black_box(&state));
+            }
+            black_box(s)
+        })
+    });
+
+    let set = m.ktgf.clone().unwrap();
+    let k_gs = vec![0.0; g.n_cells()];
+    let mut fields = m.ktgf_fields.clone();
+    group.bench_function("ktgf_fields_67x133_cells", |bch| {
+        bch.iter(|| {
+            fields.update(
+                &g, &bc, &set, &m.alpha_s, &m.us[0], &m.us[1], &m.theta, &k_gs,
+            )
+        })
+    });
+
+    let neighbours = Neighbours::new(&g, &bc);
+    let sm = Smoother {
+        neighbours: &neighbours,
+        n_min: 10.0,
+    };
+    let mut count = vec![0.0; g.n_cells()];
+    for k in 0..n {
+        count[cell_of(&g, p.x[k], p.y[k])] += 1.0;
+    }
+    let (mut w, mut out) = (vec![0.0; g.n_cells()], vec![0.0; g.n_cells()]);
+    group.bench_function("smoothing_weights_and_one_field_67x133_cells", |bch| {
+        bch.iter(|| {
+            sm.weights(&count, &mut w);
+            sm.extensive(&w, &m.alpha_s_raw.data, &mut out);
+            black_box(out[0])
+        })
+    });
+
+    let mut scratch = SortScratch::default();
+    group.bench_function("sort_by_cell_89k_parcels_10_steps_after_the_last", |bch| {
+        bch.iter_batched_ref(
+            || p.clone(),
+            |q| q.sort_by_cell(&g, &mut scratch),
+            BatchSize::LargeInput,
+        )
+    });
+    group.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);
