@@ -2,8 +2,9 @@
 //! full-physics case (CASES.md A at 0.01, transport-full: 67 × 133 cells, 89,110
 //! parcels) after 50 steps, ten after the last re-sort: the parcels' shape functions,
 //! the drag law per parcel, the KTGF fields per cell, the minimum-parcel smoothing, and
-//! the re-sort of the parcels by cell. Each is timed single-threaded; `ddpm bench`
-//! gives the passes and stages in place.
+//! the re-sort of the parcels by cell. Each runs on the calling thread, except the KTGF
+//! fields, whose closures are split over the default thread pool; `ddpm bench` gives
+//! the passes and stages in place.
 
 use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
 use ddpm::closures::drag::{DragLaw, DragState};
