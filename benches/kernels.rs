@@ -60,7 +60,7 @@ fn bench(c: &mut Criterion) {
         })
     });
 
-    let set = m.ktgf.clone().unwrap();
+    let set = m.ktgf.unwrap();
     let k_gs = vec![0.0; g.n_cells()];
     let mut fields = m.ktgf_fields.clone();
     group.bench_function("ktgf_fields_67x133_cells", |bch| {
