@@ -511,10 +511,7 @@ impl Model for Ddpm {
                 *h = drag.hindrance(a).unwrap_or(1.0);
             }
         }
-        let ktgf_accel = self.ktgf.is_some().then_some([
-            &self.ktgf_fields.accel_x.data[..],
-            &self.ktgf_fields.accel_y.data[..],
-        ]);
+        let ktgf_accel = self.ktgf.is_some().then(|| self.ktgf_fields.accel());
         let c = &mut self.coupling;
         let floor_hits = passes::drag(
             &passes::DragInputs {
@@ -568,10 +565,7 @@ impl Model for Ddpm {
         // 4. Parcel velocities with the new gas, then positions.
         self.parcel_pressure_gradient();
         let n = self.parcels.len();
-        let ktgf_accel = self.ktgf.is_some().then_some([
-            &self.ktgf_fields.accel_x.data[..],
-            &self.ktgf_fields.accel_y.data[..],
-        ]);
+        let ktgf_accel = self.ktgf.is_some().then(|| self.ktgf_fields.accel());
         let f = &self.ktgf_fields;
         let theta = self.ktgf.as_ref().map(|set| passes::ThetaInputs {
             transported: set.variant.transported(),

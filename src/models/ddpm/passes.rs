@@ -477,8 +477,7 @@ pub struct PushInputs<'a> {
     pub dt: f64,
 }
 
-/// What the push found: Θ_p clipped, the first non-finite parcel (id, x, y), and the
-/// parcels that left through an outlet (indices, ascending).
+/// What the push found: Θ_p clipped, and the first non-finite parcel (id, x, y).
 pub struct PushReport {
     pub theta_clips: u64,
     pub non_finite: Option<(u64, f64, f64)>,
