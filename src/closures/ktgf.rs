@@ -99,13 +99,50 @@ impl Ktgf {
         }
     }
 
-    /// dg0/dα (central difference of [`Ktgf::g0`], relative step 1e-6; one-sided at 0
-    /// and at the cap).
+    /// dg0/dα, analytic, at α_s capped at `g0_alpha_cap` as g0 is (so the left
+    /// derivative at the cap, and beyond it).
     pub fn dg0(&self, alpha: f64) -> f64 {
-        let a = alpha.clamp(0.0, self.g0_alpha_cap);
-        let h = 1e-6 * a.max(1e-3);
-        let (lo, hi) = ((a - h).max(0.0), (a + h).min(self.g0_alpha_cap));
-        (self.g0(hi) - self.g0(lo)) / (hi - lo)
+        self.dg0_with(alpha.clamp(0.0, self.g0_alpha_cap), self.g0(alpha))
+    }
+
+    /// dg0/dα at the capped α `a`, given g0 there (the Lun et al. derivative follows
+    /// from g0 alone: with c = (a/α_max)^{1/3} = 1 − 1/g0, dg0/dα = g0² c/(3a)). At
+    /// a = 0 the Lun et al. derivative diverges as a^{−2/3}; it is taken at a = 1e-12
+    /// there, where it only ever multiplies α_s².
+    #[inline(always)]
+    fn dg0_with(&self, a: f64, g0: f64) -> f64 {
+        let am = self.alpha_max;
+        match self.radial {
+            RadialDistribution::LunEtAl => {
+                if a > 1e-12 {
+                    g0 * g0 * (1.0 - 1.0 / g0) / (3.0 * a)
+                } else {
+                    let c = (1e-12 / am).cbrt();
+                    c / ((1.0 - c) * (1.0 - c) * 3e-12)
+                }
+            }
+            RadialDistribution::CarnahanStarling => {
+                let g = 1.0 - a;
+                1.0 / (g * g)
+                    + 1.5 / (g * g)
+                    + 3.0 * a / (g * g * g)
+                    + a / (g * g * g)
+                    + 1.5 * a * a / (g * g * g * g)
+            }
+            RadialDistribution::LunSavage => 2.5 * g0 / (1.0 - a / am),
+            RadialDistribution::SyamlalOBrien => {
+                let g = 1.0 - a;
+                2.5 / (g * g) + 3.0 * a / (g * g * g)
+            }
+            RadialDistribution::MaAhmadi => {
+                let n = 1.0 + 2.5 * a + 4.5904 * a * a + 4.515439 * a * a * a;
+                let dn = 2.5 + 2.0 * 4.5904 * a + 3.0 * 4.515439 * a * a;
+                let q = 1.0 - (a / am).powi(3);
+                let den = q.powf(0.67802);
+                let dden = 0.67802 * den / q * (-3.0 * a * a / (am * am * am));
+                dn / den - n * dden / (den * den)
+            }
+        }
     }
 
     /// The closures at one α_s, with g0 evaluated once for all of them.
@@ -236,6 +273,13 @@ impl AtAlpha<'_> {
         self.g0
     }
 
+    /// dg0/dα (as [`Ktgf::dg0`]).
+    #[inline(always)]
+    pub fn dg0(&self) -> f64 {
+        let k = self.k;
+        k.dg0_with(self.alpha.clamp(0.0, k.g0_alpha_cap), self.g0)
+    }
+
     /// p_s / Θ.
     #[inline(always)]
     pub fn pressure_coefficient(&self) -> f64 {
@@ -251,7 +295,7 @@ impl AtAlpha<'_> {
         theta
             * (1.0
                 + 4.0 * (1.0 + e) * alpha * self.g0
-                + 2.0 * (1.0 + e) * alpha * alpha * k.dg0(alpha))
+                + 2.0 * (1.0 + e) * alpha * alpha * self.dg0())
     }
 
     /// μ_s / √Θ.
@@ -430,6 +474,38 @@ mod tests {
             for a in [0.0, 0.3, 0.62, 0.63, 0.7, 1.0] {
                 assert!(k.g0(a).is_finite() && k.g0(a) >= 1.0, "{r:?} at {a}");
                 assert!(k.sound_speed_squared(a, 1.0).is_finite());
+            }
+        }
+    }
+
+    /// The analytic dg0/dα against a central difference of g0 (step h = 1e-5 α:
+    /// truncation error ~(h/α)² = 1e-10 relative, round-off ~1e-16 g0/(h g0') ≤ 1e-8
+    /// from α = 1e-3 on, so 1e-6 is a clear margin), up to the cap, for every radial
+    /// distribution; and through AtAlpha the same bits as Ktgf::dg0.
+    #[test]
+    fn dg0_is_the_derivative_of_g0() {
+        for r in [
+            RadialDistribution::LunEtAl,
+            RadialDistribution::CarnahanStarling,
+            RadialDistribution::LunSavage,
+            RadialDistribution::SyamlalOBrien,
+            RadialDistribution::MaAhmadi,
+        ] {
+            let k = ktgf(r, Viscosity::Gidaspow, Conductivity::Gidaspow);
+            for a in [1e-3, 0.01, 0.1, 0.3, 0.5, 0.6, 0.619] {
+                let h = 1e-5 * a;
+                let fd = (k.g0(a + h) - k.g0(a - h)) / (2.0 * h);
+                let an = k.dg0(a);
+                assert!(
+                    (an - fd).abs() < 1e-6 * fd.abs(),
+                    "{r:?} at α = {a}: {an} vs {fd}"
+                );
+                assert_eq!(k.at(a).dg0().to_bits(), an.to_bits());
+            }
+            // Beyond the cap g0 is constant at g0(cap); dg0 is the left derivative there.
+            assert_eq!(k.dg0(0.7), k.dg0(0.62));
+            for a in [0.0, 1e-14, 1e-9] {
+                assert!(k.dg0(a).is_finite() && k.dg0(a) > 0.0, "{r:?} at α = {a}");
             }
         }
     }

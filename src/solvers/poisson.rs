@@ -100,19 +100,11 @@ impl Poisson5 {
             let jp = if j + 1 == ny { 0 } else { j + 1 };
             let r = self.rows(x, j, jm, jp);
             let yr = &mut y[nx * j..nx * (j + 1)];
-            let cell = |i: usize, im: usize, ip: usize| {
-                let xp = r.x[i];
-                r.cx[i] * (xp - r.x[im])
-                    + r.cx[i + 1] * (xp - r.x[ip])
-                    + r.cs[i] * (xp - r.xs[i])
-                    + r.cn[i] * (xp - r.xn[i])
-                    + r.d[i] * xp
-            };
-            yr[0] = cell(0, nx - 1, 1);
+            yr[0] = r.cell(0, nx - 1, 1);
             for i in 1..nx - 1 {
-                yr[i] = cell(i, i - 1, i + 1);
+                yr[i] = r.cell(i, i - 1, i + 1);
             }
-            yr[nx - 1] = cell(nx - 1, nx - 2, 0);
+            yr[nx - 1] = r.cell(nx - 1, nx - 2, 0);
         }
     }
 
@@ -211,6 +203,21 @@ struct Rows<'a> {
     cs: &'a [f64],
     cn: &'a [f64],
     d: &'a [f64],
+}
+
+impl Rows<'_> {
+    /// (L x) at cell i of the row, its west and east neighbours at `im` and `ip`. A
+    /// method rather than a closure so that it is inlined (a closure here was called
+    /// once a cell).
+    #[inline(always)]
+    fn cell(&self, i: usize, im: usize, ip: usize) -> f64 {
+        let xp = self.x[i];
+        self.cx[i] * (xp - self.x[im])
+            + self.cx[i + 1] * (xp - self.x[ip])
+            + self.cs[i] * (xp - self.xs[i])
+            + self.cn[i] * (xp - self.xn[i])
+            + self.d[i] * xp
+    }
 }
 
 /// Aggregation map of one axis: fine index → coarse index.
@@ -772,5 +779,42 @@ mod tests {
             .zip(&exact)
             .fold(0.0f64, |m, (a, e)| m.max((a - e).abs()));
         assert!(err < 1e-9, "max error {err}");
+    }
+
+    /// CG needs a symmetric preconditioner: ⟨M⁻¹r₁, r₂⟩ = ⟨r₁, M⁻¹r₂⟩ for the V-cycle
+    /// (forward sweeps before the coarse correction, backward after), also on odd
+    /// periodic grids and with walls and a Dirichlet side (to round-off: 1e-12
+    /// relative); and positive.
+    #[test]
+    fn vcycle_is_symmetric_and_positive() {
+        for (nx, ny, px, py, dirichlet) in [
+            (67, 133, true, true, false),
+            (40, 80, false, false, true),
+            (33, 21, true, false, false),
+            (9, 8, false, true, true),
+        ] {
+            let mut s = PoissonSolver::new(nx, ny, 1e-10, 200);
+            fill(s.operator_mut(), px, py, dirichlet);
+            s.set_operator();
+            let n = nx * ny;
+            let mut r1: Vec<f64> = (0..n).map(|k| ((k * 37 % 101) as f64).sin()).collect();
+            let mut r2: Vec<f64> = (0..n).map(|k| ((k * 17 % 29) as f64).cos()).collect();
+            if s.singular {
+                remove_mean(&mut r1);
+                remove_mean(&mut r2);
+            }
+            let mut m = |r: &[f64]| {
+                s.r.copy_from_slice(r);
+                s.precondition();
+                s.z.clone()
+            };
+            let (z1, z2) = (m(&r1), m(&r2));
+            let (a, b) = (dot(&z1, &r2), dot(&r1, &z2));
+            assert!(
+                (a - b).abs() < 1e-12 * a.abs().max(b.abs()),
+                "{nx}×{ny}: {a} vs {b}"
+            );
+            assert!(dot(&z1, &r1) > 0.0);
+        }
     }
 }
