@@ -402,51 +402,72 @@ fn drag_chunk<const NEAREST: bool>(
         &rho[..n],
         &weight[..n],
     );
-    for l in 0..n {
-        let [sx, sy, sc] = sh.all::<NEAREST>(x[l], y[l]);
-        let ug = sx.gather(inp.u_g);
-        let vg = sy.gather(inp.v_g);
-        let alpha_g = gather_cell::<NEAREST>(&sc, inp.alpha_g);
-        if alpha_g < ALPHA_G_MIN {
-            floor_hits += 1;
+    // In batches of BATCH parcels, three loops each: the stencils and gathers; the drag
+    // law; the deposits. Short loop bodies whose iterations are independent let the
+    // processor overlap the long latency chains of successive parcels (a square root,
+    // a logarithm, an exponential and divisions in the drag law), which one loop body
+    // of ~1,000 instructions a parcel did not; the arithmetic is the same.
+    const BATCH: usize = 64;
+    let (mut slip, mut ag, mut hind) = ([0.0; BATCH], [0.0; BATCH], [0.0; BATCH]);
+    for start in (0..n).step_by(BATCH) {
+        let end = (start + BATCH).min(n);
+        for l in start..end {
+            let [sx, sy, sc] = sh.all::<NEAREST>(x[l], y[l]);
+            let ug = sx.gather(inp.u_g);
+            let vg = sy.gather(inp.v_g);
+            let alpha_g = gather_cell::<NEAREST>(&sc, inp.alpha_g);
+            if alpha_g < ALPHA_G_MIN {
+                floor_hits += 1;
+            }
+            let k = l - start;
+            slip[k] = ((ug - u[l]).powi(2) + (vg - v[l]).powi(2)).sqrt();
+            ag[k] = alpha_g;
+            if let (Some(h), true) = (inp.hindrance, NEAREST) {
+                hind[k] = h[sc.idx[0] as usize];
+            }
+            let kacc = inp.forces.ktgf(&sx, &sy);
+            let [ax, ay] = inp.forces.with::<NEAREST>(kacc, rho[l], &sc);
+            u_old[l] = u[l] + dt * ax;
+            v_old[l] = v[l] + dt * ay;
+            kaccs[l] = kacc;
+            stencils[l] = [sx, sy, sc];
         }
-        let slip = ((ug - u[l]).powi(2) + (vg - v[l]).powi(2)).sqrt();
-        let state = DragState {
-            alpha_g,
-            slip,
-            d: d[l],
-            rho_p: rho[l],
-            rho_g: inp.rho_g,
-            mu_g: inp.mu_g,
-        };
-        let f_d = match inp.hindrance {
-            Some(h) if NEAREST => inp.law.f_d_hindered(&state, h[sc.idx[0] as usize]),
-            _ => inp.law.f_d(&state),
-        };
-        // As `Parcels::mass`.
-        let mk = rho[l] * (weight[l] * std::f64::consts::PI / 6.0 * d[l].powi(3));
-        let beta = mk * f_d / (1.0 + dt * f_d);
-        let kacc = inp.forces.ktgf(&sx, &sy);
-        let [ax, ay] = inp.forces.with::<NEAREST>(kacc, rho[l], &sc);
-        let (uo, vo) = (u[l] + dt * ax, v[l] + dt * ay);
-        b[l] = dt * f_d / (1.0 + dt * f_d);
-        fd[l] = f_d;
-        u_old[l] = uo;
-        v_old[l] = vo;
-        kaccs[l] = kacc;
-        for m in 0..if NEAREST { 1 } else { 4 } {
-            let w = if NEAREST { 1.0 } else { sc.w[m] };
-            ch.k_cell[band.local(sc.idx[m], nx)] += w * (mk * f_d);
+        for l in start..end {
+            let k = l - start;
+            let state = DragState {
+                alpha_g: ag[k],
+                slip: slip[k],
+                d: d[l],
+                rho_p: rho[l],
+                rho_g: inp.rho_g,
+                mu_g: inp.mu_g,
+            };
+            fd[l] = match inp.hindrance {
+                Some(_) if NEAREST => inp.law.f_d_hindered(&state, hind[k]),
+                _ => inp.law.f_d(&state),
+            };
         }
-        for m in 0..4 {
-            let s = &mut ch.xf[band.local(sx.idx[m], nx + 1)];
-            s[0] += sx.w[m] * beta;
-            s[1] += sx.w[m] * (beta * uo);
-            let s = &mut ch.yf[band.local(sy.idx[m], nx)];
-            s[0] += sy.w[m] * beta;
-            s[1] += sy.w[m] * (beta * vo);
+        for l in start..end {
+            let f_d = fd[l];
+            let [sx, sy, sc] = &stencils[l];
+            // As `Parcels::mass`.
+            let mk = rho[l] * (weight[l] * std::f64::consts::PI / 6.0 * d[l].powi(3));
+            let beta = mk * f_d / (1.0 + dt * f_d);
+            let (uo, vo) = (u_old[l], v_old[l]);
+            b[l] = dt * f_d / (1.0 + dt * f_d);
+            for m in 0..if NEAREST { 1 } else { 4 } {
+                let w = if NEAREST { 1.0 } else { sc.w[m] };
+                ch.k_cell[band.local(sc.idx[m], nx)] += w * (mk * f_d);
+            }
+            for m in 0..4 {
+                let s = &mut ch.xf[band.local(sx.idx[m], nx + 1)];
+                s[0] += sx.w[m] * beta;
+                s[1] += sx.w[m] * (beta * uo);
+                let s = &mut ch.yf[band.local(sy.idx[m], nx)];
+                s[0] += sy.w[m] * beta;
+                s[1] += sy.w[m] * (beta * vo);
+            }
         }
-        stencils[l] = [sx, sy, sc];
     }
     floor_hits
 }
@@ -530,6 +551,8 @@ fn push_chunk<const NEAREST: bool>(
     ch.theta_clips = 0;
     ch.non_finite = None;
     ch.leaving.clear();
+    // Two loops: the motion (with the sides), then Θ_p, each with a short body so that
+    // the processor overlaps successive parcels (Θ_p does not depend on the move).
     for l in 0..p.x.len() {
         let [sx, sy, sc] = &ch.stencils[l];
         let ug = sx.gather(inp.u_g);
@@ -543,34 +566,39 @@ fn push_chunk<const NEAREST: bool>(
         if ch.non_finite.is_none() && !(p.u[l].is_finite() && p.v[l].is_finite()) {
             ch.non_finite = Some((p.id[l], p.x[l], p.y[l]));
         }
-        if let Some(t) = &inp.theta {
-            if t.transported {
-                // MODEL.md (11): sources explicit from the grid, the sinks γ ∝ Θ^{3/2}
-                // and φ_gs = −3K_gsΘ (per unit 1.5 α ρ: −2 F_D Θ) implicit in Θ_p, and
-                // a negative net source implicit too, so that Θ_p stays ≥ 0.
-                let alpha = gather_cell::<NEAREST>(sc, t.alpha_s).max(1e-12);
-                let cap = 1.5 * alpha * p.rho[l];
-                let q = gather_cell::<NEAREST>(sc, t.production)
-                    + gather_cell::<NEAREST>(sc, t.diffusion);
-                let th = p.theta[l];
-                let sink = gather_cell::<NEAREST>(sc, t.dissipation_coefficient) * th.sqrt() / cap
-                    + 2.0 * ch.f_d[l]
-                    + (-q).max(0.0) / (cap * th.max(1e-12));
-                let mut next = (th + dt * q.max(0.0) / cap) / (1.0 + dt * sink);
-                if next > t.theta_max {
-                    next = t.theta_max;
-                    ch.theta_clips += 1;
-                }
-                p.theta[l] = next;
-            } else {
-                p.theta[l] = gather_cell::<NEAREST>(sc, t.theta);
-            }
-        }
         let mut remove = false;
         remove |= side(&mut p.x[l], &mut p.u[l], lx, bc.left, bc.right, inp);
         remove |= side(&mut p.y[l], &mut p.v[l], ly, bc.bottom, bc.top, inp);
         if remove {
             ch.leaving.push(l as u32);
+        }
+    }
+    let Some(t) = &inp.theta else {
+        return;
+    };
+    for l in 0..p.x.len() {
+        // The cell stencil of the parcel's position before the move, as in the drag.
+        let sc = &ch.stencils[l][2];
+        if t.transported {
+            // MODEL.md (11): sources explicit from the grid, the sinks γ ∝ Θ^{3/2}
+            // and φ_gs = −3K_gsΘ (per unit 1.5 α ρ: −2 F_D Θ) implicit in Θ_p, and
+            // a negative net source implicit too, so that Θ_p stays ≥ 0.
+            let alpha = gather_cell::<NEAREST>(sc, t.alpha_s).max(1e-12);
+            let cap = 1.5 * alpha * p.rho[l];
+            let q =
+                gather_cell::<NEAREST>(sc, t.production) + gather_cell::<NEAREST>(sc, t.diffusion);
+            let th = p.theta[l];
+            let sink = gather_cell::<NEAREST>(sc, t.dissipation_coefficient) * th.sqrt() / cap
+                + 2.0 * ch.f_d[l]
+                + (-q).max(0.0) / (cap * th.max(1e-12));
+            let mut next = (th + dt * q.max(0.0) / cap) / (1.0 + dt * sink);
+            if next > t.theta_max {
+                next = t.theta_max;
+                ch.theta_clips += 1;
+            }
+            p.theta[l] = next;
+        } else {
+            p.theta[l] = gather_cell::<NEAREST>(sc, t.theta);
         }
     }
 }
