@@ -55,14 +55,21 @@ impl Stencil4 {
 /// The cell that contains (x, y), clamped into the grid.
 #[inline(always)]
 pub fn cell_of(g: &Grid, x: f64, y: f64) -> usize {
-    let i = ((x / g.dx).floor().max(0.0) as usize).min(g.nx - 1);
-    g.cell(i, cell_row(g, y))
+    g.cell(clamped_index(x / g.dx, g.nx), cell_row(g, y))
 }
 
 /// The row of cells that contains height y, clamped into the grid.
 #[inline(always)]
 pub fn cell_row(g: &Grid, y: f64) -> usize {
-    ((y / g.dy).floor().max(0.0) as usize).min(g.ny - 1)
+    clamped_index(y / g.dy, g.ny)
+}
+
+/// ⌊s⌋ clamped into 0..n (NaN gives 0). Truncation toward zero equals the floor for
+/// s ≥ 0 and gives 0 or less for s < 0, so after the clamp it is the same integer as
+/// `s.floor().max(0.0) as usize` bounded by n − 1, in a conversion and two compares.
+#[inline(always)]
+fn clamped_index(s: f64, n: usize) -> usize {
+    (s as i64).clamp(0, n as i64 - 1) as usize
 }
 
 /// Linear weights along one axis at position s (in units of the spacing, measured
@@ -202,7 +209,8 @@ impl Shapes {
 #[inline(always)]
 fn face_axis(s: f64, n: usize, periodic: bool) -> (usize, usize, f64) {
     let s = s.clamp(0.0, n as f64);
-    let i0 = (s.floor() as usize).min(n - 1);
+    // s ≥ 0 (or NaN), so truncation is the floor (NaN gives 0, as before the clamp).
+    let i0 = ((s as i64) as usize).min(n - 1);
     let f = s - i0 as f64;
     let i1 = if periodic && i0 + 1 == n { 0 } else { i0 + 1 };
     (i0, i1, f)
@@ -231,6 +239,38 @@ mod tests {
     use super::*;
     use crate::boundary::Boundary;
     use crate::parcels::random::{Purpose, Stream};
+
+    /// The truncation in `clamped_index` and `face_axis` gives the integer the floor
+    /// did, for every kind of input: inside, on cell edges, just below 0, beyond the
+    /// grid, huge, infinite and NaN.
+    #[test]
+    fn truncation_is_the_clamped_floor() {
+        let n = 7usize;
+        let mut values = vec![
+            0.0,
+            -0.0,
+            -1e-300,
+            -0.5,
+            -1.0,
+            -1.5,
+            6.999999999999999,
+            7.0,
+            7.5,
+            1e30,
+            -1e30,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+        ];
+        values.extend((0..=140).map(|k| -1.0 + k as f64 * 0.0625));
+        for s in values {
+            let old = (s.floor().max(0.0) as usize).min(n - 1);
+            assert_eq!(clamped_index(s, n), old, "s = {s}");
+            let c = s.clamp(0.0, n as f64);
+            let old_face = (c.floor() as usize).min(n - 1);
+            assert_eq!(face_axis(s, n, false).0, old_face, "s = {s}");
+        }
+    }
 
     fn check_adjoint(bc: Boundaries, dep: Deposition) {
         let g = Grid::new(7, 5, 0.7, 0.5);
