@@ -29,10 +29,12 @@ use crate::parcels::shape::{Deposition, Shapes, Stencil4, cell_row};
 /// Bytes of the parcel arrays one DDPM step with the KTGF reads or writes per parcel
 /// (the grid fields, a few hundred kB, stay in cache and are not counted): the deposit
 /// reads x, y, u, v, d, ρ, weight, Θ (64); the drag reads x, y, u, v, d, ρ, weight
-/// (56) and writes B, F_D, ũ_old, ṽ_old (32), the three stencils (144) and the KTGF
-/// acceleration (16); the push reads x, y, u, v, ρ, Θ (48) and what the drag wrote
-/// (192) and writes x, y, u, v, Θ (40). The re-sort every few steps is not counted.
-pub const PARCEL_BYTES_PER_STEP: usize = 64 + (56 + 32 + 144 + 16) + (48 + 192 + 40);
+/// (56) and writes B, F_D, ũ_old, ṽ_old (32), the two face stencils (96), the cell
+/// (4, for the nearest-cell deposition of the study; a whole stencil, 48, with area
+/// weighting) and the KTGF acceleration (16); the push reads x, y, u, v, ρ, Θ (48)
+/// and what the drag wrote (148) and writes x, y, u, v, Θ (40). The re-sort every few
+/// steps is not counted.
+pub const PARCEL_BYTES_PER_STEP: usize = 64 + (56 + 32 + 100 + 16) + (48 + 148 + 40);
 
 /// Parcels per chunk: small enough that two threads share the work evenly, large
 /// enough that a chunk's band (its rows plus one on either side) is mostly its own.
@@ -129,10 +131,13 @@ pub struct Chunk {
     f_d: Vec<f64>,
     u_old: Vec<f64>,
     v_old: Vec<f64>,
-    /// Per parcel: its x-face, y-face and cell stencils and its KTGF acceleration,
-    /// found by the drag pass and used again by the push (same positions, same
-    /// KTGF fields).
-    stencils: Vec<[Stencil4; 3]>,
+    /// Per parcel: its x-face and y-face stencils, its cell (the index alone for the
+    /// nearest cell, `cell_idx`; the stencil for area weighting, `cell_st`) and its
+    /// KTGF acceleration, found by the drag pass and used again by the push (same
+    /// positions, same KTGF fields).
+    faces: Vec<[Stencil4; 2]>,
+    cell_idx: Vec<u32>,
+    cell_st: Vec<Stencil4>,
     kacc: Vec<[f64; 2]>,
     floor_hits: u64,
     theta_clips: u64,
@@ -239,6 +244,19 @@ fn cell_stencil<const NEAREST: bool>(shapes: &Shapes, x: f64, y: f64) -> Stencil
     }
 }
 
+/// The cell stencil of parcel l of a chunk, from what the drag pass kept of it.
+#[inline(always)]
+fn cell_stencil_of<const NEAREST: bool>(idx: &[u32], st: &[Stencil4], l: usize) -> Stencil4 {
+    if NEAREST {
+        Stencil4 {
+            idx: [idx[l]; 4],
+            w: [1.0, 0.0, 0.0, 0.0],
+        }
+    } else {
+        st[l]
+    }
+}
+
 /// Σ w f over the cell stencil (only its first entry for the nearest cell).
 #[inline(always)]
 fn gather_cell<const NEAREST: bool>(s: &Stencil4, f: &[f64]) -> f64 {
@@ -324,7 +342,12 @@ pub fn drag(inp: &DragInputs, p: &Parcels, all: &mut Vec<Chunk>, out: DragSums) 
             for v in [&mut ch.b, &mut ch.f_d, &mut ch.u_old, &mut ch.v_old] {
                 v.resize(len, 0.0);
             }
-            ch.stencils.resize(len, [Stencil4::default(); 3]);
+            ch.faces.resize(len, [Stencil4::default(); 2]);
+            if nearest {
+                ch.cell_idx.resize(len, 0);
+            } else {
+                ch.cell_st.resize(len, Stencil4::default());
+            }
             ch.kacc.resize(len, [0.0; 2]);
             ch.floor_hits = if nearest {
                 drag_chunk::<true>(inp, p, range, ch)
@@ -392,7 +415,12 @@ fn drag_chunk<const NEAREST: bool>(
         &mut ch.u_old[..n],
         &mut ch.v_old[..n],
     );
-    let (stencils, kaccs) = (&mut ch.stencils[..n], &mut ch.kacc[..n]);
+    let (faces, kaccs) = (&mut ch.faces[..n], &mut ch.kacc[..n]);
+    let (cell_idx, cell_st) = if NEAREST {
+        (&mut ch.cell_idx[..n], &mut ch.cell_st[..0])
+    } else {
+        (&mut ch.cell_idx[..0], &mut ch.cell_st[..n])
+    };
     let (x, y, u, v, d, rho, weight) = (
         &x[..n],
         &y[..n],
@@ -430,7 +458,12 @@ fn drag_chunk<const NEAREST: bool>(
             u_old[l] = u[l] + dt * ax;
             v_old[l] = v[l] + dt * ay;
             kaccs[l] = kacc;
-            stencils[l] = [sx, sy, sc];
+            faces[l] = [sx, sy];
+            if NEAREST {
+                cell_idx[l] = sc.idx[0];
+            } else {
+                cell_st[l] = sc;
+            }
         }
         for l in start..end {
             let k = l - start;
@@ -449,7 +482,8 @@ fn drag_chunk<const NEAREST: bool>(
         }
         for l in start..end {
             let f_d = fd[l];
-            let [sx, sy, sc] = &stencils[l];
+            let [sx, sy] = &faces[l];
+            let sc = &cell_stencil_of::<NEAREST>(cell_idx, cell_st, l);
             // As `Parcels::mass`.
             let mk = rho[l] * (weight[l] * std::f64::consts::PI / 6.0 * d[l].powi(3));
             let beta = mk * f_d / (1.0 + dt * f_d);
@@ -554,7 +588,8 @@ fn push_chunk<const NEAREST: bool>(
     // Two loops: the motion (with the sides), then Θ_p, each with a short body so that
     // the processor overlaps successive parcels (Θ_p does not depend on the move).
     for l in 0..p.x.len() {
-        let [sx, sy, sc] = &ch.stencils[l];
+        let [sx, sy] = &ch.faces[l];
+        let sc = &cell_stencil_of::<NEAREST>(&ch.cell_idx, &ch.cell_st, l);
         let ug = sx.gather(inp.u_g);
         let vg = sy.gather(inp.v_g);
         let [ax, ay] = inp.forces.with::<NEAREST>(ch.kacc[l], p.rho[l], sc);
@@ -578,7 +613,7 @@ fn push_chunk<const NEAREST: bool>(
     };
     for l in 0..p.x.len() {
         // The cell stencil of the parcel's position before the move, as in the drag.
-        let sc = &ch.stencils[l][2];
+        let sc = &cell_stencil_of::<NEAREST>(&ch.cell_idx, &ch.cell_st, l);
         if t.transported {
             // MODEL.md (11): sources explicit from the grid, the sinks γ ∝ Θ^{3/2}
             // and φ_gs = −3K_gsΘ (per unit 1.5 α ρ: −2 F_D Θ) implicit in Θ_p, and
