@@ -425,7 +425,7 @@ impl PoissonSolver {
         let x = &mut level.x;
         x.copy_from_slice(&level.b);
         if self.singular {
-            let mean = x.iter().sum::<f64>() / n as f64;
+            let mean = sum(x) / n as f64;
             x.iter_mut().for_each(|v| *v -= mean);
         }
         for i in 0..n {
@@ -631,12 +631,52 @@ impl PoissonSolver {
     }
 }
 
+/// Lanes of the reductions: independent partial sums, so that the additions do not
+/// wait on each other (a single running sum is one add latency per element) and
+/// vectorise. The order is fixed by the length alone, so the result is reproducible.
+const LANES: usize = 8;
+
+/// Σ a_k b_k, summed in [`LANES`] interleaved partial sums, then pairwise.
 pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
+    let n = a.len().min(b.len());
+    let (a, b) = (&a[..n], &b[..n]);
+    let mut acc = [0.0; LANES];
+    let (ca, cb) = (a.chunks_exact(LANES), b.chunks_exact(LANES));
+    let (ra, rb) = (ca.remainder(), cb.remainder());
+    for (x, y) in ca.zip(cb) {
+        for l in 0..LANES {
+            acc[l] += x[l] * y[l];
+        }
+    }
+    for (l, (x, y)) in ra.iter().zip(rb).enumerate() {
+        acc[l] += x * y;
+    }
+    fold_lanes(acc)
+}
+
+/// Σ v_k, as [`dot`] sums.
+pub(crate) fn sum(v: &[f64]) -> f64 {
+    let mut acc = [0.0; LANES];
+    let c = v.chunks_exact(LANES);
+    let r = c.remainder();
+    for x in c {
+        for l in 0..LANES {
+            acc[l] += x[l];
+        }
+    }
+    for (l, x) in r.iter().enumerate() {
+        acc[l] += x;
+    }
+    fold_lanes(acc)
+}
+
+#[inline(always)]
+fn fold_lanes(a: [f64; LANES]) -> f64 {
+    ((a[0] + a[4]) + (a[1] + a[5])) + ((a[2] + a[6]) + (a[3] + a[7]))
 }
 
 fn remove_mean(v: &mut [f64]) {
-    let mean = v.iter().sum::<f64>() / v.len() as f64;
+    let mean = sum(v) / v.len() as f64;
     v.iter_mut().for_each(|x| *x -= mean);
 }
 
@@ -816,5 +856,23 @@ mod tests {
             );
             assert!(dot(&z1, &r1) > 0.0);
         }
+    }
+
+    /// The lane sums against a plain running sum: equal for small integers (every
+    /// partial sum exact in f64) at every length 0..40 (all remainders), and within
+    /// 1e-14 relative for 9,000 squares (each order's rounding error ≲ n ε/2 ≈ 1e-12 in
+    /// the worst case, ~√n ε ≈ 2e-14 typically; here both orders are far closer).
+    #[test]
+    fn lane_sums_are_the_sums() {
+        for n in 0..40usize {
+            let a: Vec<f64> = (0..n).map(|k| (k * 7 % 11) as f64 - 5.0).collect();
+            let b: Vec<f64> = (0..n).map(|k| (k * 3 % 5) as f64).collect();
+            let plain: f64 = a.iter().zip(&b).map(|(x, y)| x * y).sum();
+            assert_eq!(dot(&a, &b), plain, "n = {n}");
+            assert_eq!(sum(&a), a.iter().sum::<f64>(), "n = {n}");
+        }
+        let a: Vec<f64> = (0..9000).map(|k| ((k as f64) * 0.37).sin()).collect();
+        let exact: f64 = a.iter().map(|&v| v * v).sum();
+        assert!((dot(&a, &a) - exact).abs() < 1e-14 * exact);
     }
 }

@@ -58,6 +58,8 @@ pub struct BiCgStab {
     t: Vec<f64>,
     y: Vec<f64>,
     z: Vec<f64>,
+    /// 1 / a_P, the Jacobi preconditioner.
+    inv_ap: Vec<f64>,
 }
 
 impl BiCgStab {
@@ -73,8 +75,12 @@ impl BiCgStab {
             &mut self.t,
             &mut self.y,
             &mut self.z,
+            &mut self.inv_ap,
         ] {
             w.resize(n, 0.0);
+        }
+        for k in 0..n {
+            self.inv_ap[k] = 1.0 / a.ap[k];
         }
         let bnorm = dot(&a.b, &a.b).sqrt();
         if bnorm == 0.0 {
@@ -114,7 +120,7 @@ impl BiCgStab {
             rho = rho_new;
             for k in 0..n {
                 self.p[k] = self.r[k] + beta * (self.p[k] - omega * self.v[k]);
-                self.y[k] = self.p[k] / a.ap[k];
+                self.y[k] = self.p[k] * self.inv_ap[k];
             }
             a.apply(&self.y, &mut self.v);
             alpha = rho / dot(&self.r0, &self.v);
@@ -133,7 +139,7 @@ impl BiCgStab {
                 };
             }
             for k in 0..n {
-                self.z[k] = self.s[k] / a.ap[k];
+                self.z[k] = self.s[k] * self.inv_ap[k];
             }
             a.apply(&self.z, &mut self.t);
             omega = dot(&self.t, &self.s) / dot(&self.t, &self.t);
