@@ -163,6 +163,13 @@ impl Shapes {
     /// floors they share done once.
     #[inline(always)]
     pub fn all<const NEAREST: bool>(&self, x: f64, y: f64) -> [Stencil4; 3] {
+        let ([bx, by], cell) = self.all_parts::<NEAREST>(x, y);
+        [bx.expand(), by.expand(), cell]
+    }
+
+    /// [`Shapes::all`] with the two face stencils in their compact form.
+    #[inline(always)]
+    pub fn all_parts<const NEAREST: bool>(&self, x: f64, y: f64) -> ([Bilinear; 2], Stencil4) {
         let g = &self.grid;
         let (sx, sy) = (x / g.dx, y / g.dy);
         let (fi0, fi1, ffx) = face_axis(sx, g.nx, self.px);
@@ -178,11 +185,13 @@ impl Shapes {
         } else {
             bilinear([ci0, ci1], [cj0, cj1], cfx, cfy, g.nx)
         };
-        [
-            bilinear([fi0, fi1], [cj0, cj1], ffx, cfy, g.nx + 1),
-            bilinear([ci0, ci1], [fj0, fj1], cfx, ffy, g.nx),
+        (
+            [
+                Bilinear::new([fi0, fi1], [cj0, cj1], ffx, cfy, g.nx + 1),
+                Bilinear::new([ci0, ci1], [fj0, fj1], cfx, ffy, g.nx),
+            ],
             cell,
-        ]
+        )
     }
 
     /// Stencil on the x-faces (layout of [`crate::fields::XFaceField`]); on a periodic
@@ -218,19 +227,47 @@ fn face_axis(s: f64, n: usize, periodic: bool) -> (usize, usize, f64) {
 
 #[inline(always)]
 fn bilinear(i: [usize; 2], j: [usize; 2], fx: f64, fy: f64, stride: usize) -> Stencil4 {
-    Stencil4 {
-        idx: [
-            (i[0] + stride * j[0]) as u32,
-            (i[1] + stride * j[0]) as u32,
-            (i[0] + stride * j[1]) as u32,
-            (i[1] + stride * j[1]) as u32,
-        ],
-        w: [
-            (1.0 - fx) * (1.0 - fy),
-            fx * (1.0 - fy),
-            (1.0 - fx) * fy,
-            fx * fy,
-        ],
+    Bilinear::new(i, j, fx, fy, stride).expand()
+}
+
+/// A bilinear stencil as its four indices and its two fractions: 32 bytes to keep
+/// instead of the 48 of its [`Stencil4`], which [`Bilinear::expand`] gives back bit
+/// for bit (the weights are the same products of the fractions).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Bilinear {
+    pub idx: [u32; 4],
+    pub fx: f64,
+    pub fy: f64,
+}
+
+impl Bilinear {
+    #[inline(always)]
+    fn new(i: [usize; 2], j: [usize; 2], fx: f64, fy: f64, stride: usize) -> Self {
+        Bilinear {
+            idx: [
+                (i[0] + stride * j[0]) as u32,
+                (i[1] + stride * j[0]) as u32,
+                (i[0] + stride * j[1]) as u32,
+                (i[1] + stride * j[1]) as u32,
+            ],
+            fx,
+            fy,
+        }
+    }
+
+    /// The stencil: weights (1−fx)(1−fy), fx(1−fy), (1−fx)fy, fx fy.
+    #[inline(always)]
+    pub fn expand(&self) -> Stencil4 {
+        let (fx, fy) = (self.fx, self.fy);
+        Stencil4 {
+            idx: self.idx,
+            w: [
+                (1.0 - fx) * (1.0 - fy),
+                fx * (1.0 - fy),
+                (1.0 - fx) * fy,
+                fx * fy,
+            ],
+        }
     }
 }
 

@@ -24,17 +24,17 @@ use crate::boundary::{Boundaries, Boundary};
 use crate::closures::drag::{ALPHA_G_MIN, DragLaw, DragState};
 use crate::grid::Grid;
 use crate::parcels::Parcels;
-use crate::parcels::shape::{Deposition, Shapes, Stencil4, cell_row};
+use crate::parcels::shape::{Bilinear, Deposition, Shapes, Stencil4, cell_row};
 
 /// Bytes of the parcel arrays one DDPM step with the KTGF reads or writes per parcel
 /// (the grid fields, a few hundred kB, stay in cache and are not counted): the deposit
 /// reads x, y, u, v, d, ρ, weight, Θ (64); the drag reads x, y, u, v, d, ρ, weight
-/// (56) and writes B, F_D, ũ_old, ṽ_old (32), the two face stencils (96), the cell
-/// (4, for the nearest-cell deposition of the study; a whole stencil, 48, with area
-/// weighting) and the KTGF acceleration (16); the push reads x, y, u, v, ρ, Θ (48)
-/// and what the drag wrote (148) and writes x, y, u, v, Θ (40). The re-sort every few
-/// steps is not counted.
-pub const PARCEL_BYTES_PER_STEP: usize = 64 + (56 + 32 + 100 + 16) + (48 + 148 + 40);
+/// (56) and writes B, F_D, ũ_old, ṽ_old (32), the two face stencils (64, compact),
+/// the cell (4, for the nearest-cell deposition of the study; a whole stencil, 48,
+/// with area weighting) and the KTGF acceleration (16); the push reads x, y, u, v, ρ,
+/// Θ (48) and what the drag wrote (116) and writes x, y, u, v, Θ (40). The re-sort
+/// every few steps is not counted.
+pub const PARCEL_BYTES_PER_STEP: usize = 64 + (56 + 32 + 68 + 16) + (48 + 116 + 40);
 
 /// Parcels per chunk: small enough that two threads share the work evenly, large
 /// enough that a chunk's band (its rows plus one on either side) is mostly its own.
@@ -131,11 +131,11 @@ pub struct Chunk {
     f_d: Vec<f64>,
     u_old: Vec<f64>,
     v_old: Vec<f64>,
-    /// Per parcel: its x-face and y-face stencils, its cell (the index alone for the
+    /// Per parcel: its x-face and y-face stencils (compact), its cell (the index alone for the
     /// nearest cell, `cell_idx`; the stencil for area weighting, `cell_st`) and its
     /// KTGF acceleration, found by the drag pass and used again by the push (same
     /// positions, same KTGF fields).
-    faces: Vec<[Stencil4; 2]>,
+    faces: Vec<[Bilinear; 2]>,
     cell_idx: Vec<u32>,
     cell_st: Vec<Stencil4>,
     kacc: Vec<[f64; 2]>,
@@ -342,7 +342,7 @@ pub fn drag(inp: &DragInputs, p: &Parcels, all: &mut Vec<Chunk>, out: DragSums) 
             for v in [&mut ch.b, &mut ch.f_d, &mut ch.u_old, &mut ch.v_old] {
                 v.resize(len, 0.0);
             }
-            ch.faces.resize(len, [Stencil4::default(); 2]);
+            ch.faces.resize(len, [Bilinear::default(); 2]);
             if nearest {
                 ch.cell_idx.resize(len, 0);
             } else {
@@ -440,7 +440,8 @@ fn drag_chunk<const NEAREST: bool>(
     for start in (0..n).step_by(BATCH) {
         let end = (start + BATCH).min(n);
         for l in start..end {
-            let [sx, sy, sc] = sh.all::<NEAREST>(x[l], y[l]);
+            let (compact, sc) = sh.all_parts::<NEAREST>(x[l], y[l]);
+            let (sx, sy) = (compact[0].expand(), compact[1].expand());
             let ug = sx.gather(inp.u_g);
             let vg = sy.gather(inp.v_g);
             let alpha_g = gather_cell::<NEAREST>(&sc, inp.alpha_g);
@@ -458,7 +459,7 @@ fn drag_chunk<const NEAREST: bool>(
             u_old[l] = u[l] + dt * ax;
             v_old[l] = v[l] + dt * ay;
             kaccs[l] = kacc;
-            faces[l] = [sx, sy];
+            faces[l] = compact;
             if NEAREST {
                 cell_idx[l] = sc.idx[0];
             } else {
@@ -482,7 +483,7 @@ fn drag_chunk<const NEAREST: bool>(
         }
         for l in start..end {
             let f_d = fd[l];
-            let [sx, sy] = &faces[l];
+            let (sx, sy) = (&faces[l][0].expand(), &faces[l][1].expand());
             let sc = &cell_stencil_of::<NEAREST>(cell_idx, cell_st, l);
             // As `Parcels::mass`.
             let mk = rho[l] * (weight[l] * std::f64::consts::PI / 6.0 * d[l].powi(3));
@@ -588,7 +589,7 @@ fn push_chunk<const NEAREST: bool>(
     // Two loops: the motion (with the sides), then Θ_p, each with a short body so that
     // the processor overlaps successive parcels (Θ_p does not depend on the move).
     for l in 0..p.x.len() {
-        let [sx, sy] = &ch.faces[l];
+        let (sx, sy) = (&ch.faces[l][0].expand(), &ch.faces[l][1].expand());
         let sc = &cell_stencil_of::<NEAREST>(&ch.cell_idx, &ch.cell_st, l);
         let ug = sx.gather(inp.u_g);
         let vg = sy.gather(inp.v_g);
