@@ -461,15 +461,17 @@ mod tests {
         );
     }
 
+    const RADIAL: [RadialDistribution; 5] = [
+        RadialDistribution::LunEtAl,
+        RadialDistribution::CarnahanStarling,
+        RadialDistribution::LunSavage,
+        RadialDistribution::SyamlalOBrien,
+        RadialDistribution::MaAhmadi,
+    ];
+
     #[test]
     fn g0_is_finite_at_and_beyond_packing() {
-        for r in [
-            RadialDistribution::LunEtAl,
-            RadialDistribution::CarnahanStarling,
-            RadialDistribution::LunSavage,
-            RadialDistribution::SyamlalOBrien,
-            RadialDistribution::MaAhmadi,
-        ] {
+        for r in RADIAL {
             let k = ktgf(r, Viscosity::Gidaspow, Conductivity::Gidaspow);
             for a in [0.0, 0.3, 0.62, 0.63, 0.7, 1.0] {
                 assert!(k.g0(a).is_finite() && k.g0(a) >= 1.0, "{r:?} at {a}");
@@ -484,13 +486,7 @@ mod tests {
     /// distribution; and through AtAlpha the same bits as Ktgf::dg0.
     #[test]
     fn dg0_is_the_derivative_of_g0() {
-        for r in [
-            RadialDistribution::LunEtAl,
-            RadialDistribution::CarnahanStarling,
-            RadialDistribution::LunSavage,
-            RadialDistribution::SyamlalOBrien,
-            RadialDistribution::MaAhmadi,
-        ] {
+        for r in RADIAL {
             let k = ktgf(r, Viscosity::Gidaspow, Conductivity::Gidaspow);
             for a in [1e-3, 0.01, 0.1, 0.3, 0.5, 0.6, 0.619] {
                 let h = 1e-5 * a;
