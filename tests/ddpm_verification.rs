@@ -6,38 +6,20 @@ use ddpm::models::Model;
 use ddpm::models::ddpm::Ddpm;
 use ddpm::parcels::{NewParcel, Parcels};
 
+mod common;
+
 /// A periodic riser section (CASES.md A) of `nx × ny` cells of 1.5 mm.
 fn riser_case(nx: usize, ny: usize, extra: &str) -> Case {
-    let text = format!(
-        r#"
-[case]
-name = "test-riser"
-model = "ddpm"
-seed = 5
-[grid]
-lx = {lx}
-ly = {ly}
-nx = {nx}
-ny = {ny}
-[boundaries]
-left = {{ type = "periodic" }}
-right = {{ type = "periodic" }}
-bottom = {{ type = "periodic" }}
-top = {{ type = "periodic" }}
-[gas]
-superficial_velocity = 5.0
-[solids]
-volume_fraction = 0.01
-parcels_per_cell = 10
-[time]
-dt = 1e-4
-end = 1.0
-{extra}
-"#,
-        lx = nx as f64 * 0.0015,
-        ly = ny as f64 * 0.0015,
-    );
-    Case::from_str(&text, "test.toml", &[]).unwrap()
+    let riser = "[gas]\nsuperficial_velocity = 5.0\n\
+                 [solids]\nvolume_fraction = 0.01\nparcels_per_cell = 10\n";
+    common::grid_case(
+        "test-riser",
+        5,
+        nx,
+        ny,
+        ["periodic"; 4],
+        &format!("{riser}{extra}"),
+    )
 }
 
 fn build(case: &Case, parcels: Option<Parcels>) -> Ddpm {

@@ -9,37 +9,11 @@ use ddpm::models::ddpm::Ddpm;
 use ddpm::parcels::{NewParcel, Parcels};
 use std::f64::consts::PI;
 
-/// A case text with `nx × ny` cells of 1.5 mm and the given boundaries and extras.
+mod common;
+
+/// A case with `nx × ny` cells of 1.5 mm and the given boundaries and extras.
 fn case(nx: usize, ny: usize, sides: [&str; 4], extra: &str) -> Case {
-    let text = format!(
-        r#"
-[case]
-name = "ktgf-test"
-model = "ddpm"
-seed = 3
-[grid]
-lx = {lx}
-ly = {ly}
-nx = {nx}
-ny = {ny}
-[boundaries]
-left = {{ type = "{l}" }}
-right = {{ type = "{r}" }}
-bottom = {{ type = "{b}" }}
-top = {{ type = "{t}" }}
-[time]
-dt = 1e-4
-end = 1.0
-{extra}
-"#,
-        lx = nx as f64 * 0.0015,
-        ly = ny as f64 * 0.0015,
-        l = sides[0],
-        r = sides[1],
-        b = sides[2],
-        t = sides[3],
-    );
-    Case::from_str(&text, "ktgf-test.toml", &[]).unwrap()
+    common::grid_case("ktgf-test", 3, nx, ny, sides, extra)
 }
 
 /// Parcels on a lattice, `per` × `per` in every cell, holding the volume fraction

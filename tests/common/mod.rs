@@ -1,7 +1,51 @@
 //! Helpers shared by the integration tests.
 
+#![allow(dead_code)] // each test crate uses some of these
+
+use ddpm::io::case::Case;
 use std::fs;
 use std::path::Path;
+
+/// A case named `name` of `nx × ny` cells of 1.5 mm with the boundary types `sides`
+/// (left, right, bottom, top), Δt = 1e-4 s to 1 s, and `extra` (further sections).
+pub fn grid_case(
+    name: &str,
+    seed: u64,
+    nx: usize,
+    ny: usize,
+    sides: [&str; 4],
+    extra: &str,
+) -> Case {
+    let text = format!(
+        r#"
+[case]
+name = "{name}"
+model = "ddpm"
+seed = {seed}
+[grid]
+lx = {lx}
+ly = {ly}
+nx = {nx}
+ny = {ny}
+[boundaries]
+left = {{ type = "{l}" }}
+right = {{ type = "{r}" }}
+bottom = {{ type = "{b}" }}
+top = {{ type = "{t}" }}
+[time]
+dt = 1e-4
+end = 1.0
+{extra}
+"#,
+        lx = nx as f64 * 0.0015,
+        ly = ny as f64 * 0.0015,
+        l = sides[0],
+        r = sides[1],
+        b = sides[2],
+        t = sides[3],
+    );
+    Case::from_str(&text, &format!("{name}.toml"), &[]).unwrap()
+}
 
 /// The files a `.pvd` series lists, in order.
 pub fn pvd_files(pvd: &Path) -> Vec<String> {
