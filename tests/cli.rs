@@ -9,6 +9,17 @@ fn ddpm() -> Command {
     Command::cargo_bin("ddpm").unwrap()
 }
 
+/// The output of the command, which must succeed (else the test fails with its stderr).
+fn succeeds(cmd: &mut Command) -> std::process::Output {
+    let out = cmd.output().unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out
+}
+
 /// Every file in tests/bad_cases/ is refused by `ddpm check` with exit status 2 and a
 /// message holding each line of its `.expected` file (file:line:, the key, the reason).
 #[test]
@@ -63,22 +74,14 @@ fn overrides_are_validated_and_named() {
         stderr.contains("key `grid.nx`") && stderr.contains("(as set on the command line)"),
         "{stderr}"
     );
-    let out = ddpm()
-        .args([
-            "check",
-            "taylor-green",
-            "--set",
-            "time.end=0.01",
-            "--set",
-            "gas.convection=upwind",
-        ])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    succeeds(ddpm().args([
+        "check",
+        "taylor-green",
+        "--set",
+        "time.end=0.01",
+        "--set",
+        "gas.convection=upwind",
+    ]));
     let out = ddpm()
         .args(["check", "taylor-green", "--set", "grid.bogus=1"])
         .output()
@@ -226,18 +229,7 @@ fn study_runs_skips_and_reports() {
         String::from_utf8(ddpm().args(["case", "poiseuille"]).output().unwrap().stdout).unwrap();
     fs::write(&c2, poi.replace("end = 25.0", "end = 1.0")).unwrap();
     let dir = tmp.path().join("study");
-    let first = ddpm()
-        .arg("study")
-        .arg(&dir)
-        .arg(&c1)
-        .arg(&c2)
-        .output()
-        .unwrap();
-    assert!(
-        first.status.success(),
-        "{}",
-        String::from_utf8_lossy(&first.stderr)
-    );
+    succeeds(ddpm().arg("study").arg(&dir).arg(&c1).arg(&c2));
     let report = fs::read_to_string(dir.join("report.md")).unwrap();
     assert!(
         report.contains("| taylor-green |") && report.contains("| poiseuille |"),
@@ -266,16 +258,7 @@ fn study_runs_skips_and_reports() {
     assert_eq!(csv.lines().count(), 3);
     assert!(csv.starts_with("run,solids_flux_kg_m2s_mean"));
     // The monitor plot decodes as a PNG with one panel per monitor.
-    let plot = ddpm()
-        .arg("plot")
-        .arg(dir.join("poiseuille"))
-        .output()
-        .unwrap();
-    assert!(
-        plot.status.success(),
-        "{}",
-        String::from_utf8_lossy(&plot.stderr)
-    );
+    succeeds(ddpm().arg("plot").arg(dir.join("poiseuille")));
     let dec = png::Decoder::new(std::io::BufReader::new(
         fs::File::open(dir.join("poiseuille/monitors.png")).unwrap(),
     ));
@@ -295,24 +278,19 @@ fn study_runs_skips_and_reports() {
 #[test]
 fn default_case_prints_the_three_measures() {
     let tmp = tempfile::tempdir().unwrap();
-    let out = ddpm()
-        .args([
-            "run",
-            "--set",
-            "time.end=0.003",
-            "--set",
-            "output.statistics_start=0.0",
-            "--out",
-        ])
-        .arg(tmp.path().join("c"))
-        .output()
-        .unwrap();
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+    let out = succeeds(
+        ddpm()
+            .args([
+                "run",
+                "--set",
+                "time.end=0.003",
+                "--set",
+                "output.statistics_start=0.0",
+                "--out",
+            ])
+            .arg(tmp.path().join("c")),
     );
+    let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(stdout.contains("case `riser-short`"), "{stdout}");
     for measure in [
         "the study's measures",
@@ -327,26 +305,18 @@ fn default_case_prints_the_three_measures() {
 /// `ddpm bench` times steps of a case and ends with a JSON line of the same numbers.
 #[test]
 fn bench_prints_text_and_json() {
-    let out = ddpm()
-        .args([
-            "bench",
-            "taylor-green",
-            "--steps",
-            "5",
-            "--warmup",
-            "2",
-            "--set",
-            "grid.nx=16",
-            "--set",
-            "grid.ny=16",
-        ])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    succeeds(ddpm().args([
+        "bench",
+        "taylor-green",
+        "--steps",
+        "5",
+        "--warmup",
+        "2",
+        "--set",
+        "grid.nx=16",
+        "--set",
+        "grid.ny=16",
+    ]));
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(stdout.contains("ms per step: median"));
     let json: serde_json::Value = serde_json::from_str(stdout.lines().last().unwrap()).unwrap();
