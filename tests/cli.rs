@@ -305,7 +305,7 @@ fn default_case_prints_the_three_measures() {
 /// `ddpm bench` times steps of a case and ends with a JSON line of the same numbers.
 #[test]
 fn bench_prints_text_and_json() {
-    succeeds(ddpm().args([
+    let out = succeeds(ddpm().args([
         "bench",
         "taylor-green",
         "--steps",
