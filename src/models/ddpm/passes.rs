@@ -449,7 +449,8 @@ fn drag_chunk<const NEAREST: bool>(
                 floor_hits += 1;
             }
             let k = l - start;
-            slip[k] = ((ug - u[l]).powi(2) + (vg - v[l]).powi(2)).sqrt();
+            // |slip|², its square root taken with the drag law.
+            slip[k] = (ug - u[l]).powi(2) + (vg - v[l]).powi(2);
             ag[k] = alpha_g;
             if let (Some(h), true) = (inp.hindrance, NEAREST) {
                 hind[k] = h[sc.idx[0] as usize];
@@ -470,7 +471,7 @@ fn drag_chunk<const NEAREST: bool>(
             let k = l - start;
             let state = DragState {
                 alpha_g: ag[k],
-                slip: slip[k],
+                slip: slip[k].sqrt(),
                 d: d[l],
                 rho_p: rho[l],
                 rho_g: inp.rho_g,
