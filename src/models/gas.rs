@@ -1094,6 +1094,7 @@ impl MomentumStep<'_> {
             &w.flux_corner,
             st,
         );
+        st.find_rows(fr.nua());
         let t1 = Instant::now();
         let nrow = st.n();
         w.sol.resize(nrow, 0.0);

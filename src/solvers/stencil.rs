@@ -19,6 +19,21 @@ pub struct Stencil5 {
     /// Neighbour indices; a missing neighbour has coefficient 0 (any index).
     pub nb: [Vec<u32>; 4],
     pub b: Vec<f64>,
+    /// The row structure found by [`Stencil5::find_rows`], if any.
+    rows: Option<RowStructure>,
+}
+
+/// Unknowns numbered as rows of `len` (p = a + len r) whose inner unknowns
+/// (0 < a < len − 1) have their W and E neighbours at p ∓ 1 and their S and N
+/// neighbours at the same a in rows `south[r]` and `north[r]`: `regular[r]` when every
+/// inner unknown of row r is so (a neighbour with a zero coefficient may be anywhere).
+/// [`Stencil5::apply`] then reads those neighbours without the index arrays.
+#[derive(Debug, Clone, Default)]
+struct RowStructure {
+    len: usize,
+    south: Vec<usize>,
+    north: Vec<usize>,
+    regular: Vec<bool>,
 }
 
 impl Stencil5 {
@@ -28,6 +43,7 @@ impl Stencil5 {
             anb: [vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]],
             nb: [vec![0; n], vec![0; n], vec![0; n], vec![0; n]],
             b: vec![0.0; n],
+            rows: None,
         }
     }
 
@@ -35,14 +51,94 @@ impl Stencil5 {
         self.ap.len()
     }
 
+    /// Looks for the row structure of [`RowStructure`] with rows of `len` unknowns
+    /// (call after the coefficients and indices are set; `apply` gives the same bits
+    /// either way, as long as x is finite).
+    pub fn find_rows(&mut self, len: usize) {
+        let n = self.n();
+        let mut rs = self.rows.take().unwrap_or_default();
+        if len < 3 || n % len != 0 {
+            return;
+        }
+        let nrows = n / len;
+        rs.len = len;
+        for v in [&mut rs.south, &mut rs.north] {
+            v.clear();
+            v.resize(nrows, 0);
+        }
+        rs.regular.clear();
+        rs.regular.resize(nrows, true);
+        for r in 0..nrows {
+            for (d, side) in [(S, &mut rs.south), (N, &mut rs.north)] {
+                // The row of the first inner unknown with a coupling; r if none.
+                side[r] = (1..len - 1)
+                    .map(|a| a + len * r)
+                    .find(|&p| self.anb[d][p] != 0.0)
+                    .map_or(r, |p| self.nb[d][p] as usize / len);
+            }
+            rs.regular[r] = (1..len - 1).all(|a| {
+                let p = a + len * r;
+                let at = |d: usize, q: usize| self.anb[d][p] == 0.0 || self.nb[d][p] as usize == q;
+                at(W, p - 1)
+                    && at(E, p + 1)
+                    && at(S, a + len * rs.south[r])
+                    && at(N, a + len * rs.north[r])
+            });
+        }
+        self.rows = Some(rs);
+    }
+
+    /// (A x)_p from the index arrays.
+    #[inline(always)]
+    fn row_indexed(&self, x: &[f64], p: usize) -> f64 {
+        let mut v = self.ap[p] * x[p];
+        for d in 0..4 {
+            v -= self.anb[d][p] * x[self.nb[d][p] as usize];
+        }
+        v
+    }
+
     /// y = A x.
     pub fn apply(&self, x: &[f64], y: &mut [f64]) {
-        for p in 0..self.n() {
-            let mut v = self.ap[p] * x[p];
-            for d in 0..4 {
-                v -= self.anb[d][p] * x[self.nb[d][p] as usize];
+        let Some(rs) = &self.rows else {
+            for p in 0..self.n() {
+                y[p] = self.row_indexed(x, p);
             }
-            y[p] = v;
+            return;
+        };
+        let len = rs.len;
+        for r in 0..rs.regular.len() {
+            let base = len * r;
+            if !rs.regular[r] {
+                for p in base..base + len {
+                    y[p] = self.row_indexed(x, p);
+                }
+                continue;
+            }
+            let (xs, xn) = (
+                &x[len * rs.south[r]..len * (rs.south[r] + 1)],
+                &x[len * rs.north[r]..len * (rs.north[r] + 1)],
+            );
+            let row = base..base + len;
+            let (ap, aw, ae, asouth, anorth) = (
+                &self.ap[row.clone()],
+                &self.anb[W][row.clone()],
+                &self.anb[E][row.clone()],
+                &self.anb[S][row.clone()],
+                &self.anb[N][row.clone()],
+            );
+            let (xr, yr) = (&x[row.clone()], &mut y[row]);
+            yr[0] = self.row_indexed(x, base);
+            for a in 1..len - 1 {
+                // The same products and order as `row_indexed`.
+                let mut v = ap[a] * xr[a];
+                v -= aw[a] * xr[a - 1];
+                v -= ae[a] * xr[a + 1];
+                v -= asouth[a] * xs[a];
+                v -= anorth[a] * xn[a];
+                yr[a] = v;
+            }
+            yr[len - 1] = self.row_indexed(x, base + len - 1);
         }
     }
 }
@@ -193,5 +289,55 @@ mod tests {
             .zip(&a.b)
             .fold(0.0f64, |m, (u, v)| m.max((u - v).abs()));
         assert!(err < 1e-10, "{err}");
+    }
+
+    /// The row-structured product gives the bits of the indexed one: on a periodic
+    /// ring of rows, on rows with walls (identity rows, missing neighbours with zero
+    /// coefficients at any index) and on a numbering with no structure at all.
+    #[test]
+    fn row_structured_apply_is_the_indexed_one() {
+        let (len, nrows) = (7, 5);
+        let n = len * nrows;
+        let mut a = Stencil5::new(n);
+        for r in 0..nrows {
+            for i in 0..len {
+                let p = i + len * r;
+                a.ap[p] = 10.0 + (p % 3) as f64;
+                a.nb[W][p] = ((i + len - 1) % len + len * r) as u32;
+                a.nb[E][p] = ((i + 1) % len + len * r) as u32;
+                a.nb[S][p] = (i + len * ((r + nrows - 1) % nrows)) as u32;
+                a.nb[N][p] = (i + len * ((r + 1) % nrows)) as u32;
+                for d in 0..4 {
+                    a.anb[d][p] = 0.5 + ((p * 7 + d * 3) % 5) as f64 * 0.25;
+                }
+            }
+        }
+        // Row 0 a wall row: identity, neighbours at the unknown itself with 0.
+        for i in 0..len {
+            a.ap[i] = 1.0;
+            for d in 0..4 {
+                a.anb[d][i] = 0.0;
+                a.nb[d][i] = i as u32;
+            }
+        }
+        // Row 3 couples one inner unknown to a far one: not regular.
+        a.nb[N][2 + len * 3] = 0;
+        let x: Vec<f64> = (0..n).map(|k| ((k * 13 % 17) as f64).sin()).collect();
+        let (mut y1, mut y2) = (vec![0.0; n], vec![0.0; n]);
+        a.apply(&x, &mut y1);
+        a.find_rows(len);
+        assert_eq!(
+            a.rows.as_ref().unwrap().regular,
+            vec![true, true, true, false, true]
+        );
+        a.apply(&x, &mut y2);
+        for p in 0..n {
+            assert_eq!(y1[p].to_bits(), y2[p].to_bits(), "unknown {p}");
+        }
+        // A length that does not divide the unknowns: no structure, same product.
+        a.find_rows(6);
+        assert!(a.rows.is_none());
+        a.apply(&x, &mut y2);
+        assert_eq!(y1, y2);
     }
 }
