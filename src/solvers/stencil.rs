@@ -57,7 +57,7 @@ impl Stencil5 {
     pub fn find_rows(&mut self, len: usize) {
         let n = self.n();
         let mut rs = self.rows.take().unwrap_or_default();
-        if len < 3 || n % len != 0 {
+        if len < 3 || !n.is_multiple_of(len) {
             return;
         }
         let nrows = n / len;
