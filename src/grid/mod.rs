@@ -85,3 +85,11 @@ impl Grid {
         ((i as f64 + 0.5) * self.dx, j as f64 * self.dy)
     }
 }
+
+/// x mod n for 0 ≤ x < 2n (a periodic neighbour or seam index): one compare instead
+/// of an integer division, which costs tens of cycles inside the per-face loops.
+#[inline(always)]
+pub fn wrap_once(x: usize, n: usize) -> usize {
+    debug_assert!(x < 2 * n);
+    if x >= n { x - n } else { x }
+}

@@ -48,7 +48,7 @@ use serde::{Deserialize, Serialize};
 use crate::boundary::{Boundaries, Boundary, Side};
 use crate::fields::state::{StateError, StateReader, StateWriter};
 use crate::fields::{CellField, XFaceField, YFaceField};
-use crate::grid::Grid;
+use crate::grid::{Grid, wrap_once};
 use crate::operators::Convection;
 use crate::solvers::poisson::PoissonSolver;
 use crate::solvers::stencil::{BiCgStab, E, N, S, Stencil5, W};
@@ -814,7 +814,7 @@ impl GasSolver {
             for i in 0..=g.nx {
                 let f = g.xface(i, j);
                 let val = if bc.periodic_x() || (i > 0 && i < g.nx) {
-                    let (ie, iw) = (i % g.nx, if i == 0 { g.nx - 1 } else { i - 1 });
+                    let (ie, iw) = (wrap_once(i, g.nx), if i == 0 { g.nx - 1 } else { i - 1 });
                     w.u_star.data[f]
                         - w.beta_x.data[f] * (phi[g.cell(ie, j)] - phi[g.cell(iw, j)]) / g.dx
                 } else if i == 0 && is_outlet(&bc.left) {
@@ -832,7 +832,7 @@ impl GasSolver {
             for i in 0..g.nx {
                 let f = g.yface(i, j);
                 let val = if bc.periodic_y() || (j > 0 && j < g.ny) {
-                    let (jn, js) = (j % g.ny, if j == 0 { g.ny - 1 } else { j - 1 });
+                    let (jn, js) = (wrap_once(j, g.ny), if j == 0 { g.ny - 1 } else { j - 1 });
                     w.v_star.data[f]
                         + w.beta_y.data[f] * (dg - (phi[g.cell(i, jn)] - phi[g.cell(i, js)]) / g.dy)
                 } else if j == 0 && is_outlet(&bc.bottom) {
@@ -1194,7 +1194,7 @@ fn flux_along(fr: &Frame, inp: &FrameInputs, a: usize, b: usize) -> f64 {
 #[inline(always)]
 fn flux_across(fr: &Frame, inp: &FrameInputs, a: usize, b: usize) -> f64 {
     let am = fr.cell_a(a, -1).unwrap();
-    let ac = if fr.pa { a % fr.na } else { a };
+    let ac = if fr.pa { wrap_once(a, fr.na) } else { a };
     0.5 * (inp.ft[fr.t(am, b)] + inp.ft[fr.t(ac, b)])
 }
 
@@ -1248,7 +1248,7 @@ fn explicit_fluxes(
             let corr = if conv == Convection::Upwind || !interior_b {
                 0.0
             } else {
-                let bw = b % fr.nb;
+                let bw = wrap_once(b, fr.nb);
                 let flux = flux_across(fr, inp, a, bw);
                 let (bm, bc) = (fr.row_b(bw, -1).unwrap(), bw);
                 if flux >= 0.0 {
@@ -1261,9 +1261,9 @@ fn explicit_fluxes(
                     })
                 }
             };
-            let bt = if fr.pb { b % fr.nb } else { b };
+            let bt = if fr.pb { wrap_once(b, fr.nb) } else { b };
             let am = fr.cell_a(a, -1).unwrap();
-            let ac = if fr.pa { a % fr.na } else { a };
+            let ac = if fr.pa { wrap_once(a, fr.na) } else { a };
             let dwdn = (inp.wext[fr.t(ac, bt)] - inp.wext[fr.t(am, bt)]) / fr.ha;
             let tau = inp.a_corner[fr.k(a, b)] * mu * dwdn;
             fk[fr.k(a, b)] = corr - tau;
@@ -1315,13 +1315,17 @@ fn assemble(
                 rhs += inp.al[0][f] * g_mean;
             }
             // Explicit fluxes: along (cells ca, cw) and across (nodes b+1, b).
-            let kb1 = if fr.pb { (b + 1) % fr.nb } else { b + 1 };
+            let kb1 = if fr.pb {
+                wrap_once(b + 1, fr.nb)
+            } else {
+                b + 1
+            };
             rhs -=
                 (fc[fr.c(ca, b)] - fc[fr.c(cw, b)]) / ha + (fk[fr.k(a, kb1)] - fk[fr.k(a, b)]) / hb;
             // Along: east face at cell ca (neighbour face a+1), west at cw (face a−1).
             let east = fr.face_a(a, 1).unwrap();
             let west = fr.face_a(a, -1).unwrap();
-            let east = if fr.pa { east % fr.na } else { east };
+            let east = if fr.pa { wrap_once(east, fr.na) } else { east };
             for (dir, cell, nbface, sign) in [(E, ca, east, 1.0), (W, cw, west, -1.0)] {
                 let cellface = if sign > 0.0 {
                     a
@@ -1339,7 +1343,7 @@ fn assemble(
                 (N, b + 1, 1isize, 1.0, fr.b_hi),
                 (S, b, -1isize, -1.0, fr.b_lo),
             ] {
-                let node_w = if fr.pb { node % fr.nb } else { node };
+                let node_w = if fr.pb { wrap_once(node, fr.nb) } else { node };
                 let fout = sign * flux_across(fr, inp, a, node_w) / hb;
                 let dcoef = inp.a_corner[fr.k(a, node)] * mu / (hb * hb);
                 match fr.row_b(b, off) {

@@ -21,7 +21,7 @@ use serde::Deserialize;
 use crate::boundary::Boundaries;
 use crate::closures::ktgf::Ktgf;
 use crate::fields::{CellField, XFaceField, YFaceField};
-use crate::grid::Grid;
+use crate::grid::{Grid, wrap_once};
 
 /// The DDPM variants of MODEL.md Section 2.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
@@ -129,7 +129,7 @@ impl KtgfFields {
         // Neighbours along an axis and the spacing of the difference between them.
         let nb = |i: usize, n: usize, periodic: bool| -> (usize, usize, f64) {
             if periodic {
-                ((i + n - 1) % n, (i + 1) % n, 2.0)
+                (wrap_once(i + n - 1, n), wrap_once(i + 1, n), 2.0)
             } else if i == 0 {
                 (0, 1, 1.0)
             } else if i + 1 == n {
@@ -281,7 +281,7 @@ impl KtgfFields {
             for i in 0..=nx {
                 let interior = i > 0 && i < nx;
                 let val = if interior || (px && i == 0) {
-                    let (l, r) = (if i == 0 { nx - 1 } else { i - 1 }, i % nx);
+                    let (l, r) = (if i == 0 { nx - 1 } else { i - 1 }, wrap_once(i, nx));
                     let (cl, cr) = (g.cell(l, j), g.cell(r, j));
                     let mut f = -(self.pressure.data[cr] - self.pressure.data[cl]) / g.dx;
                     if full {
@@ -306,7 +306,7 @@ impl KtgfFields {
             for i in 0..nx {
                 let interior = j > 0 && j < ny;
                 let val = if interior || (py && j == 0) {
-                    let (s, n) = (if j == 0 { ny - 1 } else { j - 1 }, j % ny);
+                    let (s, n) = (if j == 0 { ny - 1 } else { j - 1 }, wrap_once(j, ny));
                     let (cs, cn) = (g.cell(i, s), g.cell(i, n));
                     let mut f = -(self.pressure.data[cn] - self.pressure.data[cs]) / g.dy;
                     if full {

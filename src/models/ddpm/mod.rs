@@ -346,7 +346,7 @@ impl Ddpm {
         let p = &self.gas.p;
         let gx = |i: usize, j: usize| {
             let ie = if bc.periodic_x() {
-                i % g.nx
+                crate::grid::wrap_once(i, g.nx)
             } else {
                 i.clamp(1, g.nx - 1)
             };
@@ -355,7 +355,7 @@ impl Ddpm {
         };
         let gy = |i: usize, j: usize| {
             let jn = if bc.periodic_y() {
-                j % g.ny
+                crate::grid::wrap_once(j, g.ny)
             } else {
                 j.clamp(1, g.ny - 1)
             };
