@@ -232,6 +232,10 @@ struct Level {
     op: Poisson5,
     /// For each fine cell, its coarse cell on the next level (empty on the coarsest).
     to_coarse: Vec<usize>,
+    /// The same per axis: the coarse column of each fine column, the coarse row of
+    /// each fine row (so that no index is split by a division).
+    to_coarse_x: Vec<usize>,
+    to_coarse_y: Vec<usize>,
     x: Vec<f64>,
     b: Vec<f64>,
     r: Vec<f64>,
@@ -283,8 +287,8 @@ impl PoissonSolver {
             let op = Poisson5::zeros(n1, n2);
             let n = op.n();
             let coarsest = n <= COARSEST_CELLS || n1 < 4 || n2 < 4;
-            let to_coarse = if coarsest {
-                Vec::new()
+            let (to_coarse, to_coarse_x, to_coarse_y) = if coarsest {
+                (Vec::new(), Vec::new(), Vec::new())
             } else {
                 let (c1, m1) = aggregate_axis(n1);
                 let (_, m2) = aggregate_axis(n2);
@@ -294,11 +298,13 @@ impl PoissonSolver {
                         map[i + n1 * j] = m1[i] + c1 * m2[j];
                     }
                 }
-                map
+                (map, m1, m2)
             };
             levels.push(Level {
                 op,
                 to_coarse,
+                to_coarse_x,
+                to_coarse_y,
                 x: vec![0.0; n],
                 b: vec![0.0; n],
                 r: vec![0.0; n],
@@ -351,7 +357,8 @@ impl PoissonSolver {
                 for i in 0..fnx {
                     let p = i + fnx * j;
                     let cp = f.to_coarse[p];
-                    let (ci, cj) = (cp % cnx, cp / cnx);
+                    let (ci, cj) = (f.to_coarse_x[i], f.to_coarse_y[j]);
+                    debug_assert_eq!(cp, ci + cnx * cj);
                     c.d[cp] += 0.5 * f.op.d[p];
                     // West face of the fine cell is a coarse face if the west neighbour
                     // belongs to another aggregate (or is across the periodic seam).
