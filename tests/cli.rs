@@ -235,6 +235,14 @@ fn study_runs_skips_and_reports() {
         report.contains("| taylor-green |") && report.contains("| poiseuille |"),
         "{report}"
     );
+    // Each run says how many threads it ran on, and the report shows it.
+    assert!(report.contains("| threads |"), "{report}");
+    for run in ["taylor-green", "poiseuille"] {
+        let summary: serde_json::Value =
+            serde_json::from_str(&fs::read_to_string(dir.join(run).join("summary.json")).unwrap())
+                .unwrap();
+        assert!(summary["threads"].as_u64().unwrap() >= 1, "{summary}");
+    }
     let second = ddpm()
         .arg("study")
         .arg(&dir)

@@ -745,6 +745,9 @@ fn execute(case: &Case, out: &Path, resume: Option<(serde_json::Value, Vec<u8>)>
         "wall_seconds": t.wall_seconds,
         "ms_per_step": 1e3 * t.wall_seconds / t.steps.max(1) as f64,
         "parcel_steps_per_second": t.parcel_steps as f64 / t.wall_seconds.max(1e-300),
+        // The worker threads of the run's last stretch (a resumed run may have used
+        // others before).
+        "threads": rayon::current_num_threads(),
         "final": finals,
         "checks": checks.iter().map(|c| json!({
             "quantity": c.quantity, "measured": c.measured, "analytic": c.analytic, "relative_error": c.relative_error()

@@ -66,8 +66,8 @@ pub fn markdown(rows: &[Row]) -> String {
     for (_, title) in COLUMNS {
         s.push_str(&format!(" {title} |"));
     }
-    s.push_str(" averaged over (s) | wall time (s) | steps | parcel steps/s |\n|---|");
-    for _ in 0..COLUMNS.len() + 4 {
+    s.push_str(" averaged over (s) | wall time (s) | threads | steps | parcel steps/s |\n|---|");
+    for _ in 0..COLUMNS.len() + 5 {
         s.push_str("---|");
     }
     s.push('\n');
@@ -80,8 +80,11 @@ pub fn markdown(rows: &[Row]) -> String {
             }
         }
         let num = |k: &str| r.summary[k].as_f64().unwrap_or(f64::NAN);
+        let threads = r.summary["threads"]
+            .as_u64()
+            .map_or("—".to_string(), |n| n.to_string());
         s.push_str(&format!(
-            " {} | {:.1} | {} | {:.3e} |\n",
+            " {} | {:.1} | {threads} | {} | {:.3e} |\n",
             range(&r.summary),
             num("wall_seconds"),
             r.summary["steps"].as_u64().unwrap_or(0),
@@ -97,7 +100,7 @@ pub fn csv(rows: &[Row]) -> String {
     for (key, _) in COLUMNS {
         s.push_str(&format!(",{key}_mean,{key}_stderr"));
     }
-    s.push_str(",from_s,to_s,wall_seconds,steps,parcel_steps_per_second\n");
+    s.push_str(",from_s,to_s,wall_seconds,threads,steps,parcel_steps_per_second\n");
     for r in rows {
         s.push_str(&r.name);
         for (key, _) in COLUMNS {
@@ -112,10 +115,13 @@ pub fn csv(rows: &[Row]) -> String {
         };
         let num = |v: &Value| v.as_f64().unwrap_or(f64::NAN);
         s.push_str(&format!(
-            ",{:e},{:e},{:e},{},{:e}\n",
+            ",{:e},{:e},{:e},{},{},{:e}\n",
             num(&a["from_s"]),
             num(&a["to_s"]),
             num(&r.summary["wall_seconds"]),
+            r.summary["threads"]
+                .as_u64()
+                .map_or(String::new(), |n| n.to_string()),
             r.summary["steps"].as_u64().unwrap_or(0),
             num(&r.summary["parcel_steps_per_second"])
         ));
