@@ -166,8 +166,10 @@ impl Poisson5 {
                 let e = if i + 1 < nx { row[i + 1] } else { row[0] };
                 s[i] += east[i] * e;
             }
+            let mut prev = row[0];
             for i in 1..nx {
-                row[i] = west[i] * row[i - 1] + s[i];
+                prev = west[i] * prev + s[i];
+                row[i] = prev;
             }
         } else {
             row[nx - 1] = s[nx - 1] + west[nx - 1] * row[nx - 2] + east[nx - 1] * row[0];
@@ -175,21 +177,179 @@ impl Poisson5 {
                 let w = if i > 0 { row[i - 1] } else { row[nx - 1] };
                 s[i] += west[i] * w;
             }
+            let mut next = row[nx - 1];
             for i in (0..nx - 1).rev() {
-                row[i] = east[i] * row[i + 1] + s[i];
+                next = east[i] * next + s[i];
+                row[i] = next;
             }
         }
     }
 
+    /// The row of x at `row`, read from the three parts of x around the mutable pair
+    /// (rows `j`, `j + 1`): `before` holds the rows below j, `after` those above j + 1.
+    #[inline(always)]
+    fn other_row<'a>(
+        &self,
+        before: &'a [f64],
+        after: &'a [f64],
+        j: usize,
+        row: usize,
+    ) -> &'a [f64] {
+        let nx = self.nx;
+        if row < j {
+            &before[nx * row..nx * (row + 1)]
+        } else {
+            let k = row - (j + 2);
+            &after[nx * k..nx * (k + 1)]
+        }
+    }
+
+    /// Forward Gauss–Seidel over the two rows j and j + 1 together, with the same
+    /// arithmetic as [`Self::relax_row`] on row j and then on row j + 1 (so the same
+    /// bits): the second row's cell i needs the first row's new cell i and its own new
+    /// cell i − 1, so both recurrences run side by side in one loop, and the processor
+    /// overlaps the two dependency chains instead of waiting on one. Needs ny ≥ 3 (the
+    /// rows below and above the pair are then other rows).
+    fn relax_pair_forward(&self, x: &mut [f64], b: &[f64], s: &mut [f64], j: usize) {
+        let (nx, ny) = (self.nx, self.ny);
+        debug_assert!(ny >= 3 && j + 1 < ny);
+        let jm = if j == 0 { ny - 1 } else { j - 1 };
+        let jp2 = if j + 2 == ny { 0 } else { j + 2 };
+        let (before, rest) = x.split_at_mut(nx * j);
+        let (pair, after) = rest.split_at_mut(2 * nx);
+        let (before, after) = (&*before, &*after);
+        let xs = self.other_row(before, after, j, jm);
+        let xn2 = self.other_row(before, after, j, jp2);
+        let (ra, rc) = pair.split_at_mut(nx);
+        let (ra, rc, xs, xn2) = (&mut ra[..nx], &mut rc[..nx], &xs[..nx], &xn2[..nx]);
+        let c = |jj: usize| nx * jj..nx * (jj + 1);
+        let (csa, cna, cnc) = (&self.cy[c(j)], &self.cy[c(j + 1)], &self.cy[c(j + 2)]);
+        let (inva, wa, ea) = (&self.inv_diag[c(j)], &self.west[c(j)], &self.east[c(j)]);
+        let (invc, wc, ec) = (
+            &self.inv_diag[c(j + 1)],
+            &self.west[c(j + 1)],
+            &self.east[c(j + 1)],
+        );
+        let (ba, bc) = (&b[c(j)], &b[c(j + 1)]);
+        let s = &mut s[..nx];
+        // Row j up to its recurrence, as in `relax_row` (its north row j + 1 is old).
+        for i in 0..nx {
+            s[i] = (ba[i] + csa[i] * xs[i] + cna[i] * rc[i]) * inva[i];
+        }
+        ra[0] = s[0] + wa[0] * ra[nx - 1] + ea[0] * ra[1];
+        for i in 1..nx {
+            let e = if i + 1 < nx { ra[i + 1] } else { ra[0] };
+            s[i] += ea[i] * e;
+        }
+        // Row j + 1's first cell, from row j's new first cell and its own old cells.
+        let s0 = (bc[0] + cna[0] * ra[0] + cnc[0] * xn2[0]) * invc[0];
+        rc[0] = s0 + wc[0] * rc[nx - 1] + ec[0] * rc[1];
+        // The cells just updated are carried in registers: read back from memory,
+        // each would add a store-to-load forwarding to the chain.
+        let (mut pa, mut pc) = (ra[0], rc[0]);
+        for i in 1..nx {
+            pa = wa[i] * pa + s[i];
+            ra[i] = pa;
+            let mut si = (bc[i] + cna[i] * pa + cnc[i] * xn2[i]) * invc[i];
+            // The east neighbour is still old, except the last cell's (the new first).
+            let e = if i + 1 < nx { rc[i + 1] } else { rc[0] };
+            si += ec[i] * e;
+            pc = wc[i] * pc + si;
+            rc[i] = pc;
+        }
+    }
+
+    /// Backward Gauss–Seidel over rows j + 1 and then j, together, with the same
+    /// arithmetic as [`Self::relax_row`] backward on each (see
+    /// [`Self::relax_pair_forward`]).
+    fn relax_pair_backward(&self, x: &mut [f64], b: &[f64], s: &mut [f64], j: usize) {
+        let (nx, ny) = (self.nx, self.ny);
+        debug_assert!(ny >= 3 && j + 1 < ny);
+        let jm = if j == 0 { ny - 1 } else { j - 1 };
+        let jp2 = if j + 2 == ny { 0 } else { j + 2 };
+        let (before, rest) = x.split_at_mut(nx * j);
+        let (pair, after) = rest.split_at_mut(2 * nx);
+        let (before, after) = (&*before, &*after);
+        let xs = self.other_row(before, after, j, jm);
+        let xn2 = self.other_row(before, after, j, jp2);
+        let (ra, rc) = pair.split_at_mut(nx);
+        let (ra, rc, xs, xn2) = (&mut ra[..nx], &mut rc[..nx], &xs[..nx], &xn2[..nx]);
+        let c = |jj: usize| nx * jj..nx * (jj + 1);
+        let (csa, cna, cnc) = (&self.cy[c(j)], &self.cy[c(j + 1)], &self.cy[c(j + 2)]);
+        let (inva, wa, ea) = (&self.inv_diag[c(j)], &self.west[c(j)], &self.east[c(j)]);
+        let (invc, wc, ec) = (
+            &self.inv_diag[c(j + 1)],
+            &self.west[c(j + 1)],
+            &self.east[c(j + 1)],
+        );
+        let (ba, bc) = (&b[c(j)], &b[c(j + 1)]);
+        let s = &mut s[..nx];
+        // Row j + 1 up to its recurrence (its south row j is old, its north one new).
+        for i in 0..nx {
+            s[i] = (bc[i] + cna[i] * ra[i] + cnc[i] * xn2[i]) * invc[i];
+        }
+        rc[nx - 1] = s[nx - 1] + wc[nx - 1] * rc[nx - 2] + ec[nx - 1] * rc[0];
+        for i in 0..nx - 1 {
+            let w = if i > 0 { rc[i - 1] } else { rc[nx - 1] };
+            s[i] += wc[i] * w;
+        }
+        // Row j's last cell, from row j + 1's new last cell and its own old cells.
+        let sl = (ba[nx - 1] + csa[nx - 1] * xs[nx - 1] + cna[nx - 1] * rc[nx - 1]) * inva[nx - 1];
+        ra[nx - 1] = sl + wa[nx - 1] * ra[nx - 2] + ea[nx - 1] * ra[0];
+        let (mut pa, mut pc) = (ra[nx - 1], rc[nx - 1]);
+        for i in (0..nx - 1).rev() {
+            pc = ec[i] * pc + s[i];
+            rc[i] = pc;
+            let mut si = (ba[i] + csa[i] * xs[i] + cna[i] * pc) * inva[i];
+            // The west neighbour is still old, except the first cell's (the new last).
+            let w = if i > 0 { ra[i - 1] } else { ra[nx - 1] };
+            si += wa[i] * w;
+            pa = ea[i] * pa + si;
+            ra[i] = pa;
+        }
+    }
+
+    /// Forward Gauss–Seidel over all rows, j = 0, 1, …: two rows at a time where
+    /// there are at least three (same bits as row by row).
     fn sweep_forward(&self, x: &mut [f64], b: &[f64], s: &mut [f64]) {
-        for j in 0..self.ny {
+        let ny = self.ny;
+        let mut j = 0;
+        if ny >= 3 {
+            while j + 1 < ny {
+                self.relax_pair_forward(x, b, s, j);
+                j += 2;
+            }
+        }
+        for j in j..ny {
             self.relax_row(x, b, s, j, true);
         }
     }
 
+    /// Backward Gauss–Seidel over all rows, j = ny − 1, ny − 2, …, pairwise as
+    /// [`Self::sweep_forward`].
     fn sweep_backward(&self, x: &mut [f64], b: &[f64], s: &mut [f64]) {
-        for j in (0..self.ny).rev() {
+        let ny = self.ny;
+        let mut top = ny;
+        if ny >= 3 {
+            while top >= 2 {
+                self.relax_pair_backward(x, b, s, top - 2);
+                top -= 2;
+            }
+        }
+        for j in (0..top).rev() {
             self.relax_row(x, b, s, j, false);
+        }
+    }
+
+    /// The row-by-row sweeps, the reference of the paired ones.
+    #[cfg(test)]
+    fn sweep_rows(&self, x: &mut [f64], b: &[f64], s: &mut [f64], forward: bool) {
+        if forward {
+            (0..self.ny).for_each(|j| self.relax_row(x, b, s, j, true));
+        } else {
+            (0..self.ny)
+                .rev()
+                .for_each(|j| self.relax_row(x, b, s, j, false));
         }
     }
 }
@@ -869,6 +1029,46 @@ mod tests {
     /// partial sum exact in f64) at every length 0..40 (all remainders), and within
     /// 1e-14 relative for 9,000 squares (each order's rounding error ≲ n ε/2 ≈ 1e-12 in
     /// the worst case, ~√n ε ≈ 2e-14 typically; here both orders are far closer).
+    /// The sweeps two rows at a time give the same bits as row by row, forward and
+    /// backward, on even and odd row counts, periodic, wall and Dirichlet grids (the
+    /// smallest, three rows, has the rows below and above the pair equal).
+    #[test]
+    fn paired_sweeps_are_the_row_sweeps() {
+        for (nx, ny, px, py, dirichlet) in [
+            (67, 133, true, true, false),
+            (8, 7, false, false, false),
+            (5, 3, true, true, false),
+            (6, 4, true, false, true),
+            (33, 66, false, true, false),
+        ] {
+            let mut op = Poisson5::zeros(nx, ny);
+            fill(&mut op, px, py, dirichlet);
+            op.update_diagonal();
+            let n = nx * ny;
+            let b: Vec<f64> = (0..n)
+                .map(|k| ((k * 37 % 101) as f64 - 50.0) / 50.0)
+                .collect();
+            let x0: Vec<f64> = (0..n)
+                .map(|k| ((k * 13 % 29) as f64 - 14.0) / 7.0)
+                .collect();
+            for forward in [true, false] {
+                let (mut x1, mut x2) = (x0.clone(), x0.clone());
+                let mut s = vec![0.0; nx];
+                for _ in 0..2 {
+                    if forward {
+                        op.sweep_forward(&mut x1, &b, &mut s);
+                    } else {
+                        op.sweep_backward(&mut x1, &b, &mut s);
+                    }
+                    op.sweep_rows(&mut x2, &b, &mut s, forward);
+                }
+                assert!(x1 != x0, "{nx} × {ny}: the sweep changed nothing");
+                let same = x1.iter().zip(&x2).all(|(a, c)| a.to_bits() == c.to_bits());
+                assert!(same, "{nx} × {ny}, forward = {forward}");
+            }
+        }
+    }
+
     #[test]
     fn lane_sums_are_the_sums() {
         for n in 0..40usize {
