@@ -6,6 +6,8 @@
 
 use serde::Deserialize;
 
+use super::elementary;
+
 /// The drag laws a case can choose.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
 #[serde(rename_all = "kebab-case")]
@@ -50,6 +52,20 @@ pub struct DragState {
     pub mu_g: f64,
 }
 
+/// A batch of parcels for [`DragLaw::f_d_batch`]: per parcel α_g, |u_g − u_p|² (its
+/// square root is taken with the law), d and ρ_p, and the hindrance factor where the
+/// caller has it ([`DragLaw::hindrance`] of the parcel's α_g); one gas.
+#[derive(Debug, Clone, Copy)]
+pub struct DragBatch<'a> {
+    pub alpha_g: &'a [f64],
+    pub slip2: &'a [f64],
+    pub d: &'a [f64],
+    pub rho_p: &'a [f64],
+    pub hindrance: Option<&'a [f64]>,
+    pub rho_g: f64,
+    pub mu_g: f64,
+}
+
 /// The smallest α_g the drag laws are evaluated at (α_g^−2.65 diverges at 0).
 pub const ALPHA_G_MIN: f64 = 0.05;
 
@@ -60,22 +76,22 @@ fn stokes_rate(s: &DragState) -> f64 {
 }
 
 /// C_D Re / 24 of a single sphere: 1 + 0.15 Re^0.687, or 0.44 Re/24 above Re = 1000.
+/// Both are evaluated and one is selected, so that a loop of it has no branch.
 #[inline(always)]
 fn reynolds_correction(re: f64) -> f64 {
-    if re < 1000.0 {
-        1.0 + 0.15 * re_power(re)
-    } else {
-        0.44 * re / 24.0
-    }
+    let low = 1.0 + 0.15 * re_power(re);
+    let high = 0.44 * re / 24.0;
+    if re < 1000.0 { low } else { high }
 }
 
-/// Re^0.687 as exp(0.687 ln Re): half the instructions of the general `powf`, which
-/// handles every exponent and sign; within a few ulp of it for 0 ≤ Re < 1000 (the
+/// Re^0.687 as exp(0.687 ln Re) with the branch-free ln and exp of
+/// [`super::elementary`] (fdlibm's, below one ulp each): the same bits on every
+/// processor and vector width, within a few ulp of `powf` for 0 ≤ Re < 1000 (the
 /// error of ln is multiplied by 0.687 |ln Re| ≤ 4.8), far below the correlation's own
 /// accuracy. Re = 0 gives 0, as `powf` does.
 #[inline(always)]
 fn re_power(re: f64) -> f64 {
-    (0.687 * re.ln()).exp()
+    elementary::exp(0.687 * elementary::ln(re))
 }
 
 /// Wen–Yu without its hindrance factor: ¾ C_D ρ_g |slip| / (ρ_p d) with
@@ -154,6 +170,57 @@ impl DragLaw {
         }
     }
 
+    /// F_D of a batch of parcels in one gas, into `out` (of the batch's length): bit for
+    /// bit [`DragLaw::f_d_hindered`] (with the batch's hindrance) or [`DragLaw::f_d`]
+    /// (without) of each. The loop has no branch for the Wen–Yu laws with the hindrance
+    /// given, so that it runs four parcels wide on a processor with AVX2 (detected when
+    /// the program runs; the same operations, so the same bits, as the plain loop).
+    pub fn f_d_batch(self, b: &DragBatch, out: &mut [f64]) {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the processor supports AVX2, checked just above.
+            unsafe { self.f_d_batch_avx2(b, out) };
+            return;
+        }
+        self.f_d_batch_plain(b, out);
+    }
+
+    /// [`DragLaw::f_d_batch`] compiled for AVX2. Without FMA: Rust fuses no multiply
+    /// and add by itself, so the roundings are those of the plain loop.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    pub(crate) fn f_d_batch_avx2(self, b: &DragBatch, out: &mut [f64]) {
+        self.f_d_batch_plain(b, out);
+    }
+
+    /// [`DragLaw::f_d_batch`] for the build's target.
+    #[inline(always)]
+    pub(crate) fn f_d_batch_plain(self, b: &DragBatch, out: &mut [f64]) {
+        let n = out.len();
+        let (ag, slip2, d, rho_p) = (&b.alpha_g[..n], &b.slip2[..n], &b.d[..n], &b.rho_p[..n]);
+        let state = |k: usize| DragState {
+            alpha_g: ag[k],
+            slip: slip2[k].sqrt(),
+            d: d[k],
+            rho_p: rho_p[k],
+            rho_g: b.rho_g,
+            mu_g: b.mu_g,
+        };
+        match (self, b.hindrance) {
+            (DragLaw::WenYu | DragLaw::WenYuLiteral, Some(h)) => {
+                let h = &h[..n];
+                for k in 0..n {
+                    out[k] = wen_yu_unhindered(&state(k)) * h[k];
+                }
+            }
+            _ => {
+                for k in 0..n {
+                    out[k] = self.f_d(&state(k));
+                }
+            }
+        }
+    }
+
     /// K_gs = α_s ρ_p F_D, kg/m³s.
     #[inline(always)]
     pub fn k_gs(self, s: &DragState) -> f64 {
@@ -220,6 +287,92 @@ mod tests {
                     law.f_d_hindered(&st, law.hindrance(ag).unwrap()).to_bits(),
                     law.f_d(&st).to_bits()
                 );
+            }
+        }
+    }
+
+    /// The batch gives each parcel's F_D bit for bit, on the plain and the AVX2 path
+    /// alike, for every law, with and without the hindrance given; slips from rest
+    /// (Re = 0) through Re > 1000 (the switch of C_D), α_g below the floor to 1.
+    #[test]
+    fn batch_is_the_pointwise_law() {
+        let n = 203;
+        let ag: Vec<f64> = (0..n)
+            .map(|k| 0.01 + 0.99 * ((k * 37 % 101) as f64 / 100.0))
+            .collect();
+        let slip2: Vec<f64> = (0..n)
+            .map(|k| {
+                if k % 17 == 0 {
+                    0.0
+                } else {
+                    10f64.powf(-8.0 + 14.0 * (k * 53 % 97) as f64 / 96.0)
+                }
+            })
+            .collect();
+        let d: Vec<f64> = (0..n).map(|k| 50e-6 + 1e-6 * (k % 13) as f64).collect();
+        let rho_p: Vec<f64> = (0..n).map(|k| 1500.0 + (k % 7) as f64 * 100.0).collect();
+        let (rho_g, mu_g) = (1.225, 1.7894e-5);
+        let re_max = (0..n)
+            .map(|k| ag[k].max(ALPHA_G_MIN) * rho_g * d[k] * slip2[k].sqrt() / mu_g)
+            .fold(0.0, f64::max);
+        assert!(
+            re_max > 1000.0,
+            "the batch reaches the C_D switch: {re_max}"
+        );
+        for law in [
+            DragLaw::WenYu,
+            DragLaw::WenYuLiteral,
+            DragLaw::Gidaspow,
+            DragLaw::SyamlalOBrien,
+            DragLaw::SchillerNaumann,
+            DragLaw::None,
+        ] {
+            let hind: Vec<f64> = ag
+                .iter()
+                .map(|&a| law.hindrance(a).unwrap_or(1.0))
+                .collect();
+            for hindrance in [None, Some(&hind[..])] {
+                let b = DragBatch {
+                    alpha_g: &ag,
+                    slip2: &slip2,
+                    d: &d,
+                    rho_p: &rho_p,
+                    hindrance,
+                    rho_g,
+                    mu_g,
+                };
+                let mut out = vec![f64::NAN; n];
+                law.f_d_batch(&b, &mut out);
+                let mut plain = vec![f64::NAN; n];
+                law.f_d_batch_plain(&b, &mut plain);
+                for k in 0..n {
+                    let st = DragState {
+                        alpha_g: ag[k],
+                        slip: slip2[k].sqrt(),
+                        d: d[k],
+                        rho_p: rho_p[k],
+                        rho_g,
+                        mu_g,
+                    };
+                    let want = match hindrance {
+                        Some(h) => law.f_d_hindered(&st, h[k]),
+                        None => law.f_d(&st),
+                    };
+                    assert!(want.is_finite(), "{law:?} {k}");
+                    assert_eq!(out[k].to_bits(), want.to_bits(), "{law:?} parcel {k}");
+                    assert_eq!(plain[k].to_bits(), want.to_bits(), "{law:?} parcel {k}");
+                }
+                #[cfg(target_arch = "x86_64")]
+                if std::arch::is_x86_feature_detected!("avx2") {
+                    let mut wide = vec![f64::NAN; n];
+                    // SAFETY: AVX2 is present (checked).
+                    unsafe { law.f_d_batch_avx2(&b, &mut wide) };
+                    let same = wide
+                        .iter()
+                        .zip(&plain)
+                        .all(|(a, c)| a.to_bits() == c.to_bits());
+                    assert!(same, "{law:?}: the AVX2 loop differs from the plain one");
+                }
             }
         }
     }

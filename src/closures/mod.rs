@@ -2,4 +2,5 @@
 //! inlines into cell and parcel loops. The same closures serve the DDPM and the TFM.
 
 pub mod drag;
+pub mod elementary;
 pub mod ktgf;

@@ -21,7 +21,7 @@
 use rayon::prelude::*;
 
 use crate::boundary::{Boundaries, Boundary};
-use crate::closures::drag::{ALPHA_G_MIN, DragLaw, DragState};
+use crate::closures::drag::{ALPHA_G_MIN, DragBatch, DragLaw};
 use crate::grid::Grid;
 use crate::parcels::Parcels;
 use crate::parcels::shape::{Bilinear, Deposition, Shapes, Stencil4, cell_row};
@@ -467,21 +467,17 @@ fn drag_chunk<const NEAREST: bool>(
                 cell_st[l] = sc;
             }
         }
-        for l in start..end {
-            let k = l - start;
-            let state = DragState {
-                alpha_g: ag[k],
-                slip: slip[k].sqrt(),
-                d: d[l],
-                rho_p: rho[l],
-                rho_g: inp.rho_g,
-                mu_g: inp.mu_g,
-            };
-            fd[l] = match inp.hindrance {
-                Some(_) if NEAREST => inp.law.f_d_hindered(&state, hind[k]),
-                _ => inp.law.f_d(&state),
-            };
-        }
+        let len = end - start;
+        let batch = DragBatch {
+            alpha_g: &ag[..len],
+            slip2: &slip[..len],
+            d: &d[start..end],
+            rho_p: &rho[start..end],
+            hindrance: (inp.hindrance.is_some() && NEAREST).then_some(&hind[..len]),
+            rho_g: inp.rho_g,
+            mu_g: inp.mu_g,
+        };
+        inp.law.f_d_batch(&batch, &mut fd[start..end]);
         for l in start..end {
             let f_d = fd[l];
             let (sx, sy) = (&faces[l][0].expand(), &faces[l][1].expand());
