@@ -137,7 +137,8 @@ pub struct Ddpm {
     pub ktgf_fields: KtgfFields,
     /// Largest granular CFL number c Δt / Δx allowed (the time step is reduced to it).
     pub granular_cfl: f64,
-    /// K_gs per cell from the last drag deposition (for the algebraic Θ's damping).
+    /// K_gs per cell from the last drag deposition (for the algebraic Θ's damping; not
+    /// deposited, so zero, for the other variants).
     k_cell: Vec<f64>,
     /// The drag law's hindrance factor per cell (nearest-cell kernel).
     hindrance: Vec<f64>,
@@ -512,6 +513,8 @@ impl Model for Ddpm {
             }
         }
         let ktgf_accel = self.ktgf.is_some().then(|| self.ktgf_fields.accel());
+        // K_gs per cell feeds only the algebraic Θ (at the next step).
+        let want_k = self.ktgf.as_ref().is_some_and(|s| !s.variant.transported());
         let c = &mut self.coupling;
         let floor_hits = passes::drag(
             &passes::DragInputs {
@@ -533,7 +536,7 @@ impl Model for Ddpm {
             &self.parcels,
             &mut self.chunks,
             passes::DragSums {
-                k_cell: &mut self.k_cell,
+                k_cell: want_k.then_some(&mut self.k_cell[..]),
                 k_x: &mut c.k_x.data,
                 ku_x: &mut c.us_x.data,
                 k_y: &mut c.k_y.data,
@@ -542,7 +545,9 @@ impl Model for Ddpm {
         );
         self.counters.drag_alpha_floor += floor_hits;
         let vol = g.cell_volume();
-        self.k_cell.iter_mut().for_each(|v| *v /= vol);
+        if want_k {
+            self.k_cell.iter_mut().for_each(|v| *v /= vol);
+        }
         for (k, us) in [
             (&mut c.k_x.data, &mut c.us_x.data),
             (&mut c.k_y.data, &mut c.us_y.data),

@@ -312,9 +312,10 @@ pub struct DragInputs<'a> {
     pub mu_g: f64,
 }
 
-/// What the drag pass deposits: m F_D per cell, β̃ and β̃ ũ_old per face.
+/// What the drag pass deposits: m F_D per cell (where the caller asks for it: only
+/// the algebraic Θ reads it), β̃ and β̃ ũ_old per face.
 pub struct DragSums<'a> {
-    pub k_cell: &'a mut [f64],
+    pub k_cell: Option<&'a mut [f64]>,
     pub k_x: &'a mut [f64],
     pub ku_x: &'a mut [f64],
     pub k_y: &'a mut [f64],
@@ -328,13 +329,14 @@ pub fn drag(inp: &DragInputs, p: &Parcels, all: &mut Vec<Chunk>, out: DragSums) 
     let (nx, ny) = (g.nx, g.ny);
     let nearest = inp.shapes.deposition == Deposition::NearestCell;
     let n = p.len();
+    let want_k = out.k_cell.is_some();
     chunks(all, n)
         .par_iter_mut()
         .enumerate()
         .for_each(|(c, ch)| {
             let range = c * CHUNK..((c + 1) * CHUNK).min(n);
             let rows = ch.band.rows;
-            zeroed(&mut ch.k_cell, rows * nx, 0.0);
+            zeroed(&mut ch.k_cell, if want_k { rows * nx } else { 0 }, 0.0);
             zeroed(&mut ch.xf, rows * (nx + 1), [0.0; 2]);
             zeroed(&mut ch.yf, rows * nx, [0.0; 2]);
             let len = range.len();
@@ -350,26 +352,26 @@ pub fn drag(inp: &DragInputs, p: &Parcels, all: &mut Vec<Chunk>, out: DragSums) 
             }
             ch.kacc.resize(len, [0.0; 2]);
             ch.floor_hits = if nearest {
-                drag_chunk::<true>(inp, p, range, ch)
+                drag_chunk::<true>(inp, p, range, want_k, ch)
             } else {
-                drag_chunk::<false>(inp, p, range, ch)
+                drag_chunk::<false>(inp, p, range, want_k, ch)
             };
         });
-    for f in [
-        &mut *out.k_cell,
-        &mut *out.k_x,
-        &mut *out.ku_x,
-        &mut *out.k_y,
-        &mut *out.kv_y,
-    ] {
+    let mut k_cell = out.k_cell;
+    if let Some(k) = k_cell.as_deref_mut() {
+        k.fill(0.0);
+    }
+    for f in [&mut *out.k_x, &mut *out.ku_x, &mut *out.k_y, &mut *out.kv_y] {
         f.fill(0.0);
     }
     let mut floor_hits = 0;
     for ch in &all[..n.div_ceil(CHUNK)] {
         floor_hits += ch.floor_hits;
         for (r, row) in ch.band.rows(ny) {
-            for i in 0..nx {
-                out.k_cell[row * nx + i] += ch.k_cell[r * nx + i];
+            if let Some(k) = k_cell.as_deref_mut() {
+                for i in 0..nx {
+                    k[row * nx + i] += ch.k_cell[r * nx + i];
+                }
             }
             let s = nx + 1;
             for i in 0..s {
@@ -393,6 +395,7 @@ fn drag_chunk<const NEAREST: bool>(
     inp: &DragInputs,
     p: &Parcels,
     range: std::ops::Range<usize>,
+    want_k: bool,
     ch: &mut Chunk,
 ) -> u64 {
     let sh = inp.shapes;
@@ -487,9 +490,11 @@ fn drag_chunk<const NEAREST: bool>(
             let beta = mk * f_d / (1.0 + dt * f_d);
             let (uo, vo) = (u_old[l], v_old[l]);
             b[l] = dt * f_d / (1.0 + dt * f_d);
-            for m in 0..if NEAREST { 1 } else { 4 } {
-                let w = if NEAREST { 1.0 } else { sc.w[m] };
-                ch.k_cell[band.local(sc.idx[m], nx)] += w * (mk * f_d);
+            if want_k {
+                for m in 0..if NEAREST { 1 } else { 4 } {
+                    let w = if NEAREST { 1.0 } else { sc.w[m] };
+                    ch.k_cell[band.local(sc.idx[m], nx)] += w * (mk * f_d);
+                }
             }
             for m in 0..4 {
                 let s = &mut ch.xf[band.local(sx.idx[m], nx + 1)];
