@@ -7,7 +7,7 @@
 //! the passes and stages in place.
 
 use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
-use ddpm::closures::drag::{DragLaw, DragState};
+use ddpm::closures::drag::{DragBatch, DragLaw, DragState};
 use ddpm::io::case::{Case, find_builtin};
 use ddpm::io::setup;
 use ddpm::models::Model;
@@ -59,6 +59,47 @@ fn bench(c: &mut Criterion) {
             black_box(s)
         })
     });
+
+    // The drag pass's form: α_g, |slip|² and the hindrance per cell gathered first,
+    // then the law over batches of 64 parcels, on the plain and the dispatched path.
+    let ag: Vec<f64> = (0..n)
+        .map(|k| m.alpha_g.data[cell_of(&g, p.x[k], p.y[k])])
+        .collect();
+    let slip2: Vec<f64> = (0..n)
+        .map(|k| p.u[k] * p.u[k] + (5.0 - p.v[k]).powi(2))
+        .collect();
+    let hind: Vec<f64> = ag
+        .iter()
+        .map(|&a| DragLaw::WenYu.hindrance(a).unwrap())
+        .collect();
+    let mut fd = vec![0.0; n];
+    for (name, wide) in [
+        ("drag_law_wen_yu_batches_plain_89k_parcels", false),
+        ("drag_law_wen_yu_batches_dispatched_89k_parcels", true),
+    ] {
+        group.bench_function(name, |bch| {
+            bch.iter(|| {
+                for start in (0..n).step_by(64) {
+                    let r = start..(start + 64).min(n);
+                    let b = DragBatch {
+                        alpha_g: &ag[r.clone()],
+                        slip2: &slip2[r.clone()],
+                        d: &p.d[r.clone()],
+                        rho_p: &p.rho[r.clone()],
+                        hindrance: Some(&hind[r.clone()]),
+                        rho_g: 1.225,
+                        mu_g: 1.7894e-5,
+                    };
+                    if wide {
+                        DragLaw::WenYu.f_d_batch(black_box(&b), &mut fd[r]);
+                    } else {
+                        DragLaw::WenYu.f_d_batch_plain(black_box(&b), &mut fd[r]);
+                    }
+                }
+                black_box(fd[n / 2])
+            })
+        });
+    }
 
     let set = m.ktgf.unwrap();
     let k_gs = vec![0.0; g.n_cells()];

@@ -193,9 +193,10 @@ impl DragLaw {
         self.f_d_batch_plain(b, out);
     }
 
-    /// [`DragLaw::f_d_batch`] for the build's target.
+    /// [`DragLaw::f_d_batch`] compiled for the build's baseline target only (what
+    /// runs where the processor lacks AVX2; public for the benchmarks).
     #[inline(always)]
-    pub(crate) fn f_d_batch_plain(self, b: &DragBatch, out: &mut [f64]) {
+    pub fn f_d_batch_plain(self, b: &DragBatch, out: &mut [f64]) {
         let n = out.len();
         let (ag, slip2, d, rho_p) = (&b.alpha_g[..n], &b.slip2[..n], &b.d[..n], &b.rho_p[..n]);
         let state = |k: usize| DragState {
