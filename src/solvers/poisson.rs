@@ -210,6 +210,9 @@ impl Poisson5 {
     /// cell i − 1, so both recurrences run side by side in one loop, and the processor
     /// overlaps the two dependency chains instead of waiting on one. Needs ny ≥ 3 (the
     /// rows below and above the pair are then other rows).
+    // Not inlined: inlined into the sweep, the loop was compiled to run as slowly as the
+    // single-row one (`cargo bench --bench pressure`: 3.1 against 2.4 ms a solve).
+    #[inline(never)]
     fn relax_pair_forward(&self, x: &mut [f64], b: &[f64], s: &mut [f64], j: usize) {
         let (nx, ny) = (self.nx, self.ny);
         debug_assert!(ny >= 3 && j + 1 < ny);
@@ -262,6 +265,8 @@ impl Poisson5 {
     /// Backward Gauss–Seidel over rows j + 1 and then j, together, with the same
     /// arithmetic as [`Self::relax_row`] backward on each (see
     /// [`Self::relax_pair_forward`]).
+    // Not inlined, as the forward pair.
+    #[inline(never)]
     fn relax_pair_backward(&self, x: &mut [f64], b: &[f64], s: &mut [f64], j: usize) {
         let (nx, ny) = (self.nx, self.ny);
         debug_assert!(ny >= 3 && j + 1 < ny);
