@@ -185,22 +185,46 @@ impl Poisson5 {
         }
     }
 
-    /// The row of x at `row`, read from the three parts of x around the mutable pair
-    /// (rows `j`, `j + 1`): `before` holds the rows below j, `after` those above j + 1.
+    /// The rows a paired relaxation of rows j and j + 1 reads and writes: the pair
+    /// itself (mutable), the rows below (j − 1) and above (j + 2), wrapped, and the
+    /// coefficients and right-hand side of the pair. Needs ny ≥ 3, so that the rows
+    /// below and above are not rows of the pair.
     #[inline(always)]
-    fn other_row<'a>(
-        &self,
-        before: &'a [f64],
-        after: &'a [f64],
-        j: usize,
-        row: usize,
-    ) -> &'a [f64] {
-        let nx = self.nx;
-        if row < j {
-            &before[nx * row..nx * (row + 1)]
-        } else {
-            let k = row - (j + 2);
-            &after[nx * k..nx * (k + 1)]
+    fn pair_rows<'a>(&'a self, x: &'a mut [f64], b: &'a [f64], j: usize) -> PairRows<'a> {
+        let (nx, ny) = (self.nx, self.ny);
+        debug_assert!(ny >= 3 && j + 1 < ny);
+        let jm = if j == 0 { ny - 1 } else { j - 1 };
+        let jp2 = if j + 2 == ny { 0 } else { j + 2 };
+        let (before, rest) = x.split_at_mut(nx * j);
+        let (pair, after) = rest.split_at_mut(2 * nx);
+        let (before, after) = (&*before, &*after);
+        // A row outside the pair lies below it (in `before`) or above it (in `after`).
+        let other = |row: usize| -> &'a [f64] {
+            if row < j {
+                &before[nx * row..nx * (row + 1)]
+            } else {
+                let k = row - (j + 2);
+                &after[nx * k..nx * (k + 1)]
+            }
+        };
+        let (ra, rc) = pair.split_at_mut(nx);
+        let c = |jj: usize| nx * jj..nx * (jj + 1);
+        PairRows {
+            ra: &mut ra[..nx],
+            rc: &mut rc[..nx],
+            xs: &other(jm)[..nx],
+            xn2: &other(jp2)[..nx],
+            csa: &self.cy[c(j)],
+            cna: &self.cy[c(j + 1)],
+            cnc: &self.cy[c(j + 2)],
+            inva: &self.inv_diag[c(j)],
+            wa: &self.west[c(j)],
+            ea: &self.east[c(j)],
+            invc: &self.inv_diag[c(j + 1)],
+            wc: &self.west[c(j + 1)],
+            ec: &self.east[c(j + 1)],
+            ba: &b[c(j)],
+            bc: &b[c(j + 1)],
         }
     }
 
@@ -214,26 +238,24 @@ impl Poisson5 {
     // single-row one (`cargo bench --bench pressure`: 3.1 against 2.4 ms a solve).
     #[inline(never)]
     fn relax_pair_forward(&self, x: &mut [f64], b: &[f64], s: &mut [f64], j: usize) {
-        let (nx, ny) = (self.nx, self.ny);
-        debug_assert!(ny >= 3 && j + 1 < ny);
-        let jm = if j == 0 { ny - 1 } else { j - 1 };
-        let jp2 = if j + 2 == ny { 0 } else { j + 2 };
-        let (before, rest) = x.split_at_mut(nx * j);
-        let (pair, after) = rest.split_at_mut(2 * nx);
-        let (before, after) = (&*before, &*after);
-        let xs = self.other_row(before, after, j, jm);
-        let xn2 = self.other_row(before, after, j, jp2);
-        let (ra, rc) = pair.split_at_mut(nx);
-        let (ra, rc, xs, xn2) = (&mut ra[..nx], &mut rc[..nx], &xs[..nx], &xn2[..nx]);
-        let c = |jj: usize| nx * jj..nx * (jj + 1);
-        let (csa, cna, cnc) = (&self.cy[c(j)], &self.cy[c(j + 1)], &self.cy[c(j + 2)]);
-        let (inva, wa, ea) = (&self.inv_diag[c(j)], &self.west[c(j)], &self.east[c(j)]);
-        let (invc, wc, ec) = (
-            &self.inv_diag[c(j + 1)],
-            &self.west[c(j + 1)],
-            &self.east[c(j + 1)],
-        );
-        let (ba, bc) = (&b[c(j)], &b[c(j + 1)]);
+        let nx = self.nx;
+        let PairRows {
+            ra,
+            rc,
+            xs,
+            xn2,
+            csa,
+            cna,
+            cnc,
+            inva,
+            wa,
+            ea,
+            invc,
+            wc,
+            ec,
+            ba,
+            bc,
+        } = self.pair_rows(x, b, j);
         let s = &mut s[..nx];
         // Row j up to its recurrence, as in `relax_row` (its north row j + 1 is old).
         for i in 0..nx {
@@ -268,26 +290,24 @@ impl Poisson5 {
     // Not inlined, as the forward pair.
     #[inline(never)]
     fn relax_pair_backward(&self, x: &mut [f64], b: &[f64], s: &mut [f64], j: usize) {
-        let (nx, ny) = (self.nx, self.ny);
-        debug_assert!(ny >= 3 && j + 1 < ny);
-        let jm = if j == 0 { ny - 1 } else { j - 1 };
-        let jp2 = if j + 2 == ny { 0 } else { j + 2 };
-        let (before, rest) = x.split_at_mut(nx * j);
-        let (pair, after) = rest.split_at_mut(2 * nx);
-        let (before, after) = (&*before, &*after);
-        let xs = self.other_row(before, after, j, jm);
-        let xn2 = self.other_row(before, after, j, jp2);
-        let (ra, rc) = pair.split_at_mut(nx);
-        let (ra, rc, xs, xn2) = (&mut ra[..nx], &mut rc[..nx], &xs[..nx], &xn2[..nx]);
-        let c = |jj: usize| nx * jj..nx * (jj + 1);
-        let (csa, cna, cnc) = (&self.cy[c(j)], &self.cy[c(j + 1)], &self.cy[c(j + 2)]);
-        let (inva, wa, ea) = (&self.inv_diag[c(j)], &self.west[c(j)], &self.east[c(j)]);
-        let (invc, wc, ec) = (
-            &self.inv_diag[c(j + 1)],
-            &self.west[c(j + 1)],
-            &self.east[c(j + 1)],
-        );
-        let (ba, bc) = (&b[c(j)], &b[c(j + 1)]);
+        let nx = self.nx;
+        let PairRows {
+            ra,
+            rc,
+            xs,
+            xn2,
+            csa,
+            cna,
+            cnc,
+            inva,
+            wa,
+            ea,
+            invc,
+            wc,
+            ec,
+            ba,
+            bc,
+        } = self.pair_rows(x, b, j);
         let s = &mut s[..nx];
         // Row j + 1 up to its recurrence (its south row j is old, its north one new).
         for i in 0..nx {
@@ -357,6 +377,28 @@ impl Poisson5 {
                 .for_each(|j| self.relax_row(x, b, s, j, false));
         }
     }
+}
+
+/// What a paired relaxation of rows j (a) and j + 1 (c) works on: the two rows of x,
+/// the row below j (`xs`) and the row above j + 1 (`xn2`), the y-face coefficients
+/// south of j, between the two and north of j + 1, and per row the inverse diagonal,
+/// c_w/D, c_e/D and b.
+struct PairRows<'a> {
+    ra: &'a mut [f64],
+    rc: &'a mut [f64],
+    xs: &'a [f64],
+    xn2: &'a [f64],
+    csa: &'a [f64],
+    cna: &'a [f64],
+    cnc: &'a [f64],
+    inva: &'a [f64],
+    wa: &'a [f64],
+    ea: &'a [f64],
+    invc: &'a [f64],
+    wc: &'a [f64],
+    ec: &'a [f64],
+    ba: &'a [f64],
+    bc: &'a [f64],
 }
 
 /// Row slices used by the kernels.
