@@ -1,20 +1,46 @@
 #!/bin/bash
 # Compares `ddpm` binaries (say, two commits built into two target folders) on one case,
 # on 1 and 2 threads: REPS rounds (default 3), every binary and thread count once a
-# round, so that a change in the machine's speed touches all alike. Prints, for each
-# binary and thread count, the median ms a step of each round's run.
+# round, so that a change in the machine's speed touches all alike. Prints each round's
+# median ms a step per binary (in round order), then per thread count the median over
+# the rounds of each binary and, for every binary after the first, the median of the
+# per-round ratios first / this one (> 1: this one is faster). On a machine whose speed
+# drifts, the per-round ratio is the number to quote.
 #
 #   benches/scripts/compare.sh CASE old/target/release/ddpm target/release/ddpm
+#   REPS=6 STEPS=30 benches/scripts/compare.sh …
 set -euo pipefail
 CASE=$1
 shift
 REPS=${REPS:-3}
+STEPS=${STEPS:-60}
 for r in $(seq "$REPS"); do
-  for b in "$@"; do
-    for t in 1 2; do
-      m=$("$b" bench "$CASE" --steps 60 --warmup 10 --threads "$t" 2>&1 |
+  for t in 1 2; do
+    line="round $r threads $t"
+    for b in "$@"; do
+      m=$("$b" bench "$CASE" --steps "$STEPS" --warmup 10 --threads "$t" 2>&1 |
         grep -o '"ms_per_step_median":[0-9.]*' | cut -d: -f2)
-      echo "$b $t $m"
+      line="$line $m"
     done
+    echo "$line"
   done
-done | sort | awk '{k=$1" "$2; v[k]=v[k]" "$3} END {for (k in v) print k, v[k]}' | sort
+done | awk -v bins="$*" '
+  function median(a, n,   i, j, t) {
+    for (i = 2; i <= n; i++) for (j = i; j > 1 && a[j - 1] > a[j]; j--) {
+      t = a[j]; a[j] = a[j - 1]; a[j - 1] = t
+    }
+    return n % 2 ? a[(n + 1) / 2] : (a[n / 2] + a[n / 2 + 1]) / 2
+  }
+  { print; t = $4; n[t]++; for (b = 5; b <= NF; b++) v[t, b - 4, n[t]] = $b; nb = NF - 4 }
+  END {
+    split(bins, name, " ")
+    for (t = 1; t <= 2; t++) {
+      if (!n[t]) continue
+      for (b = 1; b <= nb; b++) {
+        for (k = 1; k <= n[t]; k++) { x[k] = v[t, b, k]; q[k] = v[t, 1, k] / v[t, b, k] }
+        m = median(x, n[t])
+        if (b == 1) printf "threads %d  %s  median %.2f ms\n", t, name[b], m
+        else printf "threads %d  %s  median %.2f ms  per-round ratio %.3f\n", t, name[b], m, median(q, n[t])
+      }
+    }
+  }'
