@@ -868,6 +868,34 @@ pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
     fold_lanes(acc)
 }
 
+/// M sums Σ_k f(k)[m] over k in 0..n, each summed exactly as [`dot`] sums its
+/// products (element k into lane k mod [`LANES`], in increasing k, then the same
+/// pairwise fold): a loop that writes a vector and sums products of it in the same
+/// pass gives the bits of the two passes it replaces.
+#[inline(always)]
+pub(crate) fn lane_sums<const M: usize>(
+    n: usize,
+    mut f: impl FnMut(usize) -> [f64; M],
+) -> [f64; M] {
+    let mut acc = [[0.0; LANES]; M];
+    let full = n - n % LANES;
+    for c in (0..full).step_by(LANES) {
+        for l in 0..LANES {
+            let v = f(c + l);
+            for m in 0..M {
+                acc[m][l] += v[m];
+            }
+        }
+    }
+    for k in full..n {
+        let v = f(k);
+        for m in 0..M {
+            acc[m][k - full] += v[m];
+        }
+    }
+    acc.map(fold_lanes)
+}
+
 /// Σ v_k, as [`dot`] sums.
 pub(crate) fn sum(v: &[f64]) -> f64 {
     let mut acc = [0.0; LANES];
@@ -1124,6 +1152,14 @@ mod tests {
             let plain: f64 = a.iter().zip(&b).map(|(x, y)| x * y).sum();
             assert_eq!(dot(&a, &b), plain, "n = {n}");
             assert_eq!(sum(&a), a.iter().sum::<f64>(), "n = {n}");
+        }
+        // The fused sums are the separate ones, bit for bit.
+        for n in [0usize, 3, 8, 13, 8911] {
+            let a: Vec<f64> = (0..n).map(|k| ((k as f64) * 0.37).sin()).collect();
+            let b: Vec<f64> = (0..n).map(|k| ((k as f64) * 0.11).cos()).collect();
+            let [ab, aa] = lane_sums(n, |k| [a[k] * b[k], a[k] * a[k]]);
+            assert_eq!(ab.to_bits(), dot(&a, &b).to_bits(), "n = {n}");
+            assert_eq!(aa.to_bits(), dot(&a, &a).to_bits(), "n = {n}");
         }
         let a: Vec<f64> = (0..9000).map(|k| ((k as f64) * 0.37).sin()).collect();
         let exact: f64 = a.iter().map(|&v| v * v).sum();

@@ -3,7 +3,7 @@
 //! preconditioning. The momentum predictor is dominated by its mass (and drag)
 //! diagonal, so a few iterations suffice; it is not symmetric (upwind convection).
 
-use super::poisson::{SolveStats, dot};
+use super::poisson::{SolveStats, dot, lane_sums};
 
 /// Neighbour order in [`Stencil5`].
 pub const W: usize = 0;
@@ -203,8 +203,11 @@ impl BiCgStab {
         self.p.iter_mut().for_each(|v| *v = 0.0);
         self.v.iter_mut().for_each(|v| *v = 0.0);
         let (mut rho, mut alpha, mut omega) = (1.0, 1.0, 1.0);
+        // (r0, r) of the coming iteration; later summed in the pass that updates r.
+        let mut rho_new = dot(&self.r0, &self.r);
+        // The dot products are summed in the passes that write their vectors
+        // (`lane_sums`, the bits of separate `dot` calls).
         for it in 1..=max_iter {
-            let rho_new = dot(&self.r0, &self.r);
             if rho_new == 0.0 || omega == 0.0 {
                 return SolveStats {
                     iterations: it,
@@ -220,10 +223,15 @@ impl BiCgStab {
             }
             a.apply(&self.y, &mut self.v);
             alpha = rho / dot(&self.r0, &self.v);
-            for k in 0..n {
-                self.s[k] = self.r[k] - alpha * self.v[k];
-            }
-            let snorm = dot(&self.s, &self.s).sqrt();
+            let (r, v, sv, z, inv) = (&self.r, &self.v, &mut self.s, &mut self.z, &self.inv_ap);
+            let (r, v, sv, z, inv) = (&r[..n], &v[..n], &mut sv[..n], &mut z[..n], &inv[..n]);
+            let [ss] = lane_sums(n, |k| {
+                let s = r[k] - alpha * v[k];
+                sv[k] = s;
+                z[k] = s * inv[k];
+                [s * s]
+            });
+            let snorm = ss.sqrt();
             if snorm / bnorm <= tol {
                 for k in 0..n {
                     x[k] += alpha * self.y[k];
@@ -234,16 +242,25 @@ impl BiCgStab {
                     converged: true,
                 };
             }
-            for k in 0..n {
-                self.z[k] = self.s[k] * self.inv_ap[k];
-            }
             a.apply(&self.z, &mut self.t);
-            omega = dot(&self.t, &self.s) / dot(&self.t, &self.t);
-            for k in 0..n {
-                x[k] += alpha * self.y[k] + omega * self.z[k];
-                self.r[k] = self.s[k] - omega * self.t[k];
-            }
-            rel = dot(&self.r, &self.r).sqrt() / bnorm;
+            let (t, sv) = (&self.t[..n], &self.s[..n]);
+            let [ts, tt] = lane_sums(n, |k| [t[k] * sv[k], t[k] * t[k]]);
+            omega = ts / tt;
+            let (x, y, z, r, r0) = (
+                &mut x[..n],
+                &self.y[..n],
+                &self.z[..n],
+                &mut self.r[..n],
+                &self.r0[..n],
+            );
+            let [rr, r0r] = lane_sums(n, |k| {
+                x[k] += alpha * y[k] + omega * z[k];
+                let rk = sv[k] - omega * t[k];
+                r[k] = rk;
+                [rk * rk, r0[k] * rk]
+            });
+            rho_new = r0r;
+            rel = rr.sqrt() / bnorm;
             if rel <= tol {
                 return SolveStats {
                     iterations: it,
