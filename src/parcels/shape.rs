@@ -34,7 +34,7 @@ pub struct Stencil4 {
 }
 
 impl Stencil4 {
-    /// Σ w f[idx].
+    /// Σ w `f[idx]`.
     #[inline(always)]
     pub fn gather(&self, f: &[f64]) -> f64 {
         self.w[0] * f[self.idx[0] as usize]
@@ -43,7 +43,7 @@ impl Stencil4 {
             + self.w[3] * f[self.idx[3] as usize]
     }
 
-    /// f[idx] += w a.
+    /// `f[idx] += w a`.
     #[inline(always)]
     pub fn scatter(&self, f: &mut [f64], a: f64) {
         for k in 0..4 {

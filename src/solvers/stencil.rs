@@ -51,7 +51,7 @@ impl Stencil5 {
         self.ap.len()
     }
 
-    /// Looks for the row structure of [`RowStructure`] with rows of `len` unknowns
+    /// Looks for the row structure (`RowStructure`) with rows of `len` unknowns
     /// (call after the coefficients and indices are set; `apply` gives the same bits
     /// either way, as long as x is finite).
     pub fn find_rows(&mut self, len: usize) {
