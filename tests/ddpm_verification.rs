@@ -4,7 +4,7 @@ use ddpm::io::case::Case;
 use ddpm::io::setup;
 use ddpm::models::Model;
 use ddpm::models::ddpm::Ddpm;
-use ddpm::parcels::{NewParcel, Parcels};
+use ddpm::parcels::{NewParcel, Parcels, SortScratch};
 
 mod common;
 
@@ -157,6 +157,72 @@ fn conservation(deposition: &str) {
     );
     assert_eq!(m.parcels.len(), n0);
     assert_eq!(m.parcels.total_mass(), mass0);
+}
+
+/// In a closed (periodic) box the incompressible gas cannot change its volume, so the
+/// α_s it sees must keep the parcels' total volume even where the packing cap acts; a
+/// plain clip loses the excess, and the gas continuity then fails by the change of
+/// that loss over a step. A 2 × 2-cell clump at α_s = 0.7 > α_max = 0.63 in the
+/// riser's suspension at 0.01 spreads over 30 steps: the cap acts throughout, the grid
+/// holds the parcels' volume to round-off, and the continuity residual stays at the
+/// pressure tolerance (1e-10 of a flux norm of ≈ 3e4 1/s here: below 1e-5 1/s;
+/// the plain clip gives 8 1/s).
+#[test]
+fn packing_cap_keeps_the_solids_volume_in_a_closed_domain() {
+    for smoothing in ["0", "10"] {
+        let case = riser_case(8, 16, "");
+        let case = Case::from_str(
+            &case.source,
+            "t.toml",
+            &[format!("solids.smoothing_min_parcels={smoothing}")],
+        )
+        .unwrap();
+        let (d, h) = (100e-6, 0.0015);
+        let per_cell = 20;
+        let weight = 0.7 * h * h / per_cell as f64 / (std::f64::consts::PI / 6.0 * d * d * d);
+        let mut p = setup::uniform_parcels(&case, case.solids.as_ref().unwrap());
+        let n0 = p.len();
+        for k in 0..4 * per_cell {
+            let (ci, cj) = (3 + k % 2, 7 + (k / 2) % 2);
+            let (fx, fy) = ((k as f64 * 0.618).fract(), (k as f64 * 0.377).fract());
+            p.push(NewParcel {
+                x: (ci as f64 + fx) * h,
+                y: (cj as f64 + fy) * h,
+                u: 0.3 * (k as f64).sin(),
+                v: 0.3 * (1.7 * k as f64).cos(),
+                d,
+                rho: 1500.0,
+                weight,
+                theta: 0.0,
+                tag: 0,
+                id: (n0 + k) as u64,
+            });
+        }
+        p.sort_by_cell(&case.grid, &mut SortScratch::default());
+        let mut m = build(&case, Some(p));
+        let cell_volume = m.gas.grid.cell_volume();
+        let solids = m.parcels.total_volume() / cell_volume;
+        let mut worst = 0.0f64;
+        for step in 0..30 {
+            let caps = m.counters.alpha_cap;
+            m.step(case.dt).unwrap();
+            assert!(
+                m.counters.alpha_cap > caps,
+                "N_min {smoothing}: no cap at step {step}"
+            );
+            let grid: f64 = m.gas.alpha().data.iter().map(|a| 1.0 - a).sum();
+            assert!(
+                (grid - solids).abs() < 1e-12 * solids,
+                "N_min {smoothing}, step {step}: grid solids {grid}, parcels {solids}"
+            );
+            worst = worst.max(m.gas.continuity_residual());
+        }
+        println!("N_min {smoothing}: worst continuity residual {worst:.3e} 1/s");
+        assert!(
+            worst < 1e-5,
+            "N_min {smoothing}: continuity residual {worst:.3e} 1/s"
+        );
+    }
 }
 
 /// In a statistically steady periodic suspension the time average of G equals the

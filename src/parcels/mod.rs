@@ -7,6 +7,7 @@
 //! cell ([`Parcels::sort_by_cell`]) so that the deposition and interpolation loops walk
 //! the grid in order.
 
+pub mod cap;
 pub mod random;
 pub mod shape;
 pub mod smoothing;

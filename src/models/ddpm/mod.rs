@@ -10,8 +10,9 @@
 //!    parcel positions at the start of the step: ∂α_g/∂t over a gas step is the change
 //!    over the last parcel move (an O(Δt) lag). The smoothing does not conserve the
 //!    grid integral of α_s (the error is a monitor); in a closed domain, where the
-//!    incompressible gas cannot change its volume, α_s is rescaled to the parcels' total
-//!    volume before the cap.
+//!    incompressible gas cannot change its volume, the cap keeps the grid's solids
+//!    volume the parcels' total: one factor on every cell below α_max takes up what
+//!    the cap removes (`parcels::cap`).
 //! 2. For every parcel, with F_D frozen from the slip at tⁿ, the implicit parcel
 //!    velocity is affine in the gas velocity at the parcel:
 //!
@@ -309,7 +310,8 @@ impl Ddpm {
         }
         // The smoothing does not conserve the grid integral of α_s; its error is
         // reported. In a closed domain (no outlet) the incompressible gas cannot take a
-        // change of its total volume, so there α_s is rescaled to the parcels' volume.
+        // change of its total volume, so there the cap keeps α_s's total the parcels'
+        // (`parcels::cap`).
         let (raw, smoothed): (f64, f64) = (
             self.alpha_s_raw.data.iter().sum(),
             self.alpha_s.data.iter().sum(),
@@ -319,22 +321,15 @@ impl Ddpm {
         } else {
             0.0
         };
-        let scale = if !self.gas.boundaries.fixes_pressure() && smoothed > 0.0 {
-            raw / smoothed
-        } else {
-            1.0
-        };
-        let cap = self.solids.alpha_max;
-        for c in 0..g.n_cells() {
-            let a = self.alpha_s.data[c] * scale;
-            self.cap_factor[c] = scale;
-            self.alpha_s.data[c] = a;
-            if a > cap {
-                self.cap_factor[c] = scale * cap / a;
-                self.alpha_s.data[c] = cap;
-                self.counters.alpha_cap += 1;
-            }
-            self.alpha_g.data[c] = 1.0 - self.alpha_s.data[c];
+        let closed = !self.gas.boundaries.fixes_pressure();
+        self.counters.alpha_cap += crate::parcels::cap::cap(
+            &mut self.alpha_s.data,
+            &mut self.cap_factor,
+            self.solids.alpha_max,
+            closed.then_some(raw),
+        );
+        for (ag, a) in self.alpha_g.data.iter_mut().zip(&self.alpha_s.data) {
+            *ag = 1.0 - a;
         }
     }
 
