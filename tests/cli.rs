@@ -3,7 +3,7 @@
 
 use assert_cmd::Command;
 use std::fs;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 fn ddpm() -> Command {
     Command::cargo_bin("ddpm").unwrap()
@@ -204,12 +204,9 @@ fn run_writes_outputs_and_protects_them() {
     assert!(run(&["--force"]).status.success());
 }
 
-/// `ddpm study` runs its cases into their folders, writes the combined report, and a
-/// second call skips what is finished; `ddpm report` prints the same rows as CSV.
-#[test]
-fn study_runs_skips_and_reports() {
-    let tmp = tempfile::tempdir().unwrap();
-    let (c1, c2) = (tmp.path().join("tg.toml"), tmp.path().join("poi.toml"));
+/// A shortened Taylor–Green and Poiseuille case in `dir`, as files.
+fn two_small_cases(dir: &Path) -> (PathBuf, PathBuf) {
+    let (c1, c2) = (dir.join("tg.toml"), dir.join("poi.toml"));
     let tg = String::from_utf8(
         ddpm()
             .args(["case", "taylor-green"])
@@ -228,6 +225,57 @@ fn study_runs_skips_and_reports() {
     let poi =
         String::from_utf8(ddpm().args(["case", "poiseuille"]).output().unwrap().stdout).unwrap();
     fs::write(&c2, poi.replace("end = 25.0", "end = 1.0")).unwrap();
+    (c1, c2)
+}
+
+/// `ddpm study --jobs 2` runs its cases side by side, each on its own single worker
+/// thread, and they compute what the same cases run one after the other compute: the
+/// monitor files are the same byte for byte.
+#[test]
+fn study_jobs_side_by_side_give_the_same_numbers() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (c1, c2) = two_small_cases(tmp.path());
+    let (one, two) = (tmp.path().join("one"), tmp.path().join("two"));
+    succeeds(ddpm().arg("study").arg(&one).arg(&c1).arg(&c2));
+    let out = ddpm()
+        .arg("study")
+        .arg(&two)
+        .arg(&c1)
+        .arg(&c2)
+        .args(["--jobs", "2", "--threads", "1"])
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{text}");
+    assert_eq!(text.matches(" finished, ").count(), 2, "{text}");
+    for run in ["taylor-green", "poiseuille"] {
+        let csv = |d: &Path| fs::read(d.join(run).join("monitors.csv")).unwrap();
+        assert!(csv(&one) == csv(&two), "{run}: the monitors differ");
+        let summary: serde_json::Value =
+            serde_json::from_str(&fs::read_to_string(two.join(run).join("summary.json")).unwrap())
+                .unwrap();
+        assert_eq!(summary["threads"], 1, "{summary}");
+    }
+    assert!(
+        fs::read_to_string(two.join("report.md"))
+            .unwrap()
+            .contains("| poiseuille |")
+    );
+    let bad = ddpm()
+        .arg("study")
+        .arg(&two)
+        .args(["--jobs", "0"])
+        .output()
+        .unwrap();
+    assert_eq!(bad.status.code(), Some(2));
+}
+
+/// `ddpm study` runs its cases into their folders, writes the combined report, and a
+/// second call skips what is finished; `ddpm report` prints the same rows as CSV.
+#[test]
+fn study_runs_skips_and_reports() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (c1, c2) = two_small_cases(tmp.path());
     let dir = tmp.path().join("study");
     succeeds(ddpm().arg("study").arg(&dir).arg(&c1).arg(&c2));
     let report = fs::read_to_string(dir.join("report.md")).unwrap();

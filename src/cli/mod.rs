@@ -8,7 +8,7 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 use clap::{Parser, Subcommand};
-use indicatif::{ProgressBar, ProgressStyle};
+use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
 use serde_json::json;
 
 use crate::fields::state::{StateError, StateReader, StateWriter};
@@ -22,7 +22,8 @@ use crate::models::OutputField;
 use crate::simulation::statistics;
 use crate::simulation::verification::{self, Check};
 use crate::simulation::{MonitorTable, Observer, Progress, Schedule, Simulation};
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 /// Gas–solid flow simulation: the improved dense discrete phase model and the
 /// two-fluid model.
@@ -69,6 +70,15 @@ enum Command {
         dir: PathBuf,
         /// Case files or built-in names (default: every built-in `study-a-*` case).
         cases: Vec<String>,
+        /// Runs at once, each on its own worker threads. On few cores several runs side
+        /// by side finish a campaign sooner than one run at a time on all of them (the
+        /// kernels scale below the cores; BENCHMARKS.md); the results are the same.
+        #[arg(long, default_value_t = 1)]
+        jobs: usize,
+        /// Worker threads of each run (default: all cores for one job, the cores
+        /// divided among the jobs for several).
+        #[arg(long)]
+        threads: Option<usize>,
     },
     /// Draw the monitor time series of a run (DIR/monitors.png).
     Plot {
@@ -154,7 +164,7 @@ pub fn main() -> ExitCode {
             }
             Err(e) => refuse(&e),
         },
-        Command::Resume { dir, until } => resume(dir, until),
+        Command::Resume { dir, until } => resume(dir, until, Console::Alone, None),
         Command::Report { dirs, format } => match report::load(&dirs) {
             Ok(rows) => {
                 print!(
@@ -172,7 +182,12 @@ pub fn main() -> ExitCode {
                 ExitCode::from(BAD_INPUT)
             }
         },
-        Command::Study { dir, cases } => study(dir, cases),
+        Command::Study {
+            dir,
+            cases,
+            jobs,
+            threads,
+        } => study(dir, cases, jobs, threads),
         Command::Plot { dir, monitors } => plot(&dir, &monitors),
         Command::Bench {
             case,
@@ -387,7 +402,7 @@ fn run(args: RunArgs) -> ExitCode {
         out.display()
     );
 
-    on_pool(|| execute(&case, &out, None))
+    on_pool(|| execute(&case, &out, None, Console::Alone))
 }
 
 /// Runs `f` on a worker of the global thread pool, so that the parallel kernels it
@@ -395,6 +410,34 @@ fn run(args: RunArgs) -> ExitCode {
 /// every kernel would hand its work over to the pool and wait for it.
 fn on_pool<R: Send>(f: impl FnOnce() -> R + Send) -> R {
     rayon::scope(|_| f())
+}
+
+/// [`on_pool`] on `pool`, or on the global pool.
+fn on_pool_of<R: Send>(pool: Option<&rayon::ThreadPool>, f: impl FnOnce() -> R + Send) -> R {
+    match pool {
+        Some(p) => p.install(f),
+        None => on_pool(f),
+    }
+}
+
+/// Where a run reports: alone on the terminal, or as one of a study's runs going at
+/// once (its progress bar among theirs, its summary table left to the study's report).
+#[derive(Clone, Copy)]
+enum Console<'a> {
+    Alone,
+    Among(&'a MultiProgress),
+}
+
+impl Console<'_> {
+    /// A line of text: above the progress bars when there are several.
+    fn say(self, text: &str) {
+        match self {
+            Console::Among(m) if std::io::stderr().is_terminal() => {
+                let _ = m.println(text);
+            }
+            _ => println!("{text}"),
+        }
+    }
 }
 
 /// Prepares a run's output folder and writes the case into it.
@@ -414,7 +457,11 @@ fn start_folder(out: &Path, case: &Case, force: bool) -> Result<(), ExitCode> {
 }
 
 /// Runs a campaign: each case into its own folder, then the combined report.
-fn study(dir: PathBuf, cases: Vec<String>) -> ExitCode {
+fn study(dir: PathBuf, cases: Vec<String>, jobs: usize, threads: Option<usize>) -> ExitCode {
+    if jobs == 0 || threads == Some(0) {
+        eprintln!("error: --jobs and --threads must be at least 1");
+        return ExitCode::from(BAD_INPUT);
+    }
     let cases: Vec<String> = if cases.is_empty() {
         case::builtin()
             .iter()
@@ -432,30 +479,68 @@ fn study(dir: PathBuf, cases: Vec<String>) -> ExitCode {
         }
     }
     let mut dirs = Vec::new();
+    let mut pending = Vec::new();
     for case in &loaded {
         let out = dir.join(&case.name);
         dirs.push(out.clone());
         if out.join("summary.json").is_file() {
             println!("study: {} is finished, skipped", case.name);
-            continue;
-        }
-        let code = if out.join("checkpoint.bin").is_file() {
-            println!("study: resuming {}", case.name);
-            resume(out.clone(), None)
         } else {
-            if let Err(code) = start_folder(&out, case, true) {
-                return code;
-            }
-            println!("study: running {}", case.name);
-            on_pool(|| execute(case, &out, None))
-        };
-        if code != ExitCode::SUCCESS {
-            eprintln!(
-                "study: {} did not finish; `ddpm study` again continues it",
-                case.name
-            );
-            return code;
+            pending.push((case, out));
         }
+    }
+    let threads = threads.or_else(|| {
+        (jobs > 1).then(|| {
+            let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+            (cores / jobs).max(1)
+        })
+    });
+    let multi = MultiProgress::new();
+    let console = if jobs > 1 {
+        Console::Among(&multi)
+    } else {
+        Console::Alone
+    };
+    // Each worker takes the next pending run until none is left or one has failed.
+    let next = AtomicUsize::new(0);
+    let failed: Mutex<Option<ExitCode>> = Mutex::new(None);
+    std::thread::scope(|scope| {
+        for _ in 0..jobs.min(pending.len()) {
+            scope.spawn(|| {
+                let pool =
+                    match threads.map(|n| rayon::ThreadPoolBuilder::new().num_threads(n).build()) {
+                        Some(Ok(p)) => Some(p),
+                        Some(Err(e)) => {
+                            eprintln!("error: cannot start the worker threads: {e}");
+                            *failed.lock().unwrap() = Some(ExitCode::FAILURE);
+                            return;
+                        }
+                        None => None,
+                    };
+                loop {
+                    if failed.lock().unwrap().is_some() || STOP.load(Ordering::SeqCst) {
+                        return;
+                    }
+                    let Some((case, out)) = pending.get(next.fetch_add(1, Ordering::SeqCst)) else {
+                        return;
+                    };
+                    let code = study_run(case, out, console, pool.as_ref());
+                    if code != ExitCode::SUCCESS {
+                        eprintln!(
+                            "study: {} did not finish; `ddpm study` again continues it",
+                            case.name
+                        );
+                        failed.lock().unwrap().get_or_insert(code);
+                    }
+                }
+            });
+        }
+    });
+    if let Some(code) = failed.into_inner().unwrap() {
+        return code;
+    }
+    if STOP.load(Ordering::SeqCst) {
+        return ExitCode::from(130);
     }
     match report::load(&dirs) {
         Ok(rows) => {
@@ -472,6 +557,24 @@ fn study(dir: PathBuf, cases: Vec<String>) -> ExitCode {
             ExitCode::FAILURE
         }
     }
+}
+
+/// One run of a study: continued from its checkpoint, or started in its folder.
+fn study_run(
+    case: &Case,
+    out: &Path,
+    console: Console,
+    pool: Option<&rayon::ThreadPool>,
+) -> ExitCode {
+    if out.join("checkpoint.bin").is_file() {
+        console.say(&format!("study: resuming {}", case.name));
+        return resume(out.to_path_buf(), None, console, pool);
+    }
+    if let Err(code) = start_folder(out, case, true) {
+        return code;
+    }
+    console.say(&format!("study: running {}", case.name));
+    on_pool_of(pool, || execute(case, out, None, console))
 }
 
 /// Draws monitors.csv of a run folder into monitors.png.
@@ -548,7 +651,12 @@ fn plot(dir: &Path, wanted: &[String]) -> ExitCode {
 static STOP: AtomicBool = AtomicBool::new(false);
 
 /// Continues a stopped or killed run from its last checkpoint.
-fn resume(dir: PathBuf, until: Option<f64>) -> ExitCode {
+fn resume(
+    dir: PathBuf,
+    until: Option<f64>,
+    console: Console,
+    pool: Option<&rayon::ThreadPool>,
+) -> ExitCode {
     let set: Vec<String> = until
         .map(|t| vec![format!("time.end={t}")])
         .unwrap_or_default();
@@ -568,7 +676,7 @@ fn resume(dir: PathBuf, until: Option<f64>) -> ExitCode {
         return ExitCode::FAILURE;
     }
     match checkpoint::read(&ckpt) {
-        Ok(c) => on_pool(|| execute(&case, &dir, Some(c))),
+        Ok(c) => on_pool_of(pool, || execute(&case, &dir, Some(c), console)),
         Err(e) => {
             eprintln!("error: cannot resume from {}: {e}", ckpt.display());
             ExitCode::from(BAD_INPUT)
@@ -600,7 +708,12 @@ fn write_checkpoint<M: crate::models::Model>(
 }
 
 /// Runs (or, with a checkpoint, continues) a case into its output folder.
-fn execute(case: &Case, out: &Path, resume: Option<(serde_json::Value, Vec<u8>)>) -> ExitCode {
+fn execute(
+    case: &Case,
+    out: &Path,
+    resume: Option<(serde_json::Value, Vec<u8>)>,
+    console: Console,
+) -> ExitCode {
     let (model, analytic) = setup::model(case);
     let mut sim = Simulation::new(
         model,
@@ -650,22 +763,25 @@ fn execute(case: &Case, out: &Path, resume: Option<(serde_json::Value, Vec<u8>)>
         fields.next = header["next_field_s"].as_f64().unwrap_or(f64::INFINITY);
         fields.fields_pvd.restore(&header["fields_pvd"]);
         fields.parcels_pvd.restore(&header["parcels_pvd"]);
-        println!(
-            "  resuming at step {} (t = {:.6} s) towards t = {} s",
-            sim.step, sim.time, case.end
-        );
+        console.say(&format!(
+            "  {}: resuming at step {} (t = {:.6} s) towards t = {} s",
+            case.name, sim.step, sim.time, case.end
+        ));
     }
-    let bar = if std::io::stderr().is_terminal() {
-        ProgressBar::new(sim.total_steps())
-    } else {
-        ProgressBar::hidden()
+    let bar = match console {
+        _ if !std::io::stderr().is_terminal() => ProgressBar::hidden(),
+        Console::Alone => ProgressBar::new(sim.total_steps()),
+        Console::Among(m) => m.add(ProgressBar::new(sim.total_steps())),
     };
     bar.set_style(
         ProgressStyle::with_template(
-            "{spinner} [{elapsed_precise}] {bar:30} {pos}/{len} steps, ETA {eta}  {msg}",
+            "{prefix}{spinner} [{elapsed_precise}] {bar:30} {pos}/{len} steps, ETA {eta}  {msg}",
         )
         .expect("valid template"),
     );
+    if let Console::Among(_) = console {
+        bar.set_prefix(format!("{} ", case.name));
+    }
     bar.set_position(sim.step);
     let monitors_path = out.join("monitors.csv");
     let mut term = Terminal {
@@ -718,18 +834,20 @@ fn execute(case: &Case, out: &Path, resume: Option<(serde_json::Value, Vec<u8>)>
         return ExitCode::FAILURE;
     }
     if !sim.finished() {
-        println!(
+        console.say(&format!(
             "\n  stopped at step {} (t = {:.6} s); checkpoint written. Continue with: ddpm resume {}",
             sim.step,
             sim.time,
             out.display()
-        );
+        ));
         return ExitCode::from(130);
     }
 
     let checks = verification::checks(analytic, sim.model.gas(), sim.time);
     let stats = time_averages(&sim.monitors, case.statistics_start);
-    print_summary(&sim, &checks, &stats);
+    if let Console::Alone = console {
+        print_summary(&sim, &checks, &stats);
+    }
     let t = &sim.totals;
     let finals: serde_json::Map<String, serde_json::Value> = sim
         .latest()
@@ -762,7 +880,20 @@ fn execute(case: &Case, out: &Path, resume: Option<(serde_json::Value, Vec<u8>)>
         eprintln!("error: cannot write summary.json: {e}");
         return ExitCode::FAILURE;
     }
-    println!(
+    if let Console::Among(_) = console {
+        console.say(&format!(
+            "study: {} finished, {} steps in {:.0} s ({:.2} ms a step on {})",
+            case.name,
+            t.steps,
+            t.wall_seconds,
+            1e3 * t.wall_seconds / t.steps.max(1) as f64,
+            match rayon::current_num_threads() {
+                1 => "1 thread".to_string(),
+                n => format!("{n} threads"),
+            }
+        ));
+    }
+    console.say(&format!(
         "  wrote {}/{{case.toml, monitors.csv, summary.json, checkpoint.bin, fields.pvd{}}}; {} field outputs in vtk/ and pictures/",
         out.display(),
         if term.fields.parcels_pvd.is_empty() {
@@ -771,7 +902,7 @@ fn execute(case: &Case, out: &Path, resume: Option<(serde_json::Value, Vec<u8>)>
             ", parcels.pvd"
         },
         term.fields.fields_pvd.len()
-    );
+    ));
     ExitCode::SUCCESS
 }
 
