@@ -86,6 +86,35 @@ fn single_parcel_reaches_terminal_velocity() {
     }
 }
 
+/// One step of `m`, and how far the mixture momentum's change is from what the mean
+/// pressure gradient and gravity give, Δt [G V_domain + g (M_gas + M_solids)], in x
+/// and y, relative to |G| V Δt (first-order time stepping; with BDF2 the conserved
+/// quantity is 1.5 Pⁿ⁺¹ − 0.5 Pⁿ).
+fn momentum_step(m: &mut Ddpm, dt: f64) -> [f64; 2] {
+    let g = m.gas.settings.gravity;
+    let rho_g = m.gas.settings.density;
+    let grid = m.gas.grid.clone();
+    let vol = grid.lx() * grid.ly();
+    let before = m.total_momentum();
+    m.step(dt).unwrap();
+    let after = m.total_momentum();
+    // Gas mass in the y-momentum control volumes (one per y-face, seam once).
+    let gas_mass: f64 = (0..grid.ny)
+        .flat_map(|j| (0..grid.nx).map(move |i| (i, j)))
+        .map(|(i, j)| {
+            rho_g
+                * ddpm::models::gas::face_alpha_y(m.gas.alpha(), &grid, &m.gas.boundaries, i, j)
+                * grid.cell_volume()
+        })
+        .sum();
+    let ext_y = m.gas.g_mean * vol + g[1] * (gas_mass + m.parcels.total_mass());
+    let scale = m.gas.g_mean.abs() * vol * dt;
+    [
+        (after[0] - before[0]).abs() / scale,
+        ((after[1] - before[1]) - dt * ext_y).abs() / scale,
+    ]
+}
+
 /// Over many steps of a periodic riser the parcel count and the solids mass are
 /// conserved exactly, and the momentum of gas and solids together changes only by the
 /// mean pressure gradient and gravity, to round-off:
@@ -109,38 +138,11 @@ fn conservation(deposition: &str) {
     let mut m = build(&case, None);
     let (n0, mass0) = (m.parcels.len(), m.parcels.total_mass());
     let dt = case.dt;
-    let g = m.gas.settings.gravity;
-    let rho_g = m.gas.settings.density;
-    let g_grid = m.gas.grid.clone();
-    let vol = g_grid.lx() * g_grid.ly();
     let mut worst = 0.0f64;
     for _ in 0..300 {
-        let before = m.total_momentum();
-        m.step(dt).unwrap();
-        let after = m.total_momentum();
-        // Gas mass in the y-momentum control volumes (one per y-face, seam once).
-        let gas_mass: f64 = (0..g_grid.ny)
-            .flat_map(|j| (0..g_grid.nx).map(move |i| (i, j)))
-            .map(|(i, j)| {
-                rho_g
-                    * ddpm::models::gas::face_alpha_y(
-                        m.gas.alpha(),
-                        &g_grid,
-                        &m.gas.boundaries,
-                        i,
-                        j,
-                    )
-                    * g_grid.cell_volume()
-            })
-            .sum();
-        let ext_y = m.gas.g_mean * vol + g[1] * (gas_mass + m.parcels.total_mass());
-        let scale = m.gas.g_mean.abs() * vol * dt;
-        worst = worst.max(((after[1] - before[1]) - dt * ext_y).abs() / scale);
-        assert!(
-            (after[0] - before[0]).abs() < 1e-10 * scale,
-            "x momentum changed by {}",
-            after[0] - before[0]
-        );
+        let [dx, dy] = momentum_step(&mut m, dt);
+        worst = worst.max(dy);
+        assert!(dx < 1e-10, "x momentum changed by {dx:.3e} of G V Δt");
         // The mixture volume balance: the gas continuity with α_g from the parcels holds
         // to the pressure tolerance, 1e-10 of the flux norm ‖(|αu| + |αv|)·2/Δx‖₂ ≈
         // 6.7e3 1/s × √512 cells = 1.5e5 1/s: a residual below 1.5e-5 1/s per cell.
@@ -166,7 +168,8 @@ fn conservation(deposition: &str) {
 /// riser's suspension at 0.01 spreads over 30 steps: the cap acts throughout, the grid
 /// holds the parcels' volume to round-off, and the continuity residual stays at the
 /// pressure tolerance (1e-10 of a flux norm of ≈ 3e4 1/s here: below 1e-5 1/s;
-/// the plain clip gives 8 1/s).
+/// the plain clip gives 8 1/s), and the mixture momentum still changes only by G and
+/// gravity.
 #[test]
 fn packing_cap_keeps_the_solids_volume_in_a_closed_domain() {
     for smoothing in ["0", "10"] {
@@ -174,7 +177,10 @@ fn packing_cap_keeps_the_solids_volume_in_a_closed_domain() {
         let case = Case::from_str(
             &case.source,
             "t.toml",
-            &[format!("solids.smoothing_min_parcels={smoothing}")],
+            &[
+                format!("solids.smoothing_min_parcels={smoothing}"),
+                "time.scheme=first-order".into(),
+            ],
         )
         .unwrap();
         let (d, h) = (100e-6, 0.0015);
@@ -202,10 +208,11 @@ fn packing_cap_keeps_the_solids_volume_in_a_closed_domain() {
         let mut m = build(&case, Some(p));
         let cell_volume = m.gas.grid.cell_volume();
         let solids = m.parcels.total_volume() / cell_volume;
-        let mut worst = 0.0f64;
+        let (mut worst, mut worst_momentum) = (0.0f64, 0.0f64);
         for step in 0..30 {
             let caps = m.counters.alpha_cap;
-            m.step(case.dt).unwrap();
+            let [dx, dy] = momentum_step(&mut m, case.dt);
+            worst_momentum = worst_momentum.max(dx).max(dy);
             assert!(
                 m.counters.alpha_cap > caps,
                 "N_min {smoothing}: no cap at step {step}"
@@ -217,10 +224,20 @@ fn packing_cap_keeps_the_solids_volume_in_a_closed_domain() {
             );
             worst = worst.max(m.gas.continuity_residual());
         }
-        println!("N_min {smoothing}: worst continuity residual {worst:.3e} 1/s");
+        println!(
+            "N_min {smoothing}: worst continuity residual {worst:.3e} 1/s, momentum \
+             imbalance {worst_momentum:.3e} of G V Δt"
+        );
         assert!(
             worst < 1e-5,
             "N_min {smoothing}: continuity residual {worst:.3e} 1/s"
+        );
+        // The capped α_s the gas sees is still a diagonal map of the smoothed field, whose
+        // transpose carries the pressure force back to the parcels: the mixture momentum
+        // balance holds to round-off as in the uncapped riser (1e-9 there).
+        assert!(
+            worst_momentum < 1e-9,
+            "N_min {smoothing}: momentum imbalance {worst_momentum:.3e} of G V Δt"
         );
     }
 }
