@@ -59,6 +59,7 @@ use crate::parcels::{NewParcel, Parcels, SortScratch};
 use std::time::Instant;
 
 mod passes;
+mod theta_p;
 
 pub use passes::PARCEL_BYTES_PER_STEP;
 

@@ -20,6 +20,7 @@
 
 use rayon::prelude::*;
 
+use super::theta_p;
 use crate::boundary::{Boundaries, Boundary};
 use crate::closures::drag::{ALPHA_G_MIN, DragBatch, DragLaw};
 use crate::grid::Grid;
@@ -614,30 +615,39 @@ fn push_chunk<const NEAREST: bool>(
     let Some(t) = &inp.theta else {
         return;
     };
-    for l in 0..p.x.len() {
-        // The cell stencil of the parcel's position before the move, as in the drag.
-        let sc = &cell_stencil_of::<NEAREST>(&ch.cell_idx, &ch.cell_st, l);
-        if t.transported {
-            // MODEL.md (11): sources explicit from the grid, the sinks γ ∝ Θ^{3/2}
-            // and φ_gs = −3K_gsΘ (per unit 1.5 α ρ: −2 F_D Θ) implicit in Θ_p, and
-            // a negative net source implicit too, so that Θ_p stays ≥ 0.
-            let alpha = gather_cell::<NEAREST>(sc, t.alpha_s).max(1e-12);
-            let cap = 1.5 * alpha * p.rho[l];
-            let q =
-                gather_cell::<NEAREST>(sc, t.production) + gather_cell::<NEAREST>(sc, t.diffusion);
-            let th = p.theta[l];
-            let sink = gather_cell::<NEAREST>(sc, t.dissipation_coefficient) * th.sqrt() / cap
-                + 2.0 * ch.f_d[l]
-                + (-q).max(0.0) / (cap * th.max(1e-12));
-            let mut next = (th + dt * q.max(0.0) / cap) / (1.0 + dt * sink);
-            if next > t.theta_max {
-                next = t.theta_max;
-                ch.theta_clips += 1;
-            }
-            p.theta[l] = next;
-        } else {
+    if !t.transported {
+        for l in 0..p.x.len() {
+            // The cell stencil of the parcel's position before the move, as in the drag.
+            let sc = &cell_stencil_of::<NEAREST>(&ch.cell_idx, &ch.cell_st, l);
             p.theta[l] = gather_cell::<NEAREST>(sc, t.theta);
         }
+        return;
+    }
+    // In batches: the grid values gathered at each parcel's cell stencil (before the
+    // move, as in the drag), then the update (`theta_p`), four wide where it can be.
+    const BATCH: usize = 64;
+    let (mut alpha, mut source, mut diss) = ([0.0; BATCH], [0.0; BATCH], [0.0; BATCH]);
+    for start in (0..p.x.len()).step_by(BATCH) {
+        let end = (start + BATCH).min(p.x.len());
+        for l in start..end {
+            let sc = &cell_stencil_of::<NEAREST>(&ch.cell_idx, &ch.cell_st, l);
+            let k = l - start;
+            alpha[k] = gather_cell::<NEAREST>(sc, t.alpha_s);
+            source[k] =
+                gather_cell::<NEAREST>(sc, t.production) + gather_cell::<NEAREST>(sc, t.diffusion);
+            diss[k] = gather_cell::<NEAREST>(sc, t.dissipation_coefficient);
+        }
+        let len = end - start;
+        let batch = theta_p::ThetaBatch {
+            alpha_s: &alpha[..len],
+            source: &source[..len],
+            dissipation_coefficient: &diss[..len],
+            rho_p: &p.rho[start..end],
+            f_d: &ch.f_d[start..end],
+            dt,
+            theta_max: t.theta_max,
+        };
+        ch.theta_clips += theta_p::advance(&batch, &mut p.theta[start..end]);
     }
 }
 
