@@ -12,7 +12,7 @@ use ddpm::io::case::{Case, find_builtin};
 use ddpm::io::setup;
 use ddpm::models::Model;
 use ddpm::parcels::SortScratch;
-use ddpm::parcels::shape::{Deposition, Shapes, cell_of};
+use ddpm::parcels::shape::{BATCH, Deposition, NearestBatch, Shapes, cell_of};
 use ddpm::parcels::smoothing::{Neighbours, Smoother};
 use std::hint::black_box;
 
@@ -39,6 +39,41 @@ fn bench(c: &mut Criterion) {
                 s += sx.w[0] + sy.w[3] + sc.idx[0] as f64;
             }
             black_box(s)
+        })
+    });
+
+    // The drag pass's stencils: one position at a time (`all_parts`) and in batches of
+    // 64 (`nearest_batch`, four wide with AVX2), both kept as the pass keeps them.
+    group.bench_function("shape_functions_compact_one_by_one_89k_parcels", |bch| {
+        bch.iter(|| {
+            let (mut s, mut f) = (0u32, 0.0);
+            for k in 0..n {
+                let ([bx, by], sc) = shapes.all_parts::<true>(p.x[k], p.y[k]);
+                s = s.wrapping_add(bx.idx.iter().chain(&by.idx).fold(sc.idx[0], |a, &b| a ^ b));
+                f += bx.fx + bx.fy + by.fx + by.fy;
+            }
+            black_box((s, f))
+        })
+    });
+    group.bench_function("shape_functions_compact_batches_89k_parcels", |bch| {
+        let mut out = NearestBatch::default();
+        bch.iter(|| {
+            let (mut s, mut f) = (0u32, 0.0);
+            for start in (0..n).step_by(BATCH) {
+                let end = (start + BATCH).min(n);
+                shapes.nearest_batch(&p.x[start..end], &p.y[start..end], &mut out);
+                for k in 0..end - start {
+                    let [bx, by] = out.faces(k);
+                    s = s.wrapping_add(
+                        bx.idx
+                            .iter()
+                            .chain(&by.idx)
+                            .fold(out.cell[k], |a, &b| a ^ b),
+                    );
+                    f += bx.fx + bx.fy + by.fx + by.fy;
+                }
+            }
+            black_box((s, f))
         })
     });
 

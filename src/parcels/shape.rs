@@ -214,6 +214,181 @@ impl Shapes {
     }
 }
 
+/// The most positions [`Shapes::nearest_batch`] takes at once.
+pub const BATCH: usize = 64;
+
+/// [`Shapes::all_parts`] for the nearest cell, of a batch of positions, by columns:
+/// the four indices and the two fractions of each face stencil, and the cell.
+#[derive(Debug, Clone)]
+pub struct NearestBatch {
+    pub xface: [[u32; BATCH]; 4],
+    pub yface: [[u32; BATCH]; 4],
+    /// (fx, fy) of the x-face stencil and of the y-face stencil.
+    pub xfrac: [[f64; BATCH]; 2],
+    pub yfrac: [[f64; BATCH]; 2],
+    pub cell: [u32; BATCH],
+}
+
+impl Default for NearestBatch {
+    fn default() -> Self {
+        NearestBatch {
+            xface: [[0; BATCH]; 4],
+            yface: [[0; BATCH]; 4],
+            xfrac: [[0.0; BATCH]; 2],
+            yfrac: [[0.0; BATCH]; 2],
+            cell: [0; BATCH],
+        }
+    }
+}
+
+impl NearestBatch {
+    /// Position k's face stencils, as [`Shapes::all_parts`] gives them.
+    #[inline(always)]
+    pub fn faces(&self, k: usize) -> [Bilinear; 2] {
+        let (x, y) = (&self.xface, &self.yface);
+        [
+            Bilinear {
+                idx: [x[0][k], x[1][k], x[2][k], x[3][k]],
+                fx: self.xfrac[0][k],
+                fy: self.xfrac[1][k],
+            },
+            Bilinear {
+                idx: [y[0][k], y[1][k], y[2][k], y[3][k]],
+                fx: self.yfrac[0][k],
+                fy: self.yfrac[1][k],
+            },
+        ]
+    }
+
+    #[inline(always)]
+    fn set(&mut self, k: usize, [bx, by]: [Bilinear; 2], cell: u32) {
+        for m in 0..4 {
+            self.xface[m][k] = bx.idx[m];
+            self.yface[m][k] = by.idx[m];
+        }
+        (self.xfrac[0][k], self.xfrac[1][k]) = (bx.fx, bx.fy);
+        (self.yfrac[0][k], self.yfrac[1][k]) = (by.fx, by.fy);
+        self.cell[k] = cell;
+    }
+}
+
+impl Shapes {
+    /// [`Shapes::all_parts`] with the nearest cell for the positions (x, y), at most
+    /// [`BATCH`] of them, bit for bit. Where the processor has AVX2 the positions go
+    /// four at a time.
+    pub fn nearest_batch(&self, x: &[f64], y: &[f64], out: &mut NearestBatch) {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the processor supports AVX2, checked just above.
+            unsafe { self.nearest_batch_avx2(x, y, out) };
+            return;
+        }
+        self.nearest_batch_plain(x, y, out);
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn nearest_batch_avx2(&self, x: &[f64], y: &[f64], out: &mut NearestBatch) {
+        self.nearest_batch_plain(x, y, out);
+    }
+
+    /// The batch without branches, for positions within half a cell of the grid (every
+    /// position the push leaves): there the floors are small whole numbers, so the
+    /// index arithmetic is exact in f64 and its results fit `u32`, and the periodic wrap
+    /// needs one correction. A batch with any other position (outside, or NaN) takes
+    /// [`Shapes::all_parts`] one by one.
+    #[inline(always)]
+    fn nearest_batch_plain(&self, x: &[f64], y: &[f64], out: &mut NearestBatch) {
+        let n = x.len();
+        assert!(n <= BATCH && y.len() == n);
+        let g = &self.grid;
+        let (mut sx, mut sy) = ([0.0; BATCH], [0.0; BATCH]);
+        let mut inside = true;
+        let (wx, wy) = (g.nx as f64 + 0.5, g.ny as f64 + 0.5);
+        for k in 0..n {
+            sx[k] = x[k] / g.dx;
+            sy[k] = y[k] / g.dy;
+            inside &= sx[k] >= -0.5 && sx[k] <= wx && sy[k] >= -0.5 && sy[k] <= wy;
+        }
+        if !inside {
+            for k in 0..n {
+                let (faces, cell) = self.all_parts::<true>(x[k], y[k]);
+                out.set(k, faces, cell.idx[0]);
+            }
+            return;
+        }
+        let (nx, ny) = (g.nx as f64, g.ny as f64);
+        let (sxf, syf) = (nx + 1.0, nx);
+        for k in 0..n {
+            let (fi0, fi1, ffx) = face_axis_small(sx[k], nx, self.px);
+            let (fj0, fj1, ffy) = face_axis_small(sy[k], ny, self.py);
+            let (ci0, ci1, cfx) = linear_small(sx[k] - 0.5, nx, self.px);
+            let (cj0, cj1, cfy) = linear_small(sy[k] - 0.5, ny, self.py);
+            out.xface[0][k] = small_u32(fi0 + sxf * cj0);
+            out.xface[1][k] = small_u32(fi1 + sxf * cj0);
+            out.xface[2][k] = small_u32(fi0 + sxf * cj1);
+            out.xface[3][k] = small_u32(fi1 + sxf * cj1);
+            out.yface[0][k] = small_u32(ci0 + syf * fj0);
+            out.yface[1][k] = small_u32(ci1 + syf * fj0);
+            out.yface[2][k] = small_u32(ci0 + syf * fj1);
+            out.yface[3][k] = small_u32(ci1 + syf * fj1);
+            (out.xfrac[0][k], out.xfrac[1][k]) = (ffx, cfy);
+            (out.yfrac[0][k], out.yfrac[1][k]) = (cfx, ffy);
+            out.cell[k] = small_u32(fi0 + syf * fj0);
+        }
+    }
+}
+
+/// A whole number in [0, 2³²) held in an f64, as u32: added to 2⁵², its low 32
+/// mantissa bits are the number (a float addition and a move of bits, which AVX2 does
+/// four wide, unlike a conversion to a 64-bit integer).
+#[inline(always)]
+fn small_u32(v: f64) -> u32 {
+    (v + 4_503_599_627_370_496.0).to_bits() as u32
+}
+
+/// [`face_axis`] for s in [−0.5, n + 0.5] (not NaN), its indices as whole f64: the same
+/// values (s ≥ 0 after the clamp, so the truncation is the floor).
+#[inline(always)]
+fn face_axis_small(s: f64, n: f64, periodic: bool) -> (f64, f64, f64) {
+    // max and min rather than clamp, whose assertion would be an exit from the loop
+    // that keeps it from being vectorised (the same values for s not NaN).
+    let s = s.max(0.0).min(n);
+    let i0 = s.floor().min(n - 1.0);
+    let f = s - i0;
+    let i1 = if periodic && i0 + 1.0 == n {
+        0.0
+    } else {
+        i0 + 1.0
+    };
+    (i0, i1, f)
+}
+
+/// [`linear`] for s in [−1, n] (not NaN), its indices as whole f64: the same values.
+/// The floor lies in [−1, n], so a periodic index needs at most one correction (n + 1
+/// wraps to 1, as `rem_euclid` gives), and a wall's clamps give its fold into the end
+/// cells.
+#[inline(always)]
+fn linear_small(s: f64, n: f64, periodic: bool) -> (f64, f64, f64) {
+    let f0 = s.floor();
+    let f = s - f0;
+    let wrap = |i: f64| {
+        if i < 0.0 {
+            i + n
+        } else if i >= n {
+            i - n
+        } else {
+            i
+        }
+    };
+    let (a, b) = if periodic {
+        (wrap(f0), wrap(f0 + 1.0))
+    } else {
+        (f0.max(0.0).min(n - 1.0), (f0 + 1.0).max(0.0).min(n - 1.0))
+    };
+    (a, b, f)
+}
+
 /// Linear weights along the normal axis of a face grid (faces 0..=n at s = 0..=n).
 #[inline(always)]
 fn face_axis(s: f64, n: usize, periodic: bool) -> (usize, usize, f64) {
@@ -400,6 +575,76 @@ mod tests {
                     area.all::<false>(x, y),
                     [area.xface(x, y), area.yface(x, y), area.cell(x, y)]
                 );
+            }
+        }
+    }
+
+    /// The batch (both paths: in-grid positions, and a batch with one outside) is
+    /// [`Shapes::all_parts`] bit for bit, on periodic and walled grids, at the corners,
+    /// edges and cell edges, up to half a cell outside, beyond, and at NaN.
+    #[test]
+    fn nearest_batch_is_all_parts() {
+        let g = Grid::new(7, 5, 0.7, 0.5);
+        let walls = Boundaries {
+            left: Boundary::NoSlipWall,
+            right: Boundary::NoSlipWall,
+            bottom: Boundary::NoSlipWall,
+            top: Boundary::NoSlipWall,
+        };
+        let mixed = Boundaries {
+            bottom: Boundary::NoSlipWall,
+            top: Boundary::NoSlipWall,
+            ..Boundaries::periodic()
+        };
+        let mut rng = Stream::new(9, Purpose::InitialPositions, 0);
+        let edges = [0.0, 0.05, 0.1, 0.15, 0.3, 0.45, 0.5, 0.65, 0.7];
+        let mut inside: Vec<(f64, f64)> = (0..600)
+            .map(|_| (0.7 * rng.uniform(), 0.5 * rng.uniform()))
+            .collect();
+        for &a in &edges {
+            for &b in &edges {
+                inside.push((a, b.min(0.5)));
+            }
+        }
+        inside.extend([
+            (-0.0, -0.0),
+            (0.7 * (1.0 - 1e-15), 0.5 * (1.0 - 1e-15)),
+            (-0.0499, -0.0499),
+            (0.7499, 0.5499),
+            (0.75, 0.55),
+            (-0.05, -0.05),
+        ]);
+        for bc in [Boundaries::periodic(), walls, mixed] {
+            let sh = Shapes::new(&g, &bc, Deposition::NearestCell);
+            for outside in [
+                None,
+                Some((0.9, 0.2)),
+                Some((-3.0, 0.2)),
+                Some((f64::NAN, 0.2)),
+            ] {
+                for batch in inside.chunks(BATCH) {
+                    let mut pts = batch.to_vec();
+                    if let Some(p) = outside {
+                        pts[batch.len() / 2] = p;
+                    }
+                    let (x, y): (Vec<f64>, Vec<f64>) = pts.iter().copied().unzip();
+                    let mut out = NearestBatch::default();
+                    sh.nearest_batch(&x, &y, &mut out);
+                    let mut plain = NearestBatch::default();
+                    sh.nearest_batch_plain(&x, &y, &mut plain);
+                    for (k, &(px, py)) in pts.iter().enumerate() {
+                        let (faces, cell) = sh.all_parts::<true>(px, py);
+                        for o in [&out, &plain] {
+                            let got = o.faces(k);
+                            for d in 0..2 {
+                                assert_eq!(got[d].idx, faces[d].idx, "({px}, {py}) {bc:?}");
+                                assert_eq!(got[d].fx.to_bits(), faces[d].fx.to_bits());
+                                assert_eq!(got[d].fy.to_bits(), faces[d].fy.to_bits());
+                            }
+                            assert_eq!(o.cell[k], cell.idx[0], "({px}, {py})");
+                        }
+                    }
+                }
             }
         }
     }

@@ -25,7 +25,7 @@ use crate::boundary::{Boundaries, Boundary};
 use crate::closures::drag::{ALPHA_G_MIN, DragBatch, DragLaw};
 use crate::grid::Grid;
 use crate::parcels::Parcels;
-use crate::parcels::shape::{Bilinear, Deposition, Shapes, Stencil4, cell_row};
+use crate::parcels::shape::{Bilinear, Deposition, NearestBatch, Shapes, Stencil4, cell_row};
 
 /// Bytes of the parcel arrays one DDPM step with the KTGF reads or writes per parcel
 /// (the grid fields, a few hundred kB, stay in cache and are not counted): the deposit
@@ -439,12 +439,25 @@ fn drag_chunk<const NEAREST: bool>(
     // processor overlap the long latency chains of successive parcels (a square root,
     // a logarithm, an exponential and divisions in the drag law), which one loop body
     // of ~1,000 instructions a parcel did not; the arithmetic is the same.
-    const BATCH: usize = 64;
+    const BATCH: usize = crate::parcels::shape::BATCH;
     let (mut slip, mut ag, mut hind) = ([0.0; BATCH], [0.0; BATCH], [0.0; BATCH]);
+    let mut stencils = NearestBatch::default();
     for start in (0..n).step_by(BATCH) {
         let end = (start + BATCH).min(n);
+        if NEAREST {
+            sh.nearest_batch(&x[start..end], &y[start..end], &mut stencils);
+        }
         for l in start..end {
-            let (compact, sc) = sh.all_parts::<NEAREST>(x[l], y[l]);
+            let (compact, sc) = if NEAREST {
+                let k = l - start;
+                let sc = Stencil4 {
+                    idx: [stencils.cell[k]; 4],
+                    w: [1.0, 0.0, 0.0, 0.0],
+                };
+                (stencils.faces(k), sc)
+            } else {
+                sh.all_parts::<false>(x[l], y[l])
+            };
             let (sx, sy) = (compact[0].expand(), compact[1].expand());
             let ug = sx.gather(inp.u_g);
             let vg = sy.gather(inp.v_g);
