@@ -30,12 +30,18 @@
 /// the gas sees stays a diagonal linear map of the smoothed field for the pressure
 /// force's transpose. Returns how many cells are at the cap.
 ///
-/// `closed = Some(V)` keeps Σ α_c = V (V < n_cells α_max); `None` only clips.
-pub fn cap(alpha: &mut [f64], factor: &mut [f64], alpha_max: f64, closed: Option<f64>) -> u64 {
+/// `closed = Some((V, Σ a_c))` keeps Σ α_c = V (V < n_cells α_max), given the field's
+/// sum as the caller has it; `None` only clips.
+pub fn cap(
+    alpha: &mut [f64],
+    factor: &mut [f64],
+    alpha_max: f64,
+    closed: Option<(f64, f64)>,
+) -> u64 {
     debug_assert_eq!(alpha.len(), factor.len());
     let mut s = 1.0;
-    if let Some(total) = closed {
-        let sum: f64 = alpha.iter().sum();
+    if let Some((total, sum)) = closed {
+        debug_assert_eq!(sum, alpha.iter().sum::<f64>());
         if sum > 0.0 {
             s = total / sum;
         }
@@ -84,7 +90,8 @@ mod tests {
     fn hand_example() {
         let mut a = [0.9, 0.5, 0.1, 0.1];
         let mut f = [0.0; 4];
-        let n = cap(&mut a, &mut f, 0.6, Some(1.6));
+        let sum = a.iter().sum();
+        let n = cap(&mut a, &mut f, 0.6, Some((1.6, sum)));
         assert_eq!(n, 2);
         let want = [0.6, 0.6, 0.2, 0.2];
         for c in 0..4 {
@@ -108,7 +115,10 @@ mod tests {
         let total = 1.0001 * raw.iter().sum::<f64>();
         let mut a = raw.clone();
         let mut f = vec![0.0; a.len()];
-        assert_eq!(cap(&mut a, &mut f, 0.63, Some(total)), 0);
+        assert_eq!(
+            cap(&mut a, &mut f, 0.63, Some((total, raw.iter().sum()))),
+            0
+        );
         let s = total / raw.iter().sum::<f64>();
         for c in 0..a.len() {
             assert_eq!(a[c], raw[c] * s);
@@ -127,7 +137,7 @@ mod tests {
         let total: f64 = raw.iter().sum();
         let mut a = raw.clone();
         let mut f = vec![0.0; a.len()];
-        let n = cap(&mut a, &mut f, 0.63, Some(total));
+        let n = cap(&mut a, &mut f, 0.63, Some((total, raw.iter().sum())));
         let above = raw.iter().filter(|&&x| x > 0.63).count() as u64;
         assert!(
             n > above,

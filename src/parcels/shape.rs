@@ -452,6 +452,16 @@ mod tests {
     use crate::boundary::Boundary;
     use crate::parcels::random::{Purpose, Stream};
 
+    /// No-slip walls on all four sides.
+    fn walls() -> Boundaries {
+        Boundaries {
+            left: Boundary::NoSlipWall,
+            right: Boundary::NoSlipWall,
+            bottom: Boundary::NoSlipWall,
+            top: Boundary::NoSlipWall,
+        }
+    }
+
     /// The truncation in `clamped_index` and `face_axis` gives the integer the floor
     /// did, for every kind of input: inside, on cell edges, just below 0, beyond the
     /// grid, huge, infinite and NaN.
@@ -532,12 +542,7 @@ mod tests {
 
     #[test]
     fn deposition_and_interpolation_are_transposes() {
-        let walls = Boundaries {
-            left: Boundary::NoSlipWall,
-            right: Boundary::NoSlipWall,
-            bottom: Boundary::NoSlipWall,
-            top: Boundary::NoSlipWall,
-        };
+        let walls = walls();
         for dep in [Deposition::NearestCell, Deposition::AreaWeighting] {
             check_adjoint(Boundaries::periodic(), dep);
             check_adjoint(walls, dep);
@@ -547,12 +552,7 @@ mod tests {
     #[test]
     fn all_stencils_at_once_are_the_separate_ones() {
         let g = Grid::new(7, 5, 0.7, 0.5);
-        let walls = Boundaries {
-            left: Boundary::NoSlipWall,
-            right: Boundary::NoSlipWall,
-            bottom: Boundary::NoSlipWall,
-            top: Boundary::NoSlipWall,
-        };
+        let walls = walls();
         let mut rng = Stream::new(5, Purpose::InitialPositions, 0);
         for bc in [Boundaries::periodic(), walls] {
             let near = Shapes::new(&g, &bc, Deposition::NearestCell);
@@ -585,12 +585,7 @@ mod tests {
     #[test]
     fn nearest_batch_is_all_parts() {
         let g = Grid::new(7, 5, 0.7, 0.5);
-        let walls = Boundaries {
-            left: Boundary::NoSlipWall,
-            right: Boundary::NoSlipWall,
-            bottom: Boundary::NoSlipWall,
-            top: Boundary::NoSlipWall,
-        };
+        let walls = walls();
         let mixed = Boundaries {
             bottom: Boundary::NoSlipWall,
             top: Boundary::NoSlipWall,

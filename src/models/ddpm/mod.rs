@@ -327,7 +327,7 @@ impl Ddpm {
             &mut self.alpha_s.data,
             &mut self.cap_factor,
             self.solids.alpha_max,
-            closed.then_some(raw),
+            closed.then_some((raw, smoothed)),
         );
         for (ag, a) in self.alpha_g.data.iter_mut().zip(&self.alpha_s.data) {
             *ag = 1.0 - a;

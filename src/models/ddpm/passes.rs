@@ -450,11 +450,10 @@ fn drag_chunk<const NEAREST: bool>(
         for l in start..end {
             let (compact, sc) = if NEAREST {
                 let k = l - start;
-                let sc = Stencil4 {
-                    idx: [stencils.cell[k]; 4],
-                    w: [1.0, 0.0, 0.0, 0.0],
-                };
-                (stencils.faces(k), sc)
+                (
+                    stencils.faces(k),
+                    cell_stencil_of::<true>(&stencils.cell, &[], k),
+                )
             } else {
                 sh.all_parts::<false>(x[l], y[l])
             };
@@ -637,8 +636,9 @@ fn push_chunk<const NEAREST: bool>(
         return;
     }
     // In batches: the grid values gathered at each parcel's cell stencil (before the
-    // move, as in the drag), then the update (`theta_p`), four wide where it can be.
-    const BATCH: usize = 64;
+    // move, as in the drag), then the update (`theta_p`), four wide where it can be;
+    // batches of the drag pass's size.
+    const BATCH: usize = crate::parcels::shape::BATCH;
     let (mut alpha, mut source, mut diss) = ([0.0; BATCH], [0.0; BATCH], [0.0; BATCH]);
     for start in (0..p.x.len()).step_by(BATCH) {
         let end = (start + BATCH).min(p.x.len());
