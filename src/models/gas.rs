@@ -1181,25 +1181,11 @@ struct FrameInputs<'a> {
     us: &'a [f64],
 }
 
-/// Mass flux per unit area through the cell-centre face (a, b) of the momentum
-/// control volumes, in +a.
-#[inline(always)]
-fn flux_along(fr: &Frame, inp: &FrameInputs, a: usize, b: usize) -> f64 {
-    let a1 = fr.face_a(a, 1).unwrap();
-    0.5 * (inp.fn_[fr.n(a, b)] + inp.fn_[fr.n(a1, b)])
-}
-
-/// Mass flux per unit area through the node face (a, b), in +b; `a` is a normal-face
-/// position with neighbours a − 1 and a (cells).
-#[inline(always)]
-fn flux_across(fr: &Frame, inp: &FrameInputs, a: usize, b: usize) -> f64 {
-    let am = fr.cell_a(a, -1).unwrap();
-    let ac = if fr.pa { wrap_once(a, fr.na) } else { a };
-    0.5 * (inp.ft[fr.t(am, b)] + inp.ft[fr.t(ac, b)])
-}
-
 /// Explicit fluxes (per unit area, outward in +a / +b) of the deferred convection
 /// correction and of the explicit viscous stress, at cell centres and nodes.
+///
+/// As in [`assemble`], each row's ends go with the wrapping index tests and its inner
+/// points with their neighbours at a ± 1, a + 2 directly; the same expressions.
 #[inline(never)]
 fn explicit_fluxes(
     fr: &Frame,
@@ -1208,70 +1194,267 @@ fn explicit_fluxes(
     fc: &mut [f64],
     fk: &mut [f64],
 ) {
-    let mu = set.viscosity;
-    let conv = set.convection;
-    let u = inp.uext;
-    // Cell centres (a, b), a ∈ 0..na: between normal faces a and a+1.
+    let ex = Explicit {
+        fr,
+        inp,
+        mu: set.viscosity,
+        conv: set.convection,
+    };
+    // Cell centres (a, b), a ∈ 0..na: between normal faces a and a+1. Inner: the
+    // faces a − 1 and a + 2 of the correction exist and none wraps.
+    let inner = 1..fr.na.saturating_sub(2);
     for b in 0..fr.nb {
-        for a in 0..fr.na {
-            let f0 = fr.n(a, b);
-            let a1 = fr.face_a(a, 1).unwrap();
-            let f1 = fr.n(a1, b);
-            let flux = flux_along(fr, inp, a, b);
-            let corr = if conv == Convection::Upwind {
-                0.0
-            } else if flux >= 0.0 {
-                fr.face_a(a, -1).map_or(0.0, |am| {
-                    flux * conv.correction(u[fr.n(am, b)], u[f0], u[f1])
-                })
-            } else {
-                fr.face_a(a, 2).map_or(0.0, |a2| {
-                    flux * conv.correction(u[fr.n(a2, b)], u[f1], u[f0])
-                })
-            };
-            let dudn = (u[f1] - u[f0]) / fr.ha;
-            // Tangential faces b and b+1 of this cell (row nb is stored for walls and,
-            // as a copy of row 0, for a periodic seam).
-            let dwdt = (inp.wext[fr.t(a, b + 1)] - inp.wext[fr.t(a, b)]) / fr.hb;
-            let tau = inp.a_cell[fr.c(a, b)] * mu * (dudn - 2.0 / 3.0 * (dudn + dwdt));
-            fc[fr.c(a, b)] = corr - tau;
+        for a in (0..fr.na).filter(|a| !inner.contains(a)) {
+            let along = (fr.face_a(a, 1).unwrap(), fr.face_a(a, -1), fr.face_a(a, 2));
+            fc[fr.c(a, b)] = ex.cell(a, b, along);
+        }
+        for a in inner.clone() {
+            fc[fr.c(a, b)] = ex.cell(a, b, (a + 1, Some(a - 1), Some(a + 2)));
         }
     }
     // Nodes (a, b), a ∈ 0..na (a = na is the periodic copy or unused), b ∈ 0..=nb.
     for b in 0..=fr.nb {
-        for a in 0..fr.na {
-            if !fr.pa && a == 0 {
-                fk[fr.k(a, b)] = 0.0;
-                continue;
-            }
-            let interior_b = fr.pb || (b > 0 && b < fr.nb);
-            let corr = if conv == Convection::Upwind || !interior_b {
-                0.0
-            } else {
-                let bw = wrap_once(b, fr.nb);
-                let flux = flux_across(fr, inp, a, bw);
-                let (bm, bc) = (fr.row_b(bw, -1).unwrap(), bw);
-                if flux >= 0.0 {
-                    fr.row_b(bw, -2).map_or(0.0, |b2| {
-                        flux * conv.correction(u[fr.n(a, b2)], u[fr.n(a, bm)], u[fr.n(a, bc)])
-                    })
-                } else {
-                    fr.row_b(bw, 1).map_or(0.0, |b1| {
-                        flux * conv.correction(u[fr.n(a, b1)], u[fr.n(a, bc)], u[fr.n(a, bm)])
-                    })
-                }
-            };
-            let bt = if fr.pb { wrap_once(b, fr.nb) } else { b };
-            let am = fr.cell_a(a, -1).unwrap();
-            let ac = if fr.pa { wrap_once(a, fr.na) } else { a };
-            let dwdn = (inp.wext[fr.t(ac, bt)] - inp.wext[fr.t(am, bt)]) / fr.ha;
-            let tau = inp.a_corner[fr.k(a, b)] * mu * dwdn;
-            fk[fr.k(a, b)] = corr - tau;
+        let interior_b = fr.pb || (b > 0 && b < fr.nb);
+        // The rows of the correction across: b (wrapped), b − 1, b − 2 and b + 1.
+        let across = interior_b.then(|| {
+            let bw = wrap_once(b, fr.nb);
+            (
+                bw,
+                fr.row_b(bw, -1).unwrap(),
+                fr.row_b(bw, -2),
+                fr.row_b(bw, 1),
+            )
+        });
+        let bt = if fr.pb { wrap_once(b, fr.nb) } else { b };
+        fk[fr.k(0, b)] = if fr.pa {
+            ex.node(0, b, bt, (fr.cell_a(0, -1).unwrap(), 0), across)
+        } else {
+            0.0
+        };
+        for a in 1..fr.na {
+            fk[fr.k(a, b)] = ex.node(a, b, bt, (a - 1, a), across);
         }
     }
 }
 
+/// What the explicit fluxes of one component are computed from.
+struct Explicit<'a> {
+    fr: &'a Frame,
+    inp: &'a FrameInputs<'a>,
+    mu: f64,
+    conv: Convection,
+}
+
+impl Explicit<'_> {
+    /// The flux at cell centre (a, b); `(a1, am, a2)` are the normal faces a + 1, a − 1
+    /// and a + 2 (None past a non-periodic end).
+    #[inline(always)]
+    fn cell(&self, a: usize, b: usize, (a1, am, a2): (usize, Option<usize>, Option<usize>)) -> f64 {
+        let Explicit { fr, inp, mu, conv } = *self;
+        let u = inp.uext;
+        let f0 = fr.n(a, b);
+        let f1 = fr.n(a1, b);
+        let flux = 0.5 * (inp.fn_[f0] + inp.fn_[f1]);
+        let corr = if conv == Convection::Upwind {
+            0.0
+        } else if flux >= 0.0 {
+            am.map_or(0.0, |am| {
+                flux * conv.correction(u[fr.n(am, b)], u[f0], u[f1])
+            })
+        } else {
+            a2.map_or(0.0, |a2| {
+                flux * conv.correction(u[fr.n(a2, b)], u[f1], u[f0])
+            })
+        };
+        let dudn = (u[f1] - u[f0]) / fr.ha;
+        // Tangential faces b and b+1 of this cell (row nb is stored for walls and, as a
+        // copy of row 0, for a periodic seam).
+        let dwdt = (inp.wext[fr.t(a, b + 1)] - inp.wext[fr.t(a, b)]) / fr.hb;
+        let tau = inp.a_cell[fr.c(a, b)] * mu * (dudn - 2.0 / 3.0 * (dudn + dwdt));
+        corr - tau
+    }
+
+    /// The flux at node (a, b), between cells `am` = a − 1 and `ac` = a (wrapped);
+    /// `across` the rows (b, b − 1, b − 2, b + 1) of the correction, None on a
+    /// non-periodic side; `bt` the stored tangential-face row of the node.
+    #[inline(always)]
+    fn node(
+        &self,
+        a: usize,
+        b: usize,
+        bt: usize,
+        (am, ac): (usize, usize),
+        across: Option<(usize, usize, Option<usize>, Option<usize>)>,
+    ) -> f64 {
+        let Explicit { fr, inp, mu, conv } = *self;
+        let u = inp.uext;
+        let corr = match across {
+            Some((bw, bm, b2, b1)) if conv != Convection::Upwind => {
+                let flux = 0.5 * (inp.ft[fr.t(am, bw)] + inp.ft[fr.t(ac, bw)]);
+                let bc = bw;
+                if flux >= 0.0 {
+                    b2.map_or(0.0, |b2| {
+                        flux * conv.correction(u[fr.n(a, b2)], u[fr.n(a, bm)], u[fr.n(a, bc)])
+                    })
+                } else {
+                    b1.map_or(0.0, |b1| {
+                        flux * conv.correction(u[fr.n(a, b1)], u[fr.n(a, bc)], u[fr.n(a, bm)])
+                    })
+                }
+            }
+            _ => 0.0,
+        };
+        let dwdn = (inp.wext[fr.t(ac, bt)] - inp.wext[fr.t(am, bt)]) / fr.ha;
+        let tau = inp.a_corner[fr.k(a, b)] * mu * dwdn;
+        corr - tau
+    }
+}
+
+/// The faces, cells and rows the predictor row of normal face (a, b) reaches besides
+/// its own: cell a − 1 (west of the face), normal faces a ± 1, and the rows b ± 1
+/// (None past a non-periodic side), all wrapped where periodic.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Reach {
+    cell_w: usize,
+    face_e: usize,
+    face_w: usize,
+    north: Option<usize>,
+    south: Option<usize>,
+}
+
+impl Frame {
+    /// The reach of face (a, b), any a of the stencil but a non-periodic end.
+    #[inline(always)]
+    fn reach(&self, a: usize, north: Option<usize>, south: Option<usize>) -> Reach {
+        Reach {
+            cell_w: self.cell_a(a, -1).unwrap(),
+            face_e: self.face_a(a, 1).unwrap(),
+            face_w: self.face_a(a, -1).unwrap(),
+            north,
+            south,
+        }
+    }
+
+    /// The faces whose reach along a wraps nowhere: 1 ≤ a ≤ na − 2.
+    fn inner_faces(&self) -> std::ops::Range<usize> {
+        1..self.na.saturating_sub(1)
+    }
+
+    /// [`Frame::reach`] of an inner face, without the wrapping tests.
+    #[inline(always)]
+    fn inner_reach(a: usize, north: Option<usize>, south: Option<usize>) -> Reach {
+        Reach {
+            cell_w: a - 1,
+            face_e: a + 1,
+            face_w: a - 1,
+            north,
+            south,
+        }
+    }
+}
+
+/// What the rows of one component's predictor are assembled from.
+struct Assembly<'a> {
+    fr: &'a Frame,
+    inp: &'a FrameInputs<'a>,
+    /// Explicit fluxes at the cell centres and the nodes.
+    fc: &'a [f64],
+    fk: &'a [f64],
+    rho: f64,
+    mu: f64,
+    dt: f64,
+    bdf: (f64, f64, f64),
+    gravity: f64,
+    g_mean: f64,
+}
+
+impl Assembly<'_> {
+    /// The row of normal face (a, b) whose reach is r; kb1 is node row b + 1 as stored.
+    #[inline(always)]
+    fn face(&self, st: &mut Stencil5, a: usize, b: usize, kb1: usize, r: Reach) {
+        let Assembly {
+            fr,
+            inp,
+            fc,
+            fk,
+            rho,
+            mu,
+            dt,
+            bdf: (a0, a1, a2),
+            gravity,
+            g_mean,
+        } = *self;
+        let nua = fr.nua();
+        let (ha, hb) = (fr.ha, fr.hb);
+        let comp = fr.comp;
+        let row = a + nua * b;
+        let f = fr.n(a, b);
+        let mut ap = a0 * rho * inp.al[0][f] / dt + inp.k[f];
+        let (ca, cw) = (a, r.cell_w);
+        let mut rhs = -(a1 * rho * inp.al[1][f] * inp.un[f] + a2 * rho * inp.al[2][f] * inp.up[f])
+            / dt
+            - inp.al[0][f] * (inp.p[fr.c(ca, b)] - inp.p[fr.c(cw, b)]) / ha
+            + inp.al[0][f] * rho * gravity
+            + inp.k[f] * inp.us[f];
+        if comp == 1 {
+            rhs += inp.al[0][f] * g_mean;
+        }
+        // Explicit fluxes: along (cells ca, cw) and across (nodes b+1, b).
+        rhs -= (fc[fr.c(ca, b)] - fc[fr.c(cw, b)]) / ha + (fk[fr.k(a, kb1)] - fk[fr.k(a, b)]) / hb;
+        // Along: east face at cell ca (neighbour face a+1), west at cw (face a−1); the
+        // mass flux through the cell-centre face between normal faces a and a+1.
+        let along = |lo: usize, hi: usize| 0.5 * (inp.fn_[fr.n(lo, b)] + inp.fn_[fr.n(hi, b)]);
+        for (dir, cell, nbface, fout) in [
+            (E, ca, r.face_e, along(a, r.face_e) / ha),
+            (W, cw, r.face_w, -along(r.face_w, a) / ha),
+        ] {
+            let dcoef = inp.a_cell[fr.c(cell, b)] * mu / (ha * ha);
+            ap += fout.max(0.0) + dcoef;
+            st.anb[dir][row] = (-fout).max(0.0) + dcoef;
+            st.nb[dir][row] = (nbface + nua * b) as u32;
+        }
+        // Across: north node b+1 (row b+1), south node b (row b−1); the mass flux
+        // through the node face between cells a − 1 and a.
+        let across = |node: usize| 0.5 * (inp.ft[fr.t(cw, node)] + inp.ft[fr.t(a, node)]);
+        for (dir, node, fout, next, side) in [
+            (N, b + 1, across(kb1) / hb, r.north, fr.b_hi),
+            (S, b, -across(b) / hb, r.south, fr.b_lo),
+        ] {
+            let dcoef = inp.a_corner[fr.k(a, node)] * mu / (hb * hb);
+            match next {
+                Some(bn) => {
+                    ap += fout.max(0.0) + dcoef;
+                    st.anb[dir][row] = (-fout).max(0.0) + dcoef;
+                    st.nb[dir][row] = (a + nua * bn) as u32;
+                }
+                None => {
+                    st.anb[dir][row] = 0.0;
+                    st.nb[dir][row] = row as u32;
+                    let ghost = side.tangential_ghost(comp);
+                    let inflow = match side {
+                        Boundary::VelocityInlet { velocity } => velocity[comp],
+                        _ => 0.0,
+                    };
+                    if fout > 0.0 {
+                        ap += fout;
+                    } else {
+                        rhs -= fout * inflow;
+                    }
+                    ap += dcoef * (1.0 - ghost.s);
+                    rhs += dcoef * ghost.t;
+                }
+            }
+        }
+        st.ap[row] = ap;
+        st.b[row] = rhs;
+    }
+}
+
 /// Assembles the predictor system of one component.
+///
+/// Each row of faces goes in two loops: its ends (and, where a is not periodic, the
+/// boundary faces with their fixed value) with the wrapping index tests, and its inner
+/// faces with the neighbours at a ± 1 directly; both evaluate the same expressions.
 #[allow(clippy::too_many_arguments)]
 #[inline(never)]
 fn assemble(
@@ -1285,91 +1468,78 @@ fn assemble(
     fk: &[f64],
     st: &mut Stencil5,
 ) {
-    let rho = set.density;
-    let mu = set.viscosity;
+    let asm = Assembly {
+        fr,
+        inp,
+        fc,
+        fk,
+        rho: set.density,
+        mu: set.viscosity,
+        dt,
+        bdf: (a0, a1, a2),
+        gravity: set.gravity[fr.comp],
+        g_mean,
+    };
     let nua = fr.nua();
-    let (ha, hb) = (fr.ha, fr.hb);
-    let comp = fr.comp;
+    let inner = fr.inner_faces();
     for b in 0..fr.nb {
-        for a in 0..nua {
-            let row = a + nua * b;
-            let f = fr.n(a, b);
-            for d in 0..4 {
-                st.anb[d][row] = 0.0;
-                st.nb[d][row] = row as u32;
-            }
+        let kb1 = if fr.pb {
+            wrap_once(b + 1, fr.nb)
+        } else {
+            b + 1
+        };
+        let (north, south) = (fr.row_b(b, 1), fr.row_b(b, -1));
+        for a in (0..nua).filter(|a| !inner.contains(a)) {
             if !fr.pa && (a == 0 || a == fr.na) {
+                let row = a + nua * b;
+                for d in 0..4 {
+                    st.anb[d][row] = 0.0;
+                    st.nb[d][row] = row as u32;
+                }
                 st.ap[row] = 1.0;
-                st.b[row] = inp.un[f];
+                st.b[row] = inp.un[fr.n(a, b)];
                 continue;
             }
-            let mut ap = a0 * rho * inp.al[0][f] / dt + inp.k[f];
-            let ca = fr.cell_a(a, 0).unwrap();
-            let cw = fr.cell_a(a, -1).unwrap();
-            let mut rhs =
-                -(a1 * rho * inp.al[1][f] * inp.un[f] + a2 * rho * inp.al[2][f] * inp.up[f]) / dt
-                    - inp.al[0][f] * (inp.p[fr.c(ca, b)] - inp.p[fr.c(cw, b)]) / ha
-                    + inp.al[0][f] * rho * set.gravity[comp]
-                    + inp.k[f] * inp.us[f];
-            if comp == 1 {
-                rhs += inp.al[0][f] * g_mean;
-            }
-            // Explicit fluxes: along (cells ca, cw) and across (nodes b+1, b).
-            let kb1 = if fr.pb {
-                wrap_once(b + 1, fr.nb)
-            } else {
-                b + 1
+            asm.face(st, a, b, kb1, fr.reach(a, north, south));
+        }
+        for a in inner.clone() {
+            asm.face(st, a, b, kb1, Frame::inner_reach(a, north, south));
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::grid::Grid;
+
+    /// The inner faces' short-cut reach is the wrapped one, on every kind of side.
+    #[test]
+    fn inner_reach_is_the_wrapped_reach() {
+        let g = Grid::new(7, 5, 0.1, 0.2);
+        let periodic = Boundary::Periodic;
+        let wall = Boundary::NoSlipWall;
+        for (lr, bt) in [
+            (periodic, periodic),
+            (wall, periodic),
+            (periodic, wall),
+            (wall, wall),
+        ] {
+            let bc = Boundaries {
+                left: lr,
+                right: lr,
+                bottom: bt,
+                top: bt,
             };
-            rhs -=
-                (fc[fr.c(ca, b)] - fc[fr.c(cw, b)]) / ha + (fk[fr.k(a, kb1)] - fk[fr.k(a, b)]) / hb;
-            // Along: east face at cell ca (neighbour face a+1), west at cw (face a−1).
-            let east = fr.face_a(a, 1).unwrap();
-            let west = fr.face_a(a, -1).unwrap();
-            let east = if fr.pa { wrap_once(east, fr.na) } else { east };
-            for (dir, cell, nbface, sign) in [(E, ca, east, 1.0), (W, cw, west, -1.0)] {
-                let cellface = if sign > 0.0 {
-                    a
-                } else {
-                    fr.face_a(a, -1).unwrap()
-                };
-                let fout = sign * flux_along(fr, inp, cellface, b) / ha;
-                let dcoef = inp.a_cell[fr.c(cell, b)] * mu / (ha * ha);
-                ap += fout.max(0.0) + dcoef;
-                st.anb[dir][row] = (-fout).max(0.0) + dcoef;
-                st.nb[dir][row] = (nbface + nua * b) as u32;
-            }
-            // Across: north node b+1 (row b+1), south node b (row b−1).
-            for (dir, node, off, sign, side) in [
-                (N, b + 1, 1isize, 1.0, fr.b_hi),
-                (S, b, -1isize, -1.0, fr.b_lo),
-            ] {
-                let node_w = if fr.pb { wrap_once(node, fr.nb) } else { node };
-                let fout = sign * flux_across(fr, inp, a, node_w) / hb;
-                let dcoef = inp.a_corner[fr.k(a, node)] * mu / (hb * hb);
-                match fr.row_b(b, off) {
-                    Some(bn) => {
-                        ap += fout.max(0.0) + dcoef;
-                        st.anb[dir][row] = (-fout).max(0.0) + dcoef;
-                        st.nb[dir][row] = (a + nua * bn) as u32;
-                    }
-                    None => {
-                        let ghost = side.tangential_ghost(comp);
-                        let inflow = match side {
-                            Boundary::VelocityInlet { velocity } => velocity[comp],
-                            _ => 0.0,
-                        };
-                        if fout > 0.0 {
-                            ap += fout;
-                        } else {
-                            rhs -= fout * inflow;
-                        }
-                        ap += dcoef * (1.0 - ghost.s);
-                        rhs += dcoef * ghost.t;
+            for fr in [Frame::x(&g, &bc), Frame::y(&g, &bc)] {
+                assert_eq!(fr.inner_faces(), 1..fr.na - 1);
+                for b in 0..fr.nb {
+                    let (n, s) = (fr.row_b(b, 1), fr.row_b(b, -1));
+                    for a in fr.inner_faces() {
+                        assert_eq!(Frame::inner_reach(a, n, s), fr.reach(a, n, s), "{a} {b}");
                     }
                 }
             }
-            st.ap[row] = ap;
-            st.b[row] = rhs;
         }
     }
 }
