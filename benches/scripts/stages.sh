@@ -1,0 +1,34 @@
+#!/bin/bash
+# Compares `ddpm` binaries stage by stage on one case: REPS rounds (default 5), every
+# binary once a round, alternated so that a change in the machine's speed touches all
+# alike. Prints per stage of `ddpm bench` (and the whole step) the median over the
+# rounds for each binary, and the median of the per-round ratios first / last
+# (> 1: the last is faster).
+#
+#   benches/scripts/stages.sh CASE old/target/release/ddpm target/release/ddpm
+#   REPS=5 STEPS=100 THREADS=1 benches/scripts/stages.sh …
+set -euo pipefail
+CASE=$1
+shift
+REPS=${REPS:-5}
+STEPS=${STEPS:-100}
+THREADS=${THREADS:-1}
+for r in $(seq "$REPS"); do
+  for b in "$@"; do
+    echo "$b $("$b" bench "$CASE" --steps "$STEPS" --warmup 10 --threads "$THREADS" --no-copy 2>&1 | grep '^{')"
+  done
+done | python3 -c '
+import json, statistics, sys
+runs = {}
+for line in sys.stdin:
+    binary, js = line.split(" ", 1)
+    j = json.loads(js)
+    runs.setdefault(binary, []).append(dict(j["stages_ms"], step=j["ms_per_step_median"]))
+names = list(runs)
+first, last = runs[names[0]], runs[names[-1]]
+print("stage (ms)", *names, "ratio first/last", sep="\t")
+for k in first[0]:
+    medians = ["%.3f" % statistics.median(r[k] for r in runs[b]) for b in names]
+    ratio = statistics.median(a[k] / c[k] for a, c in zip(first, last))
+    print(k, *medians, "%.3f" % ratio, sep="\t")
+'
