@@ -270,18 +270,29 @@ fn study_jobs_side_by_side_give_the_same_numbers() {
     assert_eq!(bad.status.code(), Some(2));
 }
 
-/// `ddpm study` runs its cases into their folders, writes the combined report, and a
-/// second call skips what is finished; `ddpm report` prints the same rows as CSV.
+/// `ddpm study` runs its cases into their folders and writes the combined report of
+/// every finished run in the folder (a campaign run in parts gets one table), and a
+/// later call skips what is finished; `ddpm report` prints the same rows as CSV.
 #[test]
 fn study_runs_skips_and_reports() {
     let tmp = tempfile::tempdir().unwrap();
     let (c1, c2) = two_small_cases(tmp.path());
     let dir = tmp.path().join("study");
-    succeeds(ddpm().arg("study").arg(&dir).arg(&c1).arg(&c2));
+    succeeds(ddpm().arg("study").arg(&dir).arg(&c2));
     let report = fs::read_to_string(dir.join("report.md")).unwrap();
     assert!(
-        report.contains("| taylor-green |") && report.contains("| poiseuille |"),
+        report.contains("| poiseuille |") && !report.contains("| taylor-green |"),
         "{report}"
+    );
+    succeeds(ddpm().arg("study").arg(&dir).arg(&c1));
+    let report = fs::read_to_string(dir.join("report.md")).unwrap();
+    assert!(
+        report.contains("| poiseuille |") && report.contains("| taylor-green |"),
+        "{report}"
+    );
+    assert!(
+        report.find("| poiseuille |") < report.find("| taylor-green |"),
+        "sorted by name: {report}"
     );
     // Each run says how many threads it ran on, and the report shows it.
     assert!(report.contains("| threads |"), "{report}");

@@ -64,7 +64,8 @@ enum Command {
         format: ReportFormat,
     },
     /// Run a list of cases one after another into DIR/<case> (finished runs are
-    /// skipped, interrupted ones resumed), then write DIR/report.md.
+    /// skipped, interrupted ones resumed), then write DIR/report.md of every finished run
+    /// in DIR.
     Study {
         /// Folder of the study.
         dir: PathBuf,
@@ -542,9 +543,18 @@ fn study(dir: PathBuf, cases: Vec<String>, jobs: usize, threads: Option<usize>) 
     if STOP.load(Ordering::SeqCst) {
         return ExitCode::from(130);
     }
+    let dirs = finished_runs(&dir, dirs);
     match report::load(&dirs) {
         Ok(rows) => {
-            let text = format!("# Study report\n\n{}", report::markdown(&rows));
+            let notes = if dir.join("README.md").is_file() {
+                " How the runs were made and what they show: README.md."
+            } else {
+                ""
+            };
+            let text = format!(
+                "# Study report\n\nEvery finished run in this folder (written by `ddpm study`).{notes}\n\n{}",
+                report::markdown(&rows)
+            );
             if let Err(e) = write_atomic(&dir.join("report.md"), text.as_bytes()) {
                 eprintln!("error: cannot write the report: {e}");
                 return ExitCode::FAILURE;
@@ -557,6 +567,22 @@ fn study(dir: PathBuf, cases: Vec<String>, jobs: usize, threads: Option<usize>) 
             ExitCode::FAILURE
         }
     }
+}
+
+/// The runs the report of a study covers: those of this call (all finished) and every
+/// other folder in `dir` with a `summary.json`, from an earlier call, so that a
+/// campaign run in parts gets one table; sorted by name.
+fn finished_runs(dir: &Path, mut listed: Vec<PathBuf>) -> Vec<PathBuf> {
+    if let Ok(entries) = std::fs::read_dir(dir) {
+        listed.extend(
+            entries
+                .filter_map(|e| e.ok().map(|e| e.path()))
+                .filter(|p| p.join("summary.json").is_file()),
+        );
+    }
+    listed.sort();
+    listed.dedup();
+    listed
 }
 
 /// One run of a study: continued from its checkpoint, or started in its folder.
