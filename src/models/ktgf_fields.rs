@@ -138,25 +138,21 @@ impl KtgfFields {
                 (i - 1, i + 1, 2.0)
             }
         };
+        // Each row's two end cells with `nb`, its inner ones with i ∓ 1 directly (what
+        // `nb` gives them), through one body.
+        let inner = 1..nx.saturating_sub(1);
         for j in 0..ny {
             let (js, jn, fy) = nb(j, ny, py);
-            for i in 0..nx {
-                let (iw, ie, fx) = nb(i, nx, px);
+            let rows = [nx * js, nx * jn];
+            for i in (0..nx).filter(|i| !inner.contains(i)) {
                 let c = g.cell(i, j);
-                let (w, e, s, n) = (g.cell(iw, j), g.cell(ie, j), g.cell(i, js), g.cell(i, jn));
-                // A cell without solids has no solids velocity: it counts as having the
-                // centre's (no gradient towards empty space).
-                let at = |f: &CellField, k: usize| {
-                    if alpha.data[k] > 0.0 {
-                        f.data[k]
-                    } else {
-                        f.data[c]
-                    }
-                };
-                self.grad[0][c] = (at(us, e) - at(us, w)) / (fx * g.dx);
-                self.grad[1][c] = (at(us, n) - at(us, s)) / (fy * g.dy);
-                self.grad[2][c] = (at(vs, e) - at(vs, w)) / (fx * g.dx);
-                self.grad[3][c] = (at(vs, n) - at(vs, s)) / (fy * g.dy);
+                let g4 = gradient(g, alpha, us, vs, c, nb(i, nx, px), rows, i, fy);
+                (0..4).for_each(|q| self.grad[q][c] = g4[q]);
+            }
+            for i in inner.clone() {
+                let c = g.cell(i, j);
+                let g4 = gradient(g, alpha, us, vs, c, (i - 1, i + 1, 2.0), rows, i, fy);
+                (0..4).for_each(|q| self.grad[q][c] = g4[q]);
             }
         }
         // The closures cell by cell, over fixed blocks of rows in parallel (every cell
@@ -229,72 +225,70 @@ impl KtgfFields {
         self.g0_capped = g0_capped;
         self.theta_clipped = theta_clipped;
         self.sound_speed_max = cmax.sqrt();
-        // ∇·(k∇Θ), no flux through non-periodic sides.
+        // ∇·(k∇Θ), no flux through non-periodic sides; each row's inner cells with
+        // their x-neighbours at c ∓ 1 directly.
+        let (th, kk) = (&self.theta.data, &self.conductivity);
         for j in 0..ny {
-            for i in 0..nx {
+            // The y-neighbours: (exists, row offset).
+            let south = (py || j > 0, (if j > 0 { j - 1 } else { ny - 1 }) * nx);
+            let north = (py || j + 1 < ny, (if j + 1 < ny { j + 1 } else { 0 }) * nx);
+            let h = [g.dx, g.dx, g.dy, g.dy];
+            for i in (0..nx).filter(|i| !inner.contains(i)) {
                 let c = g.cell(i, j);
-                let mut d = 0.0;
-                let th = &self.theta.data;
-                let kk = &self.conductivity;
-                for (ok, o, h) in [
-                    (
-                        px || i > 0,
-                        if i > 0 { c - 1 } else { g.cell(nx - 1, j) },
-                        g.dx,
-                    ),
-                    (
-                        px || i + 1 < nx,
-                        if i + 1 < nx { c + 1 } else { g.cell(0, j) },
-                        g.dx,
-                    ),
-                    (
-                        py || j > 0,
-                        if j > 0 { c - nx } else { g.cell(i, ny - 1) },
-                        g.dy,
-                    ),
-                    (
-                        py || j + 1 < ny,
-                        if j + 1 < ny { c + nx } else { g.cell(i, 0) },
-                        g.dy,
-                    ),
-                ] {
-                    // No conduction into or out of a cell without solids.
-                    if ok && alpha.data[c] > 0.0 && alpha.data[o] > 0.0 {
-                        d += 0.5 * (kk[c] + kk[o]) * (th[o] - th[c]) / (h * h);
-                    }
-                }
-                self.diffusion.data[c] = d;
+                let west = (px || i > 0, if i > 0 { c - 1 } else { g.cell(nx - 1, j) });
+                let east = (
+                    px || i + 1 < nx,
+                    if i + 1 < nx { c + 1 } else { g.cell(0, j) },
+                );
+                let across = [west, east, (south.0, south.1 + i), (north.0, north.1 + i)];
+                self.diffusion.data[c] = conduction(alpha, th, kk, c, across, h);
+            }
+            for i in inner.clone() {
+                let c = g.cell(i, j);
+                let across = [
+                    (true, c - 1),
+                    (true, c + 1),
+                    (south.0, south.1 + i),
+                    (north.0, north.1 + i),
+                ];
+                self.diffusion.data[c] = conduction(alpha, th, kk, c, across, h);
             }
         }
-        // Face accelerations.
+        // Face accelerations: on x-face i between cells l = i − 1 and r = i, on y-face j
+        // between rows s = j − 1 and n = j (wrapped at a periodic seam); each row's inner
+        // faces with their cells' neighbours at ∓ 1 directly.
         let full = set.variant.full_stress();
         let rho = k.rho;
-        let dtxy_dy = |c_i: usize, c_j: usize, tau: &[Vec<f64>; 3]| {
-            let (js, jn, fy) = nb(c_j, ny, py);
-            (tau[2][g.cell(c_i, jn)] - tau[2][g.cell(c_i, js)]) / (fy * g.dy)
+        let (ps, tau) = (&self.pressure.data, &self.tau);
+        // The force density over α_s,f ρ_s; `dtxy` the ½(∂τ′xy/∂t|_a + ∂τ′xy/∂t|_b) term
+        // along the face, `h` the spacing across it.
+        let accel = |a: usize, b: usize, h: f64, tn: &[f64], dtxy: f64| {
+            let mut f = -(ps[b] - ps[a]) / h;
+            if full {
+                f += (tn[b] - tn[a]) / h + dtxy;
+            }
+            let af = 0.5 * (alpha.data[a] + alpha.data[b]);
+            if af > 1e-12 { f / (af * rho) } else { 0.0 }
         };
-        let dtxy_dx = |c_i: usize, c_j: usize, tau: &[Vec<f64>; 3]| {
-            let (iw, ie, fx) = nb(c_i, nx, px);
-            (tau[2][g.cell(ie, c_j)] - tau[2][g.cell(iw, c_j)]) / (fx * g.dx)
+        // ∂τ′xy/∂x at a cell of the row at offset r from its x-neighbours (iw, ie, fx).
+        let dtxy_dx = |r: usize, (iw, ie, fx): (usize, usize, f64)| {
+            (tau[2][r + ie] - tau[2][r + iw]) / (fx * g.dx)
         };
         for j in 0..ny {
-            for i in 0..=nx {
-                let interior = i > 0 && i < nx;
-                let val = if interior || (px && i == 0) {
-                    let (l, r) = (if i == 0 { nx - 1 } else { i - 1 }, wrap_once(i, nx));
-                    let (cl, cr) = (g.cell(l, j), g.cell(r, j));
-                    let mut f = -(self.pressure.data[cr] - self.pressure.data[cl]) / g.dx;
-                    if full {
-                        f += (self.tau[0][cr] - self.tau[0][cl]) / g.dx
-                            + 0.5 * (dtxy_dy(l, j, &self.tau) + dtxy_dy(r, j, &self.tau));
-                    }
-                    let af = 0.5 * (alpha.data[cl] + alpha.data[cr]);
-                    if af > 1e-12 { f / (af * rho) } else { 0.0 }
-                } else {
-                    0.0
-                };
-                self.accel_x.set(i, j, val);
+            let (js, jn, fy) = nb(j, ny, py);
+            let r = nx * j;
+            // ∂τ′xy/∂y at cell (i, j).
+            let dy = |i: usize| (tau[2][nx * jn + i] - tau[2][nx * js + i]) / (fy * g.dy);
+            let face = |l: usize, rr: usize| {
+                let dtxy = if full { 0.5 * (dy(l) + dy(rr)) } else { 0.0 };
+                accel(r + l, r + rr, g.dx, &tau[0], dtxy)
+            };
+            self.accel_x
+                .set(0, j, if px { face(nx - 1, 0) } else { 0.0 });
+            for i in 1..nx {
+                self.accel_x.set(i, j, face(i - 1, i));
             }
+            self.accel_x.set(nx, j, 0.0);
         }
         if px {
             for j in 0..ny {
@@ -303,22 +297,31 @@ impl KtgfFields {
             }
         }
         for j in 0..=ny {
-            for i in 0..nx {
-                let interior = j > 0 && j < ny;
-                let val = if interior || (py && j == 0) {
-                    let (s, n) = (if j == 0 { ny - 1 } else { j - 1 }, wrap_once(j, ny));
-                    let (cs, cn) = (g.cell(i, s), g.cell(i, n));
-                    let mut f = -(self.pressure.data[cn] - self.pressure.data[cs]) / g.dy;
-                    if full {
-                        f += (self.tau[1][cn] - self.tau[1][cs]) / g.dy
-                            + 0.5 * (dtxy_dx(i, s, &self.tau) + dtxy_dx(i, n, &self.tau));
-                    }
-                    let af = 0.5 * (alpha.data[cs] + alpha.data[cn]);
-                    if af > 1e-12 { f / (af * rho) } else { 0.0 }
+            let rows = if j > 0 && j < ny {
+                Some((j - 1, j))
+            } else if py && j == 0 {
+                Some((ny - 1, 0))
+            } else {
+                None
+            };
+            let Some((sj, nj)) = rows else {
+                (0..nx).for_each(|i| self.accel_y.set(i, j, 0.0));
+                continue;
+            };
+            let (rs, rn) = (nx * sj, nx * nj);
+            let face = |i: usize, x: (usize, usize, f64)| {
+                let dtxy = if full {
+                    0.5 * (dtxy_dx(rs, x) + dtxy_dx(rn, x))
                 } else {
                     0.0
                 };
-                self.accel_y.set(i, j, val);
+                accel(rs + i, rn + i, g.dy, &tau[1], dtxy)
+            };
+            for i in (0..nx).filter(|i| !inner.contains(i)) {
+                self.accel_y.set(i, j, face(i, nb(i, nx, px)));
+            }
+            for i in inner.clone() {
+                self.accel_y.set(i, j, face(i, (i - 1, i + 1, 2.0)));
             }
         }
         if py {
@@ -328,4 +331,59 @@ impl KtgfFields {
             }
         }
     }
+}
+
+/// ∇u_s at cell c (row offsets `rows` of its south and north neighbours, column i):
+/// central differences over the neighbours `(iw, ie, fx)` along x and the rows along y
+/// (spacing fx Δx and fy Δy). A neighbour without solids counts as having the centre's
+/// velocity (no gradient towards empty space). [∂u/∂x, ∂u/∂y, ∂v/∂x, ∂v/∂y].
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn gradient(
+    g: &Grid,
+    alpha: &CellField,
+    us: &CellField,
+    vs: &CellField,
+    c: usize,
+    (iw, ie, fx): (usize, usize, f64),
+    [rs, rn]: [usize; 2],
+    i: usize,
+    fy: f64,
+) -> [f64; 4] {
+    let row = c - i;
+    let (w, e, s, n) = (row + iw, row + ie, rs + i, rn + i);
+    let at = |f: &CellField, k: usize| {
+        if alpha.data[k] > 0.0 {
+            f.data[k]
+        } else {
+            f.data[c]
+        }
+    };
+    [
+        (at(us, e) - at(us, w)) / (fx * g.dx),
+        (at(us, n) - at(us, s)) / (fy * g.dy),
+        (at(vs, e) - at(vs, w)) / (fx * g.dx),
+        (at(vs, n) - at(vs, s)) / (fy * g.dy),
+    ]
+}
+
+/// ∇·(k_Θ ∇Θ) at cell c from its four neighbours `(exists, index)` at spacings `h`:
+/// face conductivity the mean of the two cells, no conduction into or out of a cell
+/// without solids.
+#[inline(always)]
+fn conduction(
+    alpha: &CellField,
+    th: &[f64],
+    kk: &[f64],
+    c: usize,
+    across: [(bool, usize); 4],
+    h: [f64; 4],
+) -> f64 {
+    let mut d = 0.0;
+    for ((ok, o), h) in across.into_iter().zip(h) {
+        if ok && alpha.data[c] > 0.0 && alpha.data[o] > 0.0 {
+            d += 0.5 * (kk[c] + kk[o]) * (th[o] - th[c]) / (h * h);
+        }
+    }
+    d
 }
