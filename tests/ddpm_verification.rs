@@ -124,12 +124,41 @@ fn momentum_step(m: &mut Ddpm, dt: f64) -> [f64; 2] {
 #[test]
 fn riser_conserves_parcels_mass_and_mixture_momentum() {
     for deposition in ["nearest-cell", "area-weighting"] {
-        conservation(deposition);
+        conservation(deposition, "");
     }
 }
 
-fn conservation(deposition: &str) {
-    let case = riser_case(16, 32, "");
+/// The same with the KTGF: the solids stress is an internal force of the solids, so it
+/// must not change the mixture momentum either. A hot square in the riser's centre
+/// (Θ_p = 1 m²/s² against 1e-4 around) gives steep granular-pressure gradients, and
+/// the suspension's fluctuations of α_s give the viscous stresses; in every variant
+/// and with either deposition the forces the parcels feel sum to zero to round-off.
+/// (A force interpolated from face accelerations F_f / (α_f ρ_s), whose α_f is not the
+/// mass the face's shape function gathers from the parcels, leaves a net force: in
+/// the full riser at 0.01 about −4 Pa/m, 3 % of the mixture weight, which the mean
+/// pressure gradient then carried.)
+#[test]
+fn riser_with_ktgf_conserves_mixture_momentum() {
+    for (variant, deposition) in [
+        ("transport-full", "nearest-cell"),
+        ("transport-full", "area-weighting"),
+        ("transport-pressure", "nearest-cell"),
+        ("algebraic-pressure", "nearest-cell"),
+    ] {
+        let ktgf = format!(
+            "[ktgf]\nvariant = \"{variant}\"\ninitial_theta = 1e-4\n\
+             hot_square = {{ center = [0.012, 0.024], size = 0.006, theta = 1.0 }}\n"
+        );
+        conservation(deposition, &ktgf);
+    }
+}
+
+fn conservation(deposition: &str, extra: &str) {
+    let case = riser_case(16, 32, extra);
+    let label = format!(
+        "{deposition}, {}",
+        extra.lines().nth(1).unwrap_or("no KTGF")
+    );
     let overrides = [
         "time.scheme=first-order".to_string(),
         format!("solids.deposition={deposition}"),
@@ -142,7 +171,10 @@ fn conservation(deposition: &str) {
     for _ in 0..300 {
         let [dx, dy] = momentum_step(&mut m, dt);
         worst = worst.max(dy);
-        assert!(dx < 1e-10, "x momentum changed by {dx:.3e} of G V Δt");
+        assert!(
+            dx < 1e-10,
+            "{label}: x momentum changed by {dx:.3e} of G V Δt"
+        );
         // The mixture volume balance: the gas continuity with α_g from the parcels holds
         // to the pressure tolerance, 1e-10 of the flux norm ‖(|αu| + |αv|)·2/Δx‖₂ ≈
         // 6.7e3 1/s × √512 cells = 1.5e5 1/s: a residual below 1.5e-5 1/s per cell.
@@ -152,10 +184,10 @@ fn conservation(deposition: &str) {
             m.gas.continuity_residual()
         );
     }
-    println!("{deposition}: worst y imbalance {worst:.3e} of G V Δt");
+    println!("{label}: worst y imbalance {worst:.3e} of G V Δt");
     assert!(
         worst < 1e-9,
-        "{deposition}: y momentum balance off by {worst:.3e} of G V Δt"
+        "{label}: y momentum balance off by {worst:.3e} of G V Δt"
     );
     assert_eq!(m.parcels.len(), n0);
     assert_eq!(m.parcels.total_mass(), mass0);

@@ -9,8 +9,10 @@
 //! gradient towards empty space); p_s and τ′ = α μ (∇u + ∇uᵀ) + α(λ − ⅔μ)(∇·u) I per cell; on an x-face between
 //! cells L and R the force density is
 //! −(p_R − p_L)/Δx + (τ′xx,R − τ′xx,L)/Δx + ½(∂τ′xy/∂y|_L + ∂τ′xy/∂y|_R) (and the same
-//! for y), divided by α_s,f ρ_s for the acceleration (zero on non-periodic boundary
-//! faces, where the walls act on the parcels directly). The generation term is the
+//! for y), divided by α_s,f ρ_s, α_s,f = ½(α_s,L + α_s,R), for the acceleration (zero
+//! on non-periodic boundary faces, where the walls act on the parcels directly); per
+//! cell, the mean of its two faces on each axis, which is what the parcels feel (see
+//! [`KtgfFields::accel_cell`]: it keeps the stress an internal force). The generation term is the
 //! full τ_s:∇u_s in every variant; ∇·(k_Θ∇Θ) uses face conductivities (mean of the two
 //! cells) and no flux through walls or into cells without solids.
 
@@ -73,6 +75,9 @@ pub struct KtgfFields {
     /// Acceleration of the solids by the KTGF force on the faces (m/s²).
     pub accel_x: XFaceField,
     pub accel_y: YFaceField,
+    /// The same per cell, x and y: the mean of the cell's two faces on each axis
+    /// (what the parcels feel, through the transposes of their deposition).
+    pub accel_cell: [Vec<f64>; 2],
     /// Largest granular sound speed over cells with solids (m/s).
     pub sound_speed_max: f64,
     /// Cells whose α_s exceeded the g0 cap in this evaluation.
@@ -95,6 +100,7 @@ impl KtgfFields {
             dissipation_coefficient: CellField::new(g, 0.0),
             accel_x: XFaceField::new(g, 0.0),
             accel_y: YFaceField::new(g, 0.0),
+            accel_cell: [vec![0.0; n], vec![0.0; n]],
             sound_speed_max: 0.0,
             g0_capped: 0,
             theta_clipped: 0,
@@ -328,6 +334,18 @@ impl KtgfFields {
             for i in 0..nx {
                 let v = self.accel_y.at(i, 0);
                 self.accel_y.set(i, ny, v);
+            }
+        }
+        // Per cell, the mean of the two faces on each axis. Weighted by the cells' α_s ρ_s V
+        // these give every face's force density F_f V exactly once, split between its two
+        // cells in proportion to their α_s (a_f = F_f / (½(α_L + α_R) ρ_s)): summed over
+        // the cells, V Σ_f F_f, which vanishes on a periodic domain (the differences
+        // telescope), so the solids stress is an internal force of the solids.
+        for j in 0..ny {
+            for i in 0..nx {
+                let c = g.cell(i, j);
+                self.accel_cell[0][c] = 0.5 * (self.accel_x.at(i, j) + self.accel_x.at(i + 1, j));
+                self.accel_cell[1][c] = 0.5 * (self.accel_y.at(i, j) + self.accel_y.at(i, j + 1));
             }
         }
     }

@@ -43,6 +43,15 @@
 //! in general it makes the pressure forces on gas and solids add up to −V ∇p_f on every
 //! face, so that the mixture momentum changes only by the mean gradient, gravity and
 //! the walls, to round-off.
+//!
+//! The KTGF force on the solids (equation 8) goes the same way: the face accelerations
+//! a_f = F_f / (α_s,f ρ_s) of the solids stress (`ktgf_fields`) are averaged to the cells,
+//! and each parcel feels m_p [Dᵀ Sᵀ C a]_p. Summed over the parcels that is
+//! Σ_c α_s,c ρ_s V a_c = V Σ_f F_f, each face's force once, which is zero on a periodic
+//! domain: the stress is internal to the solids. (Interpolating a_f to the parcels with
+//! the face shape function instead weighs each face with the parcel mass that shape
+//! gathers, not with α_s,f: in the study's riser at 0.01 that left a net downward force
+//! of about 4 Pa/m, 3 % of the mixture weight, which the mean pressure gradient carried.)
 
 use super::gas::{Coupling, GasSolver};
 use super::gas_only::gas_monitors;
@@ -172,6 +181,8 @@ pub struct Ddpm {
     pub alpha_g: CellField,
     /// The pressure gradient the parcels feel, per cell (Sᵀ C ∇̄p), x and y.
     pgrad: [Vec<f64>; 2],
+    /// The parcels' share of the KTGF acceleration per cell, Sᵀ C a (x, y).
+    ktgf_accel: [Vec<f64>; 2],
     /// α_s used / α_s smoothed per cell: the closed-domain rescaling and the cap.
     cap_factor: Vec<f64>,
     /// (Σ α_s smoothed − Σ α_s raw) / Σ α_s raw of the last deposition.
@@ -216,6 +227,7 @@ impl Ddpm {
             theta: CellField::new(&g, 0.0),
             alpha_g: CellField::new(&g, 1.0),
             pgrad: [vec![0.0; n], vec![0.0; n]],
+            ktgf_accel: [vec![0.0; n], vec![0.0; n]],
             cap_factor: vec![1.0; n],
             smoothing_volume_error: 0.0,
             coupling: Coupling::none(&g),
@@ -379,6 +391,34 @@ impl Ddpm {
         }
     }
 
+    /// The parcels' share of the KTGF acceleration per cell: the cells' accelerations
+    /// carried back through the transposes of the cap and the smoothing, as the pressure
+    /// gradient is. Each parcel then feels m_p [Dᵀ Sᵀ C a]_p, so the parcels together
+    /// feel Σ_c α_s,c ρ_s V a_c (α_s = C S α_raw), every face's KTGF force once: the
+    /// solids stress changes the solids' momentum by what the walls take, nothing in a
+    /// periodic domain.
+    fn parcel_ktgf_acceleration(&mut self) {
+        let smooth = self.solids.smoothing_min_parcels > 1.0;
+        for d in 0..2 {
+            let a = &self.ktgf_fields.accel_cell[d];
+            let out = &mut self.ktgf_accel[d];
+            if smooth {
+                for c in 0..a.len() {
+                    self.scratch[c] = a[c] * self.cap_factor[c];
+                }
+                let sm = Smoother {
+                    neighbours: &self.neighbours,
+                    n_min: self.solids.smoothing_min_parcels,
+                };
+                sm.extensive_adjoint(&self.smooth_w, &self.scratch, out);
+            } else {
+                for c in 0..a.len() {
+                    out[c] = a[c] * self.cap_factor[c];
+                }
+            }
+        }
+    }
+
     /// Injects the parcels of every patch for one step.
     fn inject(&mut self, dt: f64) {
         let g = self.gas.grid.clone();
@@ -496,6 +536,7 @@ impl Model for Ddpm {
             );
             self.counters.g0_cap += f.g0_capped;
             self.counters.theta_clip += f.theta_clipped;
+            self.parcel_ktgf_acceleration();
         }
         lap(&mut t.ktgf);
 
@@ -508,7 +549,10 @@ impl Model for Ddpm {
                 *h = drag.hindrance(a).unwrap_or(1.0);
             }
         }
-        let ktgf_accel = self.ktgf.is_some().then(|| self.ktgf_fields.accel());
+        let ktgf_accel = self
+            .ktgf
+            .is_some()
+            .then(|| [&self.ktgf_accel[0][..], &self.ktgf_accel[1][..]]);
         // K_gs per cell feeds only the algebraic Θ (at the next step).
         let want_k = self.ktgf.as_ref().is_some_and(|s| !s.variant.transported());
         let c = &mut self.coupling;
@@ -566,7 +610,10 @@ impl Model for Ddpm {
         // 4. Parcel velocities with the new gas, then positions.
         self.parcel_pressure_gradient();
         let n = self.parcels.len();
-        let ktgf_accel = self.ktgf.is_some().then(|| self.ktgf_fields.accel());
+        let ktgf_accel = self
+            .ktgf
+            .is_some()
+            .then(|| [&self.ktgf_accel[0][..], &self.ktgf_accel[1][..]]);
         let f = &self.ktgf_fields;
         let theta = self.ktgf.as_ref().map(|set| passes::ThetaInputs {
             transported: set.variant.transported(),

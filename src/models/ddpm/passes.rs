@@ -273,16 +273,22 @@ fn gather_cell<const NEAREST: bool>(s: &Stencil4, f: &[f64]) -> f64 {
 #[derive(Clone, Copy)]
 pub struct BodyForces<'a> {
     pub gravity: [f64; 2],
+    /// The KTGF acceleration per cell, the parcels' share (carried back through the
+    /// transposes of the cap and the smoothing, like the pressure gradient).
     pub ktgf_accel: Option<[&'a [f64]; 2]>,
     pub pgrad: [&'a [f64]; 2],
 }
 
 impl BodyForces<'_> {
-    /// The KTGF acceleration at the parcel (zero without the KTGF).
+    /// The KTGF acceleration at the parcel, gathered with its cell stencil (the
+    /// transpose of its deposition; zero without the KTGF).
     #[inline(always)]
-    fn ktgf(&self, sx: &Stencil4, sy: &Stencil4) -> [f64; 2] {
+    fn ktgf<const NEAREST: bool>(&self, sc: &Stencil4) -> [f64; 2] {
         match self.ktgf_accel {
-            Some([ax, ay]) => [sx.gather(ax), sy.gather(ay)],
+            Some([ax, ay]) => [
+                gather_cell::<NEAREST>(sc, ax),
+                gather_cell::<NEAREST>(sc, ay),
+            ],
             None => [0.0, 0.0],
         }
     }
@@ -471,7 +477,7 @@ fn drag_chunk<const NEAREST: bool>(
             if let (Some(h), true) = (inp.hindrance, NEAREST) {
                 hind[k] = h[sc.idx[0] as usize];
             }
-            let kacc = inp.forces.ktgf(&sx, &sy);
+            let kacc = inp.forces.ktgf::<NEAREST>(&sc);
             let [ax, ay] = inp.forces.with::<NEAREST>(kacc, rho[l], &sc);
             u_old[l] = u[l] + dt * ax;
             v_old[l] = v[l] + dt * ay;
