@@ -110,11 +110,6 @@ impl KtgfFields {
         }
     }
 
-    /// The solids acceleration on the x- and y-faces, as flat slices.
-    pub fn accel(&self) -> [&[f64]; 2] {
-        [&self.accel_x.data, &self.accel_y.data]
-    }
-
     /// Evaluates the fields from α_s, u_s = (us, vs) and — for the transported variants —
     /// the grid Θ; `k_gs` per cell enters the algebraic Θ's damping.
     #[allow(clippy::too_many_arguments)]
