@@ -193,11 +193,14 @@ fn dense_blob_near_packing_stays_finite() {
 
 /// The three variants of MODEL.md Section 2 on the periodic riser at 0.01 (a reduced
 /// section, 24 × 48 cells of 1.5 mm, for 0.4 s): Θ stays finite and positive
-/// everywhere, and the transported variants carry Θ away from where it is generated,
-/// so their mass-averaged Θ exceeds the algebraic variant's.
+/// everywhere, and no transported Θ_p needs the limiter Θ_max. (Its conduction taken
+/// explicitly overshot in the cells below α_s ≈ 1.4e-3, and thousands of parcels a
+/// step sat at Θ_max; `results/theta-conduction-check/`. The algebraic Θ is clipped
+/// in about a third of its cell evaluations here, from the 1/α_s growth of its root in
+/// nearly empty cells (ARCHITECTURE.md), so its mean is no reference for the others.)
 #[test]
 fn three_variants_run_the_riser() {
-    let mut avg = Vec::new();
+    let (mut avg, mut clips) = (Vec::new(), Vec::new());
     for variant in ["algebraic-pressure", "transport-pressure", "transport-full"] {
         let extra = format!(
             "[gas]\nsuperficial_velocity = 5.0\n[solids]\nvolume_fraction = 0.01\n[ktgf]\nvariant = \"{variant}\"\nhot_square = {{ center = [0.018, 0.036], size = 0.01, theta = 1.0 }}\n"
@@ -227,15 +230,18 @@ fn three_variants_run_the_riser() {
                 .all(|t| t.is_finite() && *t >= 0.0)
         );
         avg.push(sum / n as f64);
+        clips.push(m.counters.theta_clip);
     }
     println!(
-        "mass-averaged Θ over 0.2–0.4 s: algebraic {:.3e}, transport-pressure {:.3e}, transport-full {:.3e}",
+        "mass-averaged Θ over 0.2–0.4 s: algebraic {:.3e}, transport-pressure {:.3e}, \
+         transport-full {:.3e}; clipped at Θ_max: {clips:?}",
         avg[0], avg[1], avg[2]
     );
     assert!(
-        avg[1] > avg[0] && avg[2] > avg[0],
-        "transported Θ not above algebraic: {avg:?}"
+        clips[1] == 0 && clips[2] == 0,
+        "transported Θ_p at the limiter: {clips:?}"
     );
+    assert!(avg.iter().all(|&a| a > 0.0), "{avg:?}");
 }
 
 /// The shipped `riser-ktgf` case at full size (67 × 133 cells, 89,110 parcels) in the

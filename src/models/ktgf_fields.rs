@@ -14,7 +14,9 @@
 //! cell, the mean of its two faces on each axis, which is what the parcels feel (see
 //! [`KtgfFields::accel_cell`]: it keeps the stress an internal force). The generation term is the
 //! full τ_s:∇u_s in every variant; ∇·(k_Θ∇Θ) uses face conductivities (mean of the two
-//! cells) and no flux through walls or into cells without solids.
+//! cells) and no flux through walls or into cells without solids, and is kept as the
+//! inflow from the neighbours and the coefficient of the cell's own Θ, so that the
+//! parcels take their outflow implicitly (`models::ddpm::theta_p`).
 
 use rayon::prelude::*;
 
@@ -68,8 +70,12 @@ pub struct KtgfFields {
     pub pressure: CellField,
     /// τ_s : ∇u_s per cell (W/m³), full stress.
     pub production: CellField,
-    /// ∇·(k_Θ ∇Θ) per cell (W/m³).
-    pub diffusion: CellField,
+    /// The conduction ∇·(k_Θ ∇Θ) per cell split as a − b Θ_c: the inflow
+    /// a = Σ_f κ_f Θ_nb(f) (W/m³) and the coefficient b = Σ_f κ_f (W/m³ per m²/s²),
+    /// κ_f = ½(k_c + k_nb)/h² over the faces that conduct, so that the parcels can take
+    /// the outflow b Θ_p implicitly.
+    pub conduction_inflow: CellField,
+    pub conduction_coefficient: CellField,
     /// γ_Θ / Θ^{3/2} per cell.
     pub dissipation_coefficient: CellField,
     /// Acceleration of the solids by the KTGF force on the faces (m/s²).
@@ -96,7 +102,8 @@ impl KtgfFields {
             theta: CellField::new(g, 0.0),
             pressure: CellField::new(g, 0.0),
             production: CellField::new(g, 0.0),
-            diffusion: CellField::new(g, 0.0),
+            conduction_inflow: CellField::new(g, 0.0),
+            conduction_coefficient: CellField::new(g, 0.0),
             dissipation_coefficient: CellField::new(g, 0.0),
             accel_x: XFaceField::new(g, 0.0),
             accel_y: YFaceField::new(g, 0.0),
@@ -226,8 +233,8 @@ impl KtgfFields {
         self.g0_capped = g0_capped;
         self.theta_clipped = theta_clipped;
         self.sound_speed_max = cmax.sqrt();
-        // ∇·(k∇Θ), no flux through non-periodic sides; each row's inner cells with
-        // their x-neighbours at c ∓ 1 directly.
+        // ∇·(k∇Θ) as inflow − coefficient × Θ_c, no flux through non-periodic sides; each
+        // row's inner cells with their x-neighbours at c ∓ 1 directly.
         let (th, kk) = (&self.theta.data, &self.conductivity);
         for j in 0..ny {
             // The y-neighbours: (exists, row offset).
@@ -242,7 +249,9 @@ impl KtgfFields {
                     if i + 1 < nx { c + 1 } else { g.cell(0, j) },
                 );
                 let across = [west, east, (south.0, south.1 + i), (north.0, north.1 + i)];
-                self.diffusion.data[c] = conduction(alpha, th, kk, c, across, h);
+                let (a, b) = conduction(alpha, th, kk, c, across, h);
+                self.conduction_inflow.data[c] = a;
+                self.conduction_coefficient.data[c] = b;
             }
             for i in inner.clone() {
                 let c = g.cell(i, j);
@@ -252,7 +261,9 @@ impl KtgfFields {
                     (south.0, south.1 + i),
                     (north.0, north.1 + i),
                 ];
-                self.diffusion.data[c] = conduction(alpha, th, kk, c, across, h);
+                let (a, b) = conduction(alpha, th, kk, c, across, h);
+                self.conduction_inflow.data[c] = a;
+                self.conduction_coefficient.data[c] = b;
             }
         }
         // Face accelerations: on x-face i between cells l = i − 1 and r = i, on y-face j
@@ -380,9 +391,9 @@ fn gradient(
     ]
 }
 
-/// ∇·(k_Θ ∇Θ) at cell c from its four neighbours `(exists, index)` at spacings `h`:
-/// face conductivity the mean of the two cells, no conduction into or out of a cell
-/// without solids.
+/// ∇·(k_Θ ∇Θ) at cell c from its four neighbours `(exists, index)` at spacings `h`, as
+/// (a, b) with ∇·(k_Θ ∇Θ) = a − b Θ_c: face coefficient κ = ½(k_c + k_nb)/h² (the mean
+/// conductivity of the two cells), no conduction into or out of a cell without solids.
 #[inline(always)]
 fn conduction(
     alpha: &CellField,
@@ -391,12 +402,14 @@ fn conduction(
     c: usize,
     across: [(bool, usize); 4],
     h: [f64; 4],
-) -> f64 {
-    let mut d = 0.0;
+) -> (f64, f64) {
+    let (mut inflow, mut coefficient) = (0.0, 0.0);
     for ((ok, o), h) in across.into_iter().zip(h) {
         if ok && alpha.data[c] > 0.0 && alpha.data[o] > 0.0 {
-            d += 0.5 * (kk[c] + kk[o]) * (th[o] - th[c]) / (h * h);
+            let kappa = 0.5 * (kk[c] + kk[o]) / (h * h);
+            inflow += kappa * th[o];
+            coefficient += kappa;
         }
     }
-    d
+    (inflow, coefficient)
 }

@@ -620,7 +620,8 @@ impl Model for Ddpm {
             theta_max: set.theta_max,
             alpha_s: &self.alpha_s.data,
             production: &f.production.data,
-            diffusion: &f.diffusion.data,
+            conduction_inflow: &f.conduction_inflow.data,
+            conduction_coefficient: &f.conduction_coefficient.data,
             dissipation_coefficient: &f.dissipation_coefficient.data,
             theta: &f.theta.data,
         });

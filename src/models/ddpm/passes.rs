@@ -537,7 +537,9 @@ pub struct ThetaInputs<'a> {
     pub theta_max: f64,
     pub alpha_s: &'a [f64],
     pub production: &'a [f64],
-    pub diffusion: &'a [f64],
+    /// The conduction as inflow − coefficient × Θ (`KtgfFields::conduction_inflow`).
+    pub conduction_inflow: &'a [f64],
+    pub conduction_coefficient: &'a [f64],
     pub dissipation_coefficient: &'a [f64],
     pub theta: &'a [f64],
 }
@@ -646,20 +648,23 @@ fn push_chunk<const NEAREST: bool>(
     // batches of the drag pass's size.
     const BATCH: usize = crate::parcels::shape::BATCH;
     let (mut alpha, mut source, mut diss) = ([0.0; BATCH], [0.0; BATCH], [0.0; BATCH]);
+    let mut cond = [0.0; BATCH];
     for start in (0..p.x.len()).step_by(BATCH) {
         let end = (start + BATCH).min(p.x.len());
         for l in start..end {
             let sc = &cell_stencil_of::<NEAREST>(&ch.cell_idx, &ch.cell_st, l);
             let k = l - start;
             alpha[k] = gather_cell::<NEAREST>(sc, t.alpha_s);
-            source[k] =
-                gather_cell::<NEAREST>(sc, t.production) + gather_cell::<NEAREST>(sc, t.diffusion);
+            source[k] = gather_cell::<NEAREST>(sc, t.production)
+                + gather_cell::<NEAREST>(sc, t.conduction_inflow);
+            cond[k] = gather_cell::<NEAREST>(sc, t.conduction_coefficient);
             diss[k] = gather_cell::<NEAREST>(sc, t.dissipation_coefficient);
         }
         let len = end - start;
         let batch = theta_p::ThetaBatch {
             alpha_s: &alpha[..len],
             source: &source[..len],
+            conduction_coefficient: &cond[..len],
             dissipation_coefficient: &diss[..len],
             rho_p: &p.rho[start..end],
             f_d: &ch.f_d[start..end],
