@@ -272,8 +272,9 @@ impl KtgfFields {
         let full = set.variant.full_stress();
         let rho = k.rho;
         let (ps, tau) = (&self.pressure.data, &self.tau);
-        // The force density over α_s,f ρ_s; `dtxy` the ½(∂τ′xy/∂t|_a + ∂τ′xy/∂t|_b) term
-        // along the face, `h` the spacing across it.
+        // The force density between cells a and b over α_s,f ρ_s; `dtxy` the cross term
+        // ½(∂τ′xy/∂y|_a + ∂τ′xy/∂y|_b) on an x-face (∂/∂x on a y-face), `h` the spacing
+        // across the face.
         let accel = |a: usize, b: usize, h: f64, tn: &[f64], dtxy: f64| {
             let mut f = -(ps[b] - ps[a]) / h;
             if full {

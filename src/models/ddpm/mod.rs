@@ -374,20 +374,38 @@ impl Ddpm {
         for j in 0..g.ny {
             for i in 0..g.nx {
                 let c = g.cell(i, j);
-                self.scratch[c] = 0.5 * (gx(i, j) + gx(i + 1, j)) * self.cap_factor[c];
-                self.pgrad[1][c] = 0.5 * (gy(i, j) + gy(i, j + 1)) * self.cap_factor[c];
+                self.pgrad[0][c] = 0.5 * (gx(i, j) + gx(i + 1, j));
+                self.pgrad[1][c] = 0.5 * (gy(i, j) + gy(i, j + 1));
             }
+        }
+        for d in 0..2 {
+            self.carry_to_parcels(Carried::PressureGradient(d));
+        }
+    }
+
+    /// Replaces a cell field by the parcels' share of it, Sᵀ C f: the transposes of the
+    /// cap (the diagonal `cap_factor`) and of the smoothing, so that what the parcels
+    /// feel from it sums to what the grid's α_s = C S α_raw gives it.
+    fn carry_to_parcels(&mut self, which: Carried) {
+        let field = match which {
+            Carried::PressureGradient(d) => &mut self.pgrad[d],
+            Carried::KtgfAcceleration(d) => &mut self.ktgf_accel[d],
+        };
+        for (s, (f, c)) in self
+            .scratch
+            .iter_mut()
+            .zip(field.iter().zip(&self.cap_factor))
+        {
+            *s = f * c;
         }
         if self.solids.smoothing_min_parcels > 1.0 {
             let sm = Smoother {
                 neighbours: &self.neighbours,
                 n_min: self.solids.smoothing_min_parcels,
             };
-            sm.extensive_adjoint(&self.smooth_w, &self.scratch, &mut self.pgrad[0]);
-            self.scratch.copy_from_slice(&self.pgrad[1]);
-            sm.extensive_adjoint(&self.smooth_w, &self.scratch, &mut self.pgrad[1]);
+            sm.extensive_adjoint(&self.smooth_w, &self.scratch, field);
         } else {
-            self.pgrad[0].copy_from_slice(&self.scratch);
+            field.copy_from_slice(&self.scratch);
         }
     }
 
@@ -398,24 +416,9 @@ impl Ddpm {
     /// solids stress changes the solids' momentum by what the walls take, nothing in a
     /// periodic domain.
     fn parcel_ktgf_acceleration(&mut self) {
-        let smooth = self.solids.smoothing_min_parcels > 1.0;
         for d in 0..2 {
-            let a = &self.ktgf_fields.accel_cell[d];
-            let out = &mut self.ktgf_accel[d];
-            if smooth {
-                for c in 0..a.len() {
-                    self.scratch[c] = a[c] * self.cap_factor[c];
-                }
-                let sm = Smoother {
-                    neighbours: &self.neighbours,
-                    n_min: self.solids.smoothing_min_parcels,
-                };
-                sm.extensive_adjoint(&self.smooth_w, &self.scratch, out);
-            } else {
-                for c in 0..a.len() {
-                    out[c] = a[c] * self.cap_factor[c];
-                }
-            }
+            self.ktgf_accel[d].copy_from_slice(&self.ktgf_fields.accel_cell[d]);
+            self.carry_to_parcels(Carried::KtgfAcceleration(d));
         }
     }
 
@@ -479,6 +482,14 @@ impl Ddpm {
         let (g, p) = (self.gas.momentum(), self.parcels.momentum());
         [g[0] + p[0], g[1] + p[1]]
     }
+}
+
+/// The cell fields the parcels feel through the transposes of the cap and the smoothing
+/// (`Ddpm::carry_to_parcels`), by component.
+#[derive(Clone, Copy)]
+enum Carried {
+    PressureGradient(usize),
+    KtgfAcceleration(usize),
 }
 
 /// Copies face 0 onto the periodic seam face of face fields that were deposited into.
