@@ -140,3 +140,50 @@ fn killed_or_interrupted_run_resumes_bit_for_bit() {
     assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
     same(&interrupted, &reference);
 }
+
+/// `ddpm bench --from DIR` times steps from a run's last checkpoint (its case and its
+/// state), and refuses a folder without one, naming the file.
+#[test]
+fn bench_starts_from_a_run_checkpoint() {
+    let tmp = tempfile::tempdir().unwrap();
+    let a = tmp.path().join("a");
+    assert!(run(&a, &["--set", "time.end=0.004"]).status.success());
+    let out = Command::cargo_bin("ddpm")
+        .unwrap()
+        .args([
+            "bench",
+            "--steps",
+            "2",
+            "--warmup",
+            "1",
+            "--no-copy",
+            "--from",
+        ])
+        .arg(&a)
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let json: serde_json::Value = serde_json::from_str(stdout.lines().last().unwrap()).unwrap();
+    assert_eq!(json["case"], "riser-ktgf");
+    assert!(
+        (json["from_time_s"].as_f64().unwrap() - 0.004).abs() < 1e-12,
+        "{json}"
+    );
+    assert_eq!(json["steps"], 2);
+    // No checkpoint in the folder: refused with the file named.
+    fs::remove_file(a.join("checkpoint.bin")).unwrap();
+    let out = Command::cargo_bin("ddpm")
+        .unwrap()
+        .args(["bench", "--from"])
+        .arg(&a)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains("checkpoint.bin"), "{stderr}");
+}

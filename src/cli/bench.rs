@@ -7,37 +7,98 @@ use std::time::Instant;
 use rayon::prelude::*;
 use serde_json::json;
 
-use super::{load, on_pool, refuse};
+use std::path::PathBuf;
+
+use super::{BAD_INPUT, load, on_pool, refuse, restore};
 use crate::io::case::{self, Case};
-use crate::io::setup;
+use crate::io::{checkpoint, setup};
 use crate::models::SolidsTimings;
 use crate::models::ddpm::PARCEL_BYTES_PER_STEP;
 use crate::models::gas::GasTimings;
+use crate::simulation::{Schedule, Simulation};
+
+/// Where the timed steps start.
+pub enum Start {
+    /// A case (file or built-in name; the default case if none) from its initial state.
+    Case(Option<String>),
+    /// A run's output folder: its case, from its last checkpoint.
+    Checkpoint(PathBuf),
+}
+
+impl Start {
+    pub fn new(case: Option<String>, from: Option<PathBuf>) -> Start {
+        match from {
+            Some(dir) => Start::Checkpoint(dir),
+            None => Start::Case(case),
+        }
+    }
+}
 
 /// Times `steps` steps of a case after `warmup` steps; prints text and JSON.
 pub fn bench(
-    arg: Option<String>,
+    start: Start,
     steps: u64,
     warmup: u64,
     threads: Option<usize>,
     set: &[String],
     copy: bool,
 ) -> ExitCode {
-    let arg = arg.unwrap_or_else(|| case::builtin()[0].name.to_string());
-    let case = match load(&arg, set) {
-        Ok(c) => c,
-        Err(e) => return refuse(&e),
+    let (case, checkpoint) = match start {
+        Start::Case(arg) => {
+            let arg = arg.unwrap_or_else(|| case::builtin()[0].name.to_string());
+            match load(&arg, set) {
+                Ok(c) => (c, None),
+                Err(e) => return refuse(&e),
+            }
+        }
+        Start::Checkpoint(dir) => {
+            let case = match Case::from_file(&dir.join("case.toml"), set) {
+                Ok(c) => c,
+                Err(e) => return refuse(&e),
+            };
+            let path = dir.join("checkpoint.bin");
+            match checkpoint::read(&path) {
+                Ok(c) => (case, Some((path, c))),
+                Err(e) => {
+                    eprintln!("error: cannot read {}: {e}", path.display());
+                    return ExitCode::from(BAD_INPUT);
+                }
+            }
+        }
     };
     if let Some(n) = threads {
         let _ = rayon::ThreadPoolBuilder::new()
             .num_threads(n.max(1))
             .build_global();
     }
-    on_pool(|| time_steps(&case, steps, warmup, copy))
+    on_pool(|| time_steps(&case, checkpoint, steps, warmup, copy))
 }
 
-fn time_steps(case: &Case, steps: u64, warmup: u64, copy: bool) -> ExitCode {
+type Checkpoint = (PathBuf, (serde_json::Value, Vec<u8>));
+
+fn time_steps(
+    case: &Case,
+    checkpoint: Option<Checkpoint>,
+    steps: u64,
+    warmup: u64,
+    copy: bool,
+) -> ExitCode {
     let (mut model, _) = setup::model(case);
+    let mut from_time = 0.0;
+    if let Some((path, (header, payload))) = checkpoint {
+        let mut sim = Simulation::new(
+            model,
+            case.dt,
+            case.end,
+            Schedule::EveryTime(case.monitor_interval),
+        );
+        if let Err(e) = restore(case, &header, &payload, &mut sim) {
+            eprintln!("error: {}: {e}", path.display());
+            return ExitCode::from(BAD_INPUT);
+        }
+        from_time = sim.time;
+        model = sim.model;
+    }
     for _ in 0..warmup {
         if let Err(e) = model.step(case.dt) {
             eprintln!("error: warm-up step failed: {e}");
@@ -68,8 +129,9 @@ fn time_steps(case: &Case, steps: u64, warmup: u64, copy: bool) -> ExitCode {
     let median = sorted.get(sorted.len() / 2).copied().unwrap_or(f64::NAN);
     let ms = |x: f64| 1e3 * x / steps.max(1) as f64;
     println!(
-        "ddpm bench: case `{}`, {} steps after {} warm-up, {} threads",
+        "ddpm bench: case `{}` from t = {} s, {} steps after {} warm-up, {} threads",
         case.name,
+        from_time,
         steps,
         warmup,
         rayon::current_num_threads()
@@ -119,7 +181,7 @@ fn time_steps(case: &Case, steps: u64, warmup: u64, copy: bool) -> ExitCode {
         );
     }
     let report = json!({
-        "case": case.name, "steps": steps, "warmup": warmup, "threads": rayon::current_num_threads(),
+        "case": case.name, "from_time_s": from_time, "steps": steps, "warmup": warmup, "threads": rayon::current_num_threads(),
         "ms_per_step_median": 1e3 * median, "ms_per_step_mean": ms(total),
         "parcel_steps_per_second": parcel_steps as f64 / total,
         "stages_ms": {

@@ -93,7 +93,12 @@ enum Command {
     /// JSON).
     Bench {
         /// Case file or built-in case name (default: the default case).
+        #[arg(conflicts_with = "from")]
         case: Option<String>,
+        /// Start from the last checkpoint of a run's output folder (its case and its
+        /// state: a developed flow rather than the initial one).
+        #[arg(long, value_name = "DIR")]
+        from: Option<PathBuf>,
         /// Timed steps.
         #[arg(long, default_value_t = 100)]
         steps: u64,
@@ -192,12 +197,20 @@ pub fn main() -> ExitCode {
         Command::Plot { dir, monitors } => plot(&dir, &monitors),
         Command::Bench {
             case,
+            from,
             steps,
             warmup,
             threads,
             set,
             no_copy,
-        } => bench::bench(case, steps, warmup, threads, &set, !no_copy),
+        } => bench::bench(
+            bench::Start::new(case, from),
+            steps,
+            warmup,
+            threads,
+            &set,
+            !no_copy,
+        ),
         Command::Cases => {
             for b in case::builtin() {
                 println!("{:<38} {}", b.name, b.summary);
@@ -710,6 +723,33 @@ fn resume(
     }
 }
 
+/// Puts a checkpoint's state into `sim`, after checking that it is of this case and
+/// grid and that the payload holds exactly the state.
+fn restore<M: crate::models::Model>(
+    case: &Case,
+    header: &serde_json::Value,
+    payload: &[u8],
+    sim: &mut Simulation<M>,
+) -> Result<(), String> {
+    let cells = json!([case.grid.nx, case.grid.ny]);
+    if header["case"] != json!(case.name) || header["cells"] != cells {
+        return Err(format!(
+            "the checkpoint is of case {} on {} cells, not of this case",
+            header["case"], header["cells"]
+        ));
+    }
+    let mut r = StateReader::new(payload);
+    sim.load_state(&mut r)
+        .and_then(|_| {
+            if r.finished() {
+                Ok(())
+            } else {
+                Err(StateError("it has data left over".into()))
+            }
+        })
+        .map_err(|e| e.to_string())
+}
+
 /// Writes a checkpoint of the simulation and the field series.
 fn write_checkpoint<M: crate::models::Model>(
     out: &Path,
@@ -766,22 +806,7 @@ fn execute(
     }
     let resumed = resume.is_some();
     if let Some((header, payload)) = resume {
-        let cells = json!([case.grid.nx, case.grid.ny]);
-        if header["case"] != json!(case.name) || header["cells"] != cells {
-            eprintln!(
-                "error: the checkpoint is of case {} on {} cells, not of this case",
-                header["case"], header["cells"]
-            );
-            return ExitCode::from(BAD_INPUT);
-        }
-        let mut r = StateReader::new(&payload);
-        if let Err(e) = sim.load_state(&mut r).and_then(|_| {
-            if r.finished() {
-                Ok(())
-            } else {
-                Err(StateError("it has data left over".into()))
-            }
-        }) {
+        if let Err(e) = restore(case, &header, &payload, &mut sim) {
             eprintln!("error: {e}");
             return ExitCode::from(BAD_INPUT);
         }
