@@ -223,10 +223,28 @@ fn deposit_chunk<const NEAREST: bool>(
     ch: &mut Chunk,
 ) {
     let nx = shapes.grid().nx;
-    for k in range {
-        let (vk, mk) = (p.volume(k), p.mass(k));
-        let a = [1.0, vk, mk, mk * p.u[k], mk * p.v[k], mk * p.theta[k]];
-        let sc = cell_stencil::<NEAREST>(shapes, p.x[k], p.y[k]);
+    // The chunk's slices, of one length, so that the loop indexes them unchecked.
+    let n = range.len();
+    let (x, y, u, v) = (
+        &p.x[range.clone()],
+        &p.y[range.clone()],
+        &p.u[range.clone()],
+        &p.v[range.clone()],
+    );
+    let (theta, d, rho, weight) = (
+        &p.theta[range.clone()],
+        &p.d[range.clone()],
+        &p.rho[range.clone()],
+        &p.weight[range],
+    );
+    let (x, y, u, v, theta) = (&x[..n], &y[..n], &u[..n], &v[..n], &theta[..n]);
+    let (d, rho, weight) = (&d[..n], &rho[..n], &weight[..n]);
+    for k in 0..n {
+        // As `Parcels::volume` and `Parcels::mass`.
+        let vk = weight[k] * std::f64::consts::PI / 6.0 * d[k].powi(3);
+        let mk = rho[k] * vk;
+        let a = [1.0, vk, mk, mk * u[k], mk * v[k], mk * theta[k]];
+        let sc = cell_stencil::<NEAREST>(shapes, x[k], y[k]);
         for m in 0..if NEAREST { 1 } else { 4 } {
             let s = &mut ch.cells[ch.band.local(sc.idx[m], nx)];
             for q in 0..6 {
@@ -611,23 +629,34 @@ fn push_chunk<const NEAREST: bool>(
     ch.leaving.clear();
     // Two loops: the motion (with the sides), then Θ_p, each with a short body so that
     // the processor overlaps successive parcels (Θ_p does not depend on the move).
-    for l in 0..p.x.len() {
-        let (sx, sy) = (&ch.faces[l][0].expand(), &ch.faces[l][1].expand());
-        let sc = &cell_stencil_of::<NEAREST>(&ch.cell_idx, &ch.cell_st, l);
+    // The chunk's slices, of one length, so that the loop indexes them unchecked.
+    let n = p.x.len();
+    let (x, y, u, v) = (&mut p.x[..n], &mut p.y[..n], &mut p.u[..n], &mut p.v[..n]);
+    let (rho, id) = (&p.rho[..n], &p.id[..n]);
+    let (faces, kacc) = (&ch.faces[..n], &ch.kacc[..n]);
+    let (b, u_old, v_old) = (&ch.b[..n], &ch.u_old[..n], &ch.v_old[..n]);
+    let (cell_idx, cell_st) = if NEAREST {
+        (&ch.cell_idx[..n], &ch.cell_st[..0])
+    } else {
+        (&ch.cell_idx[..0], &ch.cell_st[..n])
+    };
+    for l in 0..n {
+        let (sx, sy) = (&faces[l][0].expand(), &faces[l][1].expand());
+        let sc = &cell_stencil_of::<NEAREST>(cell_idx, cell_st, l);
         let ug = sx.gather(inp.u_g);
         let vg = sy.gather(inp.v_g);
-        let [ax, ay] = inp.forces.with::<NEAREST>(ch.kacc[l], p.rho[l], sc);
-        let (un, vn) = (p.u[l] + dt * ax, p.v[l] + dt * ay);
-        p.u[l] = un + ch.b[l] * (ug - ch.u_old[l]);
-        p.v[l] = vn + ch.b[l] * (vg - ch.v_old[l]);
-        p.x[l] += dt * p.u[l];
-        p.y[l] += dt * p.v[l];
-        if ch.non_finite.is_none() && !(p.u[l].is_finite() && p.v[l].is_finite()) {
-            ch.non_finite = Some((p.id[l], p.x[l], p.y[l]));
+        let [ax, ay] = inp.forces.with::<NEAREST>(kacc[l], rho[l], sc);
+        let (un, vn) = (u[l] + dt * ax, v[l] + dt * ay);
+        u[l] = un + b[l] * (ug - u_old[l]);
+        v[l] = vn + b[l] * (vg - v_old[l]);
+        x[l] += dt * u[l];
+        y[l] += dt * v[l];
+        if ch.non_finite.is_none() && !(u[l].is_finite() && v[l].is_finite()) {
+            ch.non_finite = Some((id[l], x[l], y[l]));
         }
         let mut remove = false;
-        remove |= side(&mut p.x[l], &mut p.u[l], lx, bc.left, bc.right, inp);
-        remove |= side(&mut p.y[l], &mut p.v[l], ly, bc.bottom, bc.top, inp);
+        remove |= side(&mut x[l], &mut u[l], lx, bc.left, bc.right, inp);
+        remove |= side(&mut y[l], &mut v[l], ly, bc.bottom, bc.top, inp);
         if remove {
             ch.leaving.push(l as u32);
         }
