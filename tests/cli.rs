@@ -369,6 +369,47 @@ fn default_case_prints_the_three_measures() {
     }
 }
 
+/// Where stderr is not a terminal (a log file), the progress comes as lines: one at
+/// every 5 % of the steps, the last at 100 %, each with the step count, the rate and
+/// the time left.
+#[test]
+fn progress_goes_to_a_log_as_lines() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = succeeds(
+        ddpm()
+            .args([
+                "run",
+                "taylor-green",
+                "--set",
+                "time.end=0.04",
+                "--set",
+                "grid.nx=16",
+                "--set",
+                "grid.ny=16",
+                "--out",
+            ])
+            .arg(tmp.path().join("tg")),
+    );
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    let lines: Vec<&str> = stderr
+        .lines()
+        .filter(|l| l.starts_with("taylor-green: step "))
+        .collect();
+    // 40 steps: a line at every second step (each 5 %), the first at step 2.
+    assert_eq!(lines.len(), 20, "{stderr}");
+    assert!(lines[0].contains("step 2/40 (5 %)"), "{}", lines[0]);
+    let last = lines.last().unwrap();
+    assert!(
+        last.contains("step 40/40 (100 %)") && last.contains("ETA 0:00:00"),
+        "{last}"
+    );
+    assert!(
+        lines
+            .iter()
+            .all(|l| l.contains("steps/s") && l.contains("t = "))
+    );
+}
+
 /// `ddpm bench` times steps of a case and ends with a JSON line of the same numbers.
 #[test]
 fn bench_prints_text_and_json() {

@@ -266,9 +266,73 @@ fn load(arg: &str, set: &[String]) -> Result<Case, CaseError> {
 /// The progress bar and the periodic monitor file.
 struct Terminal {
     bar: ProgressBar,
+    /// Progress as lines where stderr is not a terminal (no bar is drawn there).
+    log: Option<ProgressLog>,
     monitors_path: PathBuf,
     last_write: Instant,
     fields: FieldWriter,
+}
+
+/// Progress as lines of text on stderr, for a run whose stderr is a file (a batch job,
+/// `nohup`): a line at every 5 % of the run's steps, and at least every
+/// [`ProgressLog::EVERY`] in between, with the rate and the time left.
+struct ProgressLog {
+    name: String,
+    started: Instant,
+    /// The step this process started from (0, or where a resumed run picked up).
+    first_step: u64,
+    last_line: Instant,
+    /// The last 5 % mark reported.
+    mark: u64,
+}
+
+impl ProgressLog {
+    const EVERY: std::time::Duration = std::time::Duration::from_secs(600);
+    const MARKS: u64 = 20;
+
+    fn new(name: &str, step: u64, total: u64) -> ProgressLog {
+        let now = Instant::now();
+        ProgressLog {
+            name: name.to_string(),
+            started: now,
+            first_step: step,
+            last_line: now,
+            mark: step * Self::MARKS / total.max(1),
+        }
+    }
+
+    /// The line for this step, if one is due.
+    fn line(&mut self, p: &Progress) -> Option<String> {
+        let mark = p.step * Self::MARKS / p.total_steps.max(1);
+        if mark == self.mark && self.last_line.elapsed() < Self::EVERY {
+            return None;
+        }
+        self.mark = mark;
+        self.last_line = Instant::now();
+        let elapsed = self.started.elapsed().as_secs_f64();
+        let rate = (p.step - self.first_step) as f64 / elapsed.max(1e-9);
+        let left = p.total_steps.saturating_sub(p.step) as f64 / rate;
+        Some(format!(
+            "{}: step {}/{} ({:.0} %), t = {:.4} s, {:.1} steps/s, ETA {}; monitors at {}",
+            self.name,
+            p.step,
+            p.total_steps,
+            100.0 * p.step as f64 / p.total_steps.max(1) as f64,
+            p.time,
+            rate,
+            clock(left),
+            monitor_line(p.latest_time, p.latest)
+        ))
+    }
+}
+
+/// Seconds as h:mm:ss (or "?" when not finite).
+fn clock(seconds: f64) -> String {
+    if !seconds.is_finite() {
+        return "?".into();
+    }
+    let s = seconds.round() as u64;
+    format!("{}:{:02}:{:02}", s / 3600, s / 60 % 60, s % 60)
 }
 
 /// Writes VTK fields, parcels and PNG pictures on a schedule of simulated time.
@@ -321,6 +385,9 @@ impl FieldWriter {
 impl Observer for Terminal {
     fn step(&mut self, p: &Progress, model: &dyn crate::models::Model) {
         self.bar.set_position(p.step);
+        if let Some(line) = self.log.as_mut().and_then(|l| l.line(p)) {
+            eprintln!("{line}");
+        }
         let f = &mut self.fields;
         let due = f.interval.is_some_and(|dt| p.time >= f.next - 1e-9 * dt)
             || p.time >= p.end * (1.0 - 1e-12);
@@ -835,8 +902,11 @@ fn execute(
     }
     bar.set_position(sim.step);
     let monitors_path = out.join("monitors.csv");
+    let log = (!std::io::stderr().is_terminal())
+        .then(|| ProgressLog::new(&case.name, sim.step, sim.total_steps()));
     let mut term = Terminal {
         bar,
+        log,
         monitors_path: monitors_path.clone(),
         last_write: Instant::now(),
         fields,

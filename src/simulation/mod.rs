@@ -51,6 +51,8 @@ pub struct Progress<'a> {
     pub time: f64,
     pub end: f64,
     pub latest: &'a [Monitor],
+    /// The time of `latest` (the last monitor time), s.
+    pub latest_time: f64,
 }
 
 /// A run that stopped on a failed step.
@@ -245,6 +247,7 @@ impl<M: Model> Simulation<M> {
                 time: self.time,
                 end: self.end,
                 latest: &self.latest,
+                latest_time: self.monitors.rows.last().map_or(0.0, |r| r[0]),
             };
             observer.step(&progress, &self.model);
             if on_monitor {
