@@ -36,6 +36,19 @@ pub struct Parcels {
     pub id: Vec<u64>,
 }
 
+/// Consecutive parcels, read only: each array's slice over the same range.
+#[derive(Debug, Clone, Copy)]
+pub struct ParcelSlices<'a> {
+    pub x: &'a [f64],
+    pub y: &'a [f64],
+    pub u: &'a [f64],
+    pub v: &'a [f64],
+    pub d: &'a [f64],
+    pub rho: &'a [f64],
+    pub weight: &'a [f64],
+    pub theta: &'a [f64],
+}
+
 /// One chunk of consecutive parcels: what a pass that moves them may change, and what
 /// it reads.
 pub struct ChunkMut<'a> {
@@ -83,6 +96,20 @@ impl Parcels {
         self.theta.push(p.theta);
         self.tag.push(p.tag);
         self.id.push(p.id);
+    }
+
+    /// The parcels `range`, every array sliced over it.
+    pub fn slices(&self, range: std::ops::Range<usize>) -> ParcelSlices<'_> {
+        ParcelSlices {
+            x: &self.x[range.clone()],
+            y: &self.y[range.clone()],
+            u: &self.u[range.clone()],
+            v: &self.v[range.clone()],
+            d: &self.d[range.clone()],
+            rho: &self.rho[range.clone()],
+            weight: &self.weight[range.clone()],
+            theta: &self.theta[range],
+        }
     }
 
     /// The parcels in chunks of `size` consecutive parcels (the last may be shorter),

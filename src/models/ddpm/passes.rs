@@ -24,8 +24,8 @@ use super::theta_p;
 use crate::boundary::{Boundaries, Boundary};
 use crate::closures::drag::{ALPHA_G_MIN, DragBatch, DragLaw};
 use crate::grid::Grid;
-use crate::parcels::Parcels;
 use crate::parcels::shape::{Bilinear, Deposition, NearestBatch, Shapes, Stencil4, cell_row};
+use crate::parcels::{ParcelSlices, Parcels};
 
 /// Bytes of the parcel arrays one DDPM step with the KTGF reads or writes per parcel
 /// (the grid fields, a few hundred kB, stay in cache and are not counted): the deposit
@@ -40,6 +40,15 @@ pub const PARCEL_BYTES_PER_STEP: usize = 64 + (56 + 32 + 68 + 16) + (48 + 116 + 
 /// Parcels per chunk: small enough that two threads share the work evenly, large
 /// enough that a chunk's band (its rows plus one on either side) is mostly its own.
 pub const CHUNK: usize = 2048;
+
+/// Re-slices each named slice to its first `n` entries: the compiler then knows their
+/// length, so that a loop over `0..n` indexes them without bounds checks (a
+/// comparison and a branch per array and parcel otherwise).
+macro_rules! first_n {
+    ($n:expr; $($s:ident),+ $(,)?) => {
+        $(let $s = &$s[..$n];)+
+    };
+}
 
 /// The grid rows a chunk touches: `rows` rows from `base`, wrapping past the last row
 /// when y is periodic.
@@ -223,22 +232,18 @@ fn deposit_chunk<const NEAREST: bool>(
     ch: &mut Chunk,
 ) {
     let nx = shapes.grid().nx;
-    // The chunk's slices, of one length, so that the loop indexes them unchecked.
     let n = range.len();
-    let (x, y, u, v) = (
-        &p.x[range.clone()],
-        &p.y[range.clone()],
-        &p.u[range.clone()],
-        &p.v[range.clone()],
-    );
-    let (theta, d, rho, weight) = (
-        &p.theta[range.clone()],
-        &p.d[range.clone()],
-        &p.rho[range.clone()],
-        &p.weight[range],
-    );
-    let (x, y, u, v, theta) = (&x[..n], &y[..n], &u[..n], &v[..n], &theta[..n]);
-    let (d, rho, weight) = (&d[..n], &rho[..n], &weight[..n]);
+    let ParcelSlices {
+        x,
+        y,
+        u,
+        v,
+        d,
+        rho,
+        weight,
+        theta,
+    } = p.slices(range);
+    first_n!(n; x, y, u, v, d, rho, weight, theta);
     for k in 0..n {
         // As `Parcels::volume` and `Parcels::mass`.
         let vk = weight[k] * std::f64::consts::PI / 6.0 * d[k].powi(3);
@@ -428,15 +433,18 @@ fn drag_chunk<const NEAREST: bool>(
     let dt = inp.dt;
     let band = ch.band;
     let mut floor_hits = 0;
-    // The chunk's slices, of one length, so that the loop indexes them unchecked.
     let n = range.len();
-    let (x, y, u, v) = (
-        &p.x[range.clone()],
-        &p.y[range.clone()],
-        &p.u[range.clone()],
-        &p.v[range.clone()],
-    );
-    let (d, rho, weight) = (&p.d[range.clone()], &p.rho[range.clone()], &p.weight[range]);
+    let ParcelSlices {
+        x,
+        y,
+        u,
+        v,
+        d,
+        rho,
+        weight,
+        ..
+    } = p.slices(range);
+    first_n!(n; x, y, u, v, d, rho, weight);
     let (b, fd, u_old, v_old) = (
         &mut ch.b[..n],
         &mut ch.f_d[..n],
@@ -449,15 +457,6 @@ fn drag_chunk<const NEAREST: bool>(
     } else {
         (&mut ch.cell_idx[..0], &mut ch.cell_st[..n])
     };
-    let (x, y, u, v, d, rho, weight) = (
-        &x[..n],
-        &y[..n],
-        &u[..n],
-        &v[..n],
-        &d[..n],
-        &rho[..n],
-        &weight[..n],
-    );
     // In batches of BATCH parcels, three loops each: the stencils and gathers; the drag
     // law; the deposits. Short loop bodies whose iterations are independent let the
     // processor overlap the long latency chains of successive parcels (a square root,
@@ -629,12 +628,11 @@ fn push_chunk<const NEAREST: bool>(
     ch.leaving.clear();
     // Two loops: the motion (with the sides), then Θ_p, each with a short body so that
     // the processor overlaps successive parcels (Θ_p does not depend on the move).
-    // The chunk's slices, of one length, so that the loop indexes them unchecked.
     let n = p.x.len();
     let (x, y, u, v) = (&mut p.x[..n], &mut p.y[..n], &mut p.u[..n], &mut p.v[..n]);
-    let (rho, id) = (&p.rho[..n], &p.id[..n]);
-    let (faces, kacc) = (&ch.faces[..n], &ch.kacc[..n]);
-    let (b, u_old, v_old) = (&ch.b[..n], &ch.u_old[..n], &ch.v_old[..n]);
+    let (rho, id) = (p.rho, p.id);
+    let (faces, kacc, b, u_old, v_old) = (&ch.faces, &ch.kacc, &ch.b, &ch.u_old, &ch.v_old);
+    first_n!(n; rho, id, faces, kacc, b, u_old, v_old);
     let (cell_idx, cell_st) = if NEAREST {
         (&ch.cell_idx[..n], &ch.cell_st[..0])
     } else {
