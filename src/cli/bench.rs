@@ -1,13 +1,12 @@
 //! `ddpm bench`: timed steps of a case with the split between the stages, and the
 //! machine's copy bandwidth measured in the same run, as text and JSON.
 
+use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Instant;
 
 use rayon::prelude::*;
 use serde_json::json;
-
-use std::path::PathBuf;
 
 use super::{BAD_INPUT, load, on_pool, refuse, restore};
 use crate::io::case::{self, Case};
