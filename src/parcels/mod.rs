@@ -36,6 +36,13 @@ pub struct Parcels {
     pub id: Vec<u64>,
 }
 
+/// Volume of the particles of a parcel of `weight` particles of diameter `d` (per metre
+/// of depth), m³: what [`Parcels::volume`] gives, for loops over parcel slices.
+#[inline(always)]
+pub fn volume(weight: f64, d: f64) -> f64 {
+    weight * std::f64::consts::PI / 6.0 * d.powi(3)
+}
+
 /// Consecutive parcels, read only: each array's slice over the same range.
 #[derive(Debug, Clone, Copy)]
 pub struct ParcelSlices<'a> {
@@ -156,7 +163,7 @@ impl Parcels {
     /// Volume of the particles of parcel k (per metre of depth), m³.
     #[inline(always)]
     pub fn volume(&self, k: usize) -> f64 {
-        self.weight[k] * std::f64::consts::PI / 6.0 * self.d[k].powi(3)
+        volume(self.weight[k], self.d[k])
     }
 
     #[inline(always)]

@@ -25,7 +25,7 @@ use crate::boundary::{Boundaries, Boundary};
 use crate::closures::drag::{ALPHA_G_MIN, DragBatch, DragLaw};
 use crate::grid::Grid;
 use crate::parcels::shape::{Bilinear, Deposition, NearestBatch, Shapes, Stencil4, cell_row};
-use crate::parcels::{ParcelSlices, Parcels};
+use crate::parcels::{self, ParcelSlices, Parcels};
 
 /// Bytes of the parcel arrays one DDPM step with the KTGF reads or writes per parcel
 /// (the grid fields, a few hundred kB, stay in cache and are not counted): the deposit
@@ -245,8 +245,7 @@ fn deposit_chunk<const NEAREST: bool>(
     } = p.slices(range);
     first_n!(n; x, y, u, v, d, rho, weight, theta);
     for k in 0..n {
-        // As `Parcels::volume` and `Parcels::mass`.
-        let vk = weight[k] * std::f64::consts::PI / 6.0 * d[k].powi(3);
+        let vk = parcels::volume(weight[k], d[k]);
         let mk = rho[k] * vk;
         let a = [1.0, vk, mk, mk * u[k], mk * v[k], mk * theta[k]];
         let sc = cell_stencil::<NEAREST>(shapes, x[k], y[k]);
@@ -521,8 +520,7 @@ fn drag_chunk<const NEAREST: bool>(
             let f_d = fd[l];
             let (sx, sy) = (&faces[l][0].expand(), &faces[l][1].expand());
             let sc = &cell_stencil_of::<NEAREST>(cell_idx, cell_st, l);
-            // As `Parcels::mass`.
-            let mk = rho[l] * (weight[l] * std::f64::consts::PI / 6.0 * d[l].powi(3));
+            let mk = rho[l] * parcels::volume(weight[l], d[l]);
             let beta = mk * f_d / (1.0 + dt * f_d);
             let (uo, vo) = (u_old[l], v_old[l]);
             b[l] = dt * f_d / (1.0 + dt * f_d);
@@ -663,9 +661,9 @@ fn push_chunk<const NEAREST: bool>(
         return;
     };
     if !t.transported {
-        for l in 0..p.x.len() {
+        for l in 0..n {
             // The cell stencil of the parcel's position before the move, as in the drag.
-            let sc = &cell_stencil_of::<NEAREST>(&ch.cell_idx, &ch.cell_st, l);
+            let sc = &cell_stencil_of::<NEAREST>(cell_idx, cell_st, l);
             p.theta[l] = gather_cell::<NEAREST>(sc, t.theta);
         }
         return;
@@ -676,10 +674,10 @@ fn push_chunk<const NEAREST: bool>(
     const BATCH: usize = crate::parcels::shape::BATCH;
     let (mut alpha, mut source, mut diss) = ([0.0; BATCH], [0.0; BATCH], [0.0; BATCH]);
     let mut cond = [0.0; BATCH];
-    for start in (0..p.x.len()).step_by(BATCH) {
-        let end = (start + BATCH).min(p.x.len());
+    for start in (0..n).step_by(BATCH) {
+        let end = (start + BATCH).min(n);
         for l in start..end {
-            let sc = &cell_stencil_of::<NEAREST>(&ch.cell_idx, &ch.cell_st, l);
+            let sc = &cell_stencil_of::<NEAREST>(cell_idx, cell_st, l);
             let k = l - start;
             alpha[k] = gather_cell::<NEAREST>(sc, t.alpha_s);
             source[k] = gather_cell::<NEAREST>(sc, t.production)
