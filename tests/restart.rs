@@ -46,6 +46,17 @@ fn same(a: &Path, b: &Path) {
         "monitors differ"
     );
     assert!(last_fields(a) == last_fields(b), "final fields differ");
+    // The end-time picture kept beside summary.json (replaced when a run is extended).
+    let kept = |d: &Path| fs::read(d.join("alpha_s_final.png")).unwrap();
+    assert!(kept(a) == kept(b), "kept pictures differ");
+    let last = common::pvd_files(&b.join("fields.pvd")).len();
+    assert!(
+        kept(b) == fs::read(b.join(format!("pictures/alpha_s_{last:06}.png"))).unwrap(),
+        "the kept picture is not the last one"
+    );
+    let summary: serde_json::Value =
+        serde_json::from_str(&fs::read_to_string(b.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["picture"], "alpha_s_final.png");
 }
 
 #[test]

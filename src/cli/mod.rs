@@ -345,6 +345,8 @@ struct FieldWriter {
     count: usize,
     fields_pvd: vtk::PvdSeries,
     parcels_pvd: vtk::PvdSeries,
+    /// The file name of the latest picture in `pictures/`.
+    last_picture: Option<String>,
     error: Option<String>,
 }
 
@@ -375,10 +377,42 @@ impl FieldWriter {
             })
         };
         if let Some((name, values)) = alpha.or_else(speed) {
-            let png = self.out.join(format!("pictures/{name}_{n:06}.png"));
-            picture::write_png(&png, &self.grid, &values, name, time)?;
+            let file = format!("{name}_{n:06}.png");
+            picture::write_png(
+                &self.out.join("pictures").join(&file),
+                &self.grid,
+                &values,
+                name,
+                time,
+            )?;
+            self.last_picture = Some(file);
         }
         Ok(())
+    }
+
+    /// Copies the latest picture (that of the end time, once a run has finished) from
+    /// `pictures/` into the run folder itself as `{field}_final.png`, beside
+    /// `summary.json`: the snapshot that is kept when the bulky outputs are not (a run
+    /// extended with `ddpm resume --until` replaces it). Returns the copy's file name.
+    /// (A run resumed at its end time writes no picture; then the latest in
+    /// `pictures/`, by its number, is taken.)
+    fn keep_last_picture(&self) -> std::io::Result<Option<String>> {
+        let dir = self.out.join("pictures");
+        let file = match &self.last_picture {
+            Some(f) => Some(f.clone()),
+            None => std::fs::read_dir(&dir)?
+                .filter_map(|e| e.ok()?.file_name().into_string().ok())
+                .filter(|f| f.ends_with(".png"))
+                .max_by(|a, b| a.rsplit('_').next().cmp(&b.rsplit('_').next())),
+        };
+        let Some(file) = file else {
+            return Ok(None);
+        };
+        let field = file.rsplit_once('_').map_or(file.as_str(), |(f, _)| f);
+        let kept = format!("{field}_final.png");
+        let bytes = std::fs::read(dir.join(&file))?;
+        write_atomic(&self.out.join(&kept), &bytes)?;
+        Ok(Some(kept))
     }
 }
 
@@ -863,6 +897,7 @@ fn execute(
         count: 0,
         fields_pvd: vtk::PvdSeries::new(out.join("fields.pvd")),
         parcels_pvd: vtk::PvdSeries::new(out.join("parcels.pvd")),
+        last_picture: None,
         error: None,
     };
     for sub in ["vtk", "pictures"] {
@@ -964,6 +999,16 @@ fn execute(
         return ExitCode::from(130);
     }
 
+    let picture = match term.fields.keep_last_picture() {
+        Ok(p) => p,
+        Err(e) => {
+            eprintln!(
+                "error: cannot copy the last picture into {}: {e}",
+                out.display()
+            );
+            return ExitCode::FAILURE;
+        }
+    };
     let checks = verification::checks(analytic, sim.model.gas(), sim.time);
     let stats = time_averages(&sim.monitors, case.statistics_start);
     if let Console::Alone = console {
@@ -996,6 +1041,7 @@ fn execute(
         summary[name.as_str()] = json!(a);
     }
     summary["case_file"] = json!(case.source);
+    summary["picture"] = json!(picture);
     let text = serde_json::to_string_pretty(&summary).expect("serialisable") + "\n";
     if let Err(e) = write_atomic(&out.join("summary.json"), text.as_bytes()) {
         eprintln!("error: cannot write summary.json: {e}");
@@ -1015,13 +1061,14 @@ fn execute(
         ));
     }
     console.say(&format!(
-        "  wrote {}/{{case.toml, monitors.csv, summary.json, checkpoint.bin, fields.pvd{}}}; {} field outputs in vtk/ and pictures/",
+        "  wrote {}/{{case.toml, monitors.csv, summary.json, checkpoint.bin, fields.pvd{}{}}}; {} field outputs in vtk/ and pictures/",
         out.display(),
         if term.fields.parcels_pvd.is_empty() {
             ""
         } else {
             ", parcels.pvd"
         },
+        picture.map_or(String::new(), |p| format!(", {p}")),
         term.fields.fields_pvd.len()
     ));
     ExitCode::SUCCESS
