@@ -1,0 +1,36 @@
+#!/bin/bash
+# The cost of a step at several time steps, timed from a run's last checkpoint (a
+# developed flow): REPS rounds (default 3), every Δt and thread count once a round,
+# alternated so that a change in the machine's speed touches all alike. Prints for each
+# the median over the rounds of `ddpm bench`'s median ms a step, and the stages that
+# change with Δt (the momentum and pressure solves).
+#
+#   benches/scripts/dt_cost.sh results/ddpm-study/study-a-ddpm-0.01 1e-4 2e-4 4e-4
+#   REPS=3 STEPS=100 THREADS="1 2" BIN=target/release/ddpm benches/scripts/dt_cost.sh …
+set -euo pipefail
+FROM=$1
+shift
+REPS=${REPS:-3}
+STEPS=${STEPS:-100}
+THREADS=${THREADS:-1 2}
+BIN=${BIN:-target/release/ddpm}
+for r in $(seq "$REPS"); do
+  for dt in "$@"; do
+    for t in $THREADS; do
+      echo "$dt $t $("$BIN" bench --from "$FROM" --set time.dt="$dt" --steps "$STEPS" \
+        --warmup 10 --threads "$t" --no-copy 2>&1 | grep '^{')"
+    done
+  done
+done | python3 -c '
+import json, statistics, sys
+runs = {}
+for line in sys.stdin:
+    dt, threads, js = line.split(" ", 2)
+    runs.setdefault((dt, threads), []).append(json.loads(js))
+print("dt (s)", "threads", "ms/step", "momentum solve", "pressure solve", sep="\t")
+for (dt, threads), js in runs.items():
+    med = lambda f: "%.3f" % statistics.median(f(j) for j in js)
+    print(dt, threads, med(lambda j: j["ms_per_step_median"]),
+          med(lambda j: j["stages_ms"]["gas_momentum_solve"]),
+          med(lambda j: j["stages_ms"]["gas_pressure_solve"]), sep="\t")
+'
