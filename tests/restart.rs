@@ -90,6 +90,23 @@ fn stopped_and_resumed_equals_uninterrupted() {
     same(&c, &b);
 }
 
+/// A run resumed at its end time (killed after its last checkpoint, before it wrote
+/// its summary) steps no further and writes no picture; it still keeps the last one of
+/// `pictures/` beside its new summary.
+#[test]
+fn resumed_at_its_end_keeps_the_last_picture() {
+    let tmp = tempfile::tempdir().unwrap();
+    let a = tmp.path().join("a");
+    assert!(run(&a, &["--set", "time.end=0.002"]).status.success());
+    let kept = fs::read(a.join("alpha_s_final.png")).unwrap();
+    fs::remove_file(a.join("alpha_s_final.png")).unwrap();
+    fs::remove_file(a.join("summary.json")).unwrap();
+    let r = resume(&a, None);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    assert!(fs::read(a.join("alpha_s_final.png")).unwrap() == kept);
+    assert!(a.join("summary.json").is_file());
+}
+
 /// Starts a long run in the background and waits for its first checkpoint.
 fn start_and_wait(out: &Path) -> std::process::Child {
     let bin = assert_cmd::cargo::cargo_bin("ddpm");
