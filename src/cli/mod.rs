@@ -345,8 +345,6 @@ struct FieldWriter {
     count: usize,
     fields_pvd: vtk::PvdSeries,
     parcels_pvd: vtk::PvdSeries,
-    /// The file name of the latest picture in `pictures/`.
-    last_picture: Option<String>,
     error: Option<String>,
 }
 
@@ -377,34 +375,23 @@ impl FieldWriter {
             })
         };
         if let Some((name, values)) = alpha.or_else(speed) {
-            let file = format!("{name}_{n:06}.png");
-            picture::write_png(
-                &self.out.join("pictures").join(&file),
-                &self.grid,
-                &values,
-                name,
-                time,
-            )?;
-            self.last_picture = Some(file);
+            let png = self.out.join(format!("pictures/{name}_{n:06}.png"));
+            picture::write_png(&png, &self.grid, &values, name, time)?;
         }
         Ok(())
     }
 
-    /// Copies the latest picture (that of the end time, once a run has finished) from
-    /// `pictures/` into the run folder itself as `{field}_final.png`, beside
+    /// Copies the latest picture in `pictures/` (by its zero-padded number: that of the
+    /// end time, once a run has finished, also for a run resumed at its end time, which
+    /// writes none) into the run folder itself as `{field}_final.png`, beside
     /// `summary.json`: the snapshot that is kept when the bulky outputs are not (a run
     /// extended with `ddpm resume --until` replaces it). Returns the copy's file name.
-    /// (A run resumed at its end time writes no picture; then the latest in
-    /// `pictures/`, by its number, is taken.)
     fn keep_last_picture(&self) -> std::io::Result<Option<String>> {
         let dir = self.out.join("pictures");
-        let file = match &self.last_picture {
-            Some(f) => Some(f.clone()),
-            None => std::fs::read_dir(&dir)?
-                .filter_map(|e| e.ok()?.file_name().into_string().ok())
-                .filter(|f| f.ends_with(".png"))
-                .max_by(|a, b| a.rsplit('_').next().cmp(&b.rsplit('_').next())),
-        };
+        let file = std::fs::read_dir(&dir)?
+            .filter_map(|e| e.ok()?.file_name().into_string().ok())
+            .filter(|f| f.ends_with(".png"))
+            .max_by(|a, b| a.rsplit('_').next().cmp(&b.rsplit('_').next()));
         let Some(file) = file else {
             return Ok(None);
         };
@@ -897,7 +884,6 @@ fn execute(
         count: 0,
         fields_pvd: vtk::PvdSeries::new(out.join("fields.pvd")),
         parcels_pvd: vtk::PvdSeries::new(out.join("parcels.pvd")),
-        last_picture: None,
         error: None,
     };
     for sub in ["vtk", "pictures"] {
