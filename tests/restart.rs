@@ -107,6 +107,61 @@ fn resumed_at_its_end_keeps_the_last_picture() {
     assert!(a.join("summary.json").is_file());
 }
 
+/// A run whose case file was given another Δt before the resume goes on in steps of
+/// the new Δt from the checkpoint's time: its monitors keep their times, it ends at
+/// its end time, and it says what changed. Its progress lines count from where the
+/// clock is (the checkpoint's steps of the old Δt are not those of the new).
+#[test]
+fn resumed_with_another_time_step_keeps_its_clock() {
+    let tmp = tempfile::tempdir().unwrap();
+    for (new_dt, steps_after) in [("2e-4", 20), ("5e-5", 80)] {
+        let a = tmp.path().join(new_dt);
+        assert!(run(&a, &["--set", "time.end=0.004"]).status.success());
+        let case = fs::read_to_string(a.join("case.toml")).unwrap();
+        let changed = case.replace("dt = 1e-4", &format!("dt = {new_dt}"));
+        assert_ne!(changed, case, "the case file names its Δt otherwise");
+        fs::write(a.join("case.toml"), changed).unwrap();
+        let r = resume(&a, Some("0.008"));
+        let (out, err) = (
+            String::from_utf8_lossy(&r.stdout),
+            String::from_utf8_lossy(&r.stderr),
+        );
+        assert!(r.status.success(), "{err}");
+        assert!(
+            out.contains(&format!(
+                "written with Δt = 1e-4 s; the run goes on in steps of the case's Δt = \
+                 {new_dt} s"
+            )),
+            "{out}"
+        );
+        // Monitors every 1 ms: 0 to 8 ms, the last four at the new Δt.
+        let csv = fs::read_to_string(a.join("monitors.csv")).unwrap();
+        let rows: Vec<[f64; 2]> = csv
+            .lines()
+            .skip(1)
+            .map(|l| {
+                let mut c = l.split(',').map(|v| v.parse::<f64>().unwrap());
+                [c.next().unwrap(), c.next().unwrap()]
+            })
+            .collect();
+        assert_eq!(rows.len(), 9, "{csv}");
+        for (k, [t, dt]) in rows.iter().enumerate() {
+            assert!((t - k as f64 * 1e-3).abs() < 1e-15, "row {k}: t = {t}");
+            let want = if k > 4 { new_dt.parse().unwrap() } else { 1e-4 };
+            assert_eq!(*dt, want, "row {k}");
+        }
+        let summary: serde_json::Value =
+            serde_json::from_str(&fs::read_to_string(a.join("summary.json")).unwrap()).unwrap();
+        assert_eq!(summary["steps"], 40 + steps_after, "{summary}");
+        // Every progress line's rate is a rate (a count from the wrong step wraps).
+        for rate in err.split(" steps/s").filter_map(|l| l.rsplit(", ").next()) {
+            if let Ok(r) = rate.parse::<f64>() {
+                assert!(r < 1e7, "{rate} steps/s in {err}");
+            }
+        }
+    }
+}
+
 /// Starts a long run in the background and waits for its first checkpoint.
 fn start_and_wait(out: &Path) -> std::process::Child {
     let bin = assert_cmd::cargo::cargo_bin("ddpm");

@@ -906,6 +906,20 @@ fn execute(
             "  {}: resuming at step {} (t = {:.6} s) towards t = {} s",
             case.name, sim.step, sim.time, case.end
         ));
+        if let Some(old) = sim.resumed_from_dt {
+            let bdf2 = case.gas.time_scheme == crate::models::gas::TimeScheme::SecondOrder;
+            console.say(&format!(
+                "  {}: the checkpoint was written with Δt = {old:e} s; the run goes on in \
+                 steps of the case's Δt = {:e} s{}",
+                case.name,
+                case.dt,
+                if bdf2 {
+                    " (BDF2 starts again with one first-order step)"
+                } else {
+                    ""
+                }
+            ));
+        }
     }
     let bar = match console {
         _ if !std::io::stderr().is_terminal() => ProgressBar::hidden(),
@@ -921,10 +935,10 @@ fn execute(
     if let Console::Among(_) = console {
         bar.set_prefix(format!("{} ", case.name));
     }
-    bar.set_position(sim.step);
+    bar.set_position(sim.clock_steps());
     let monitors_path = out.join("monitors.csv");
     let log = (!std::io::stderr().is_terminal())
-        .then(|| ProgressLog::new(&case.name, sim.step, sim.total_steps()));
+        .then(|| ProgressLog::new(&case.name, sim.clock_steps(), sim.total_steps()));
     let mut term = Terminal {
         bar,
         log,

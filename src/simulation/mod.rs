@@ -95,6 +95,8 @@ pub struct Simulation<M: Model> {
     pub last_dt: f64,
     /// Where [`Simulation::run`] stops if before the end time (a checkpoint), s.
     pub stop_at: Option<f64>,
+    /// The Δt a restored checkpoint was written with, when the case's is another (s).
+    pub resumed_from_dt: Option<f64>,
 }
 
 /// How many times the time-step policy may halve the case's Δt.
@@ -118,6 +120,7 @@ impl<M: Model> Simulation<M> {
             ticks: 0,
             last_dt: dt,
             stop_at: None,
+            resumed_from_dt: None,
         };
         sim.record();
         sim
@@ -126,6 +129,19 @@ impl<M: Model> Simulation<M> {
     /// Number of steps from t = 0 to the end time (the last step lands on it).
     pub fn total_steps(&self) -> u64 {
         (self.end / self.dt).round().max(1.0) as u64
+    }
+
+    /// The time of a clock of `ticks` (units of Δt / 2^MAX_HALVINGS), s: exact for a
+    /// run whose steps were never shortened, t = n Δt.
+    fn time_of(&self, ticks: u64) -> f64 {
+        self.dt * (ticks >> MAX_HALVINGS) as f64
+            + self.dt * (ticks & ((1 << MAX_HALVINGS) - 1)) as f64 / (1u64 << MAX_HALVINGS) as f64
+    }
+
+    /// Where the clock is, in whole steps of the case's Δt (what [`Progress::step`]
+    /// counts; [`Simulation::step`] counts the steps taken, shortened ones too).
+    pub fn clock_steps(&self) -> u64 {
+        self.ticks >> MAX_HALVINGS
     }
 
     /// True when the clock has reached the end time.
@@ -173,6 +189,17 @@ impl<M: Model> Simulation<M> {
         }
         self.model.load_state(r)?;
         self.latest = self.model.monitors();
+        // The ticks of a checkpoint count fractions of the Δt it was written with. If
+        // the case's Δt has changed since (the step set anew before a resume), the
+        // stored time is not the time of those ticks in this Δt: the clock is counted
+        // again in this Δt from the stored time, snapped to the nearest tick (less than
+        // Δt / 2^(MAX_HALVINGS+1) away).
+        if self.time_of(self.ticks) != self.time {
+            self.resumed_from_dt =
+                Some(self.time / self.ticks as f64 * (1u64 << MAX_HALVINGS) as f64);
+            self.ticks = (self.time / self.dt * (1u64 << MAX_HALVINGS) as f64).round() as u64;
+            self.time = self.time_of(self.ticks);
+        }
         Ok(())
     }
 
@@ -223,9 +250,7 @@ impl<M: Model> Simulation<M> {
             self.step += 1;
             ticks += step_ticks;
             self.ticks = ticks;
-            self.time = self.dt * (ticks >> MAX_HALVINGS) as f64
-                + self.dt * (ticks & ((1 << MAX_HALVINGS) - 1)) as f64
-                    / (1u64 << MAX_HALVINGS) as f64;
+            self.time = self.time_of(ticks);
             self.last_dt = dt;
             self.totals.steps += 1;
             self.totals.gas.add(&report.gas_timings);
@@ -242,7 +267,7 @@ impl<M: Model> Simulation<M> {
                 self.record();
             }
             let progress = Progress {
-                step: ticks >> MAX_HALVINGS,
+                step: self.clock_steps(),
                 total_steps: total,
                 time: self.time,
                 end: self.end,
