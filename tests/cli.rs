@@ -432,3 +432,55 @@ fn bench_prints_text_and_json() {
     assert!(json["ms_per_step_median"].as_f64().unwrap() > 0.0);
     assert!(json["stages_ms"]["gas_pressure_solve"].as_f64().unwrap() >= 0.0);
 }
+
+/// `ddpm report` reads each run's monitors for how often its limiters acted per step in
+/// the averaging window: for a DDPM run, the increase of each cumulative counter from
+/// the window's first monitor row to its last, over the steps between them.
+#[test]
+fn report_counts_the_limiters_in_the_window() {
+    let tmp = tempfile::tempdir().unwrap();
+    let run = tmp.path().join("r");
+    succeeds(
+        ddpm()
+            .args(["run", "riser-ktgf", "--set", "grid.lx=0.024", "--set"])
+            .args(["grid.ly=0.036", "--set"])
+            .args(["ktgf.hot_square={center=[0.012,0.018],size=0.006,theta=1.0}"])
+            .args([
+                "--set",
+                "time.end=0.006",
+                "--set",
+                "output.monitor_interval=0.001",
+            ])
+            .args(["--set", "output.statistics_start=0.002", "--out"])
+            .arg(&run),
+    );
+    let out = succeeds(ddpm().args(["report", "--format", "csv"]).arg(&run));
+    let text = String::from_utf8_lossy(&out.stdout).to_string();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let row: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let csv_text = fs::read_to_string(run.join("monitors.csv")).unwrap();
+    let mut m = csv_text.lines();
+    let names: Vec<&str> = m.next().unwrap().split(',').collect();
+    let rows: Vec<Vec<f64>> = m
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    let first = rows.iter().position(|r| r[0] >= 0.002 - 1e-9).unwrap();
+    let last = rows.len() - 1;
+    let steps = ((rows[last][0] - rows[first][0]) / 1e-4).round();
+    for key in ["theta_clip_count", "alpha_cap_count", "g0_cap_count"] {
+        let k = names.iter().position(|n| *n == key).unwrap();
+        let want = (rows[last][k] - rows[first][k]) / steps;
+        let col = header
+            .iter()
+            .position(|h| *h == format!("{key}_per_step"))
+            .unwrap();
+        let got: f64 = row[col].parse().unwrap_or_else(|_| panic!("{key}: {text}"));
+        assert_eq!(got, want, "{key}: {text}");
+    }
+    let md = String::from_utf8_lossy(&succeeds(ddpm().arg("report").arg(&run)).stdout).to_string();
+    assert!(
+        md.contains("| Θ clipped / α_s cap / g0 cap per step |"),
+        "{md}"
+    );
+}

@@ -1,7 +1,8 @@
 //! The combined report of several runs: the study's three measures (MODEL.md
 //! Section 7) with their standard errors, the mean pressure gradient against the
-//! mixture weight it balances, and the cost of each run, from the runs'
-//! `summary.json`, as Markdown or CSV.
+//! mixture weight it balances, how often the limiters acted while the averages were
+//! taken, and the cost of each run, from the runs' `summary.json` and `monitors.csv`,
+//! as Markdown or CSV.
 
 use std::path::Path;
 
@@ -17,10 +18,79 @@ const COLUMNS: &[(&str, &str)] = &[
     ("mean_pressure_gradient_pa_m", "G (Pa/m)"),
 ];
 
-/// One run's row: its name and the summary it wrote.
+/// The limiters' counters (cumulative monitors of the DDPM), with their titles.
+const LIMITS: &[(&str, &str)] = &[
+    ("theta_clip_count", "Θ clipped"),
+    ("alpha_cap_count", "α_s cap"),
+    ("g0_cap_count", "g0 cap"),
+];
+
+/// One run's row: its name, the summary it wrote and what its limiters did.
 pub struct Row {
     pub name: String,
     pub summary: Value,
+    /// Per limiter of [`LIMITS`], how often it acted per step of the case's Δt within
+    /// the averaging window (cells, or parcels for the transported Θ_p); `None` where
+    /// the run has no such counter or no monitors.
+    pub limits: Vec<Option<f64>>,
+}
+
+/// How often each limiter acted per step within `[from, to]`: the increase of its
+/// cumulative counter between the first monitor row at or after `from` and the last row
+/// at or before `to`, over the steps of `dt` between those rows' times.
+pub fn limits_per_step(monitors_csv: &str, from: f64, to: f64, dt: f64) -> Vec<Option<f64>> {
+    let mut lines = monitors_csv.lines();
+    let header: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
+    let rows: Vec<Vec<f64>> = lines
+        .filter_map(|l| l.split(',').map(|v| v.parse().ok()).collect())
+        .collect();
+    let time = header.iter().position(|h| *h == "time_s");
+    let window: Vec<&Vec<f64>> = match time {
+        Some(t) => rows
+            .iter()
+            .filter(|r| r.len() == header.len() && r[t] >= from - 1e-9 && r[t] <= to + 1e-9)
+            .collect(),
+        None => Vec::new(),
+    };
+    LIMITS
+        .iter()
+        .map(|(key, _)| {
+            let (t, k) = (time?, header.iter().position(|h| h == key)?);
+            let (a, b) = (window.first()?, window.last()?);
+            let steps = ((b[t] - a[t]) / dt).round();
+            (steps > 0.0).then(|| (b[k] - a[k]) / steps)
+        })
+        .collect()
+}
+
+/// The limiters of a run folder, from its monitors and its summary's window and case.
+fn limits_of(dir: &Path, summary: &Value) -> Vec<Option<f64>> {
+    let window = window(summary);
+    let dt = summary
+        .get("case_file")
+        .and_then(Value::as_str)
+        .and_then(|text| Case::from_str(text, "summary.json", &[]).ok())
+        .map(|c| c.dt);
+    match (
+        std::fs::read_to_string(dir.join("monitors.csv")),
+        window,
+        dt,
+    ) {
+        (Ok(text), Some((from, to)), Some(dt)) => limits_per_step(&text, from, to, dt),
+        _ => vec![None; LIMITS.len()],
+    }
+}
+
+/// A count per step as the report writes it: whole numbers from 10 on, two decimals
+/// from 0.1, two significant digits below.
+fn count(v: Option<f64>) -> String {
+    match v {
+        None => "—".into(),
+        Some(0.0) => "0".into(),
+        Some(v) if v >= 10.0 => format!("{v:.0}"),
+        Some(v) if v >= 0.1 => format!("{v:.2}"),
+        Some(v) => format!("{v:.1e}"),
+    }
 }
 
 /// Reads `summary.json` of each run folder.
@@ -37,7 +107,12 @@ pub fn load(dirs: &[impl AsRef<Path>]) -> Result<Vec<Row>, String> {
                 || d.display().to_string(),
                 |n| n.to_string_lossy().to_string(),
             );
-            Ok(Row { name, summary })
+            let limits = limits_of(d, &summary);
+            Ok(Row {
+                name,
+                summary,
+                limits,
+            })
         })
         .collect()
 }
@@ -68,16 +143,21 @@ pub fn mixture_weight(s: &Value) -> Option<f64> {
     Some((rho_s * alpha + case.gas.density * (1.0 - alpha)) * g[0].hypot(g[1]))
 }
 
-fn range(s: &Value) -> String {
+/// The averaging window of a summary, s.
+fn window(s: &Value) -> Option<(f64, f64)> {
     let a = &s["solids_flux_kg_m2s"];
     let a = if a.is_object() {
         a
     } else {
         &s["mean_pressure_gradient_pa_m"]
     };
-    match (a["from_s"].as_f64(), a["to_s"].as_f64()) {
-        (Some(f), Some(t)) => format!("{f:.3}–{t:.3}"),
-        _ => "—".into(),
+    Some((a["from_s"].as_f64()?, a["to_s"].as_f64()?))
+}
+
+fn range(s: &Value) -> String {
+    match window(s) {
+        Some((f, t)) => format!("{f:.3}–{t:.3}"),
+        None => "—".into(),
     }
 }
 
@@ -87,10 +167,11 @@ pub fn markdown(rows: &[Row]) -> String {
     for (_, title) in COLUMNS {
         s.push_str(&format!(" {title} |"));
     }
-    s.push_str(
-        " G − mixture weight (Pa/m) | averaged over (s) | wall time (s) | threads | steps | parcel steps/s |\n|---|",
-    );
-    for _ in 0..COLUMNS.len() + 6 {
+    s.push_str(" G − mixture weight (Pa/m) | averaged over (s) |");
+    let titles: Vec<&str> = LIMITS.iter().map(|(_, t)| *t).collect();
+    s.push_str(&format!(" {} per step |", titles.join(" / ")));
+    s.push_str(" wall time (s) | threads | steps | parcel steps/s |\n|---|");
+    for _ in 0..COLUMNS.len() + 7 {
         s.push_str("---|");
     }
     s.push('\n');
@@ -113,9 +194,11 @@ pub fn markdown(rows: &[Row]) -> String {
         let threads = r.summary["threads"]
             .as_u64()
             .map_or("—".to_string(), |n| n.to_string());
+        let limits: Vec<String> = r.limits.iter().map(|v| count(*v)).collect();
         s.push_str(&format!(
-            " {} | {:.1} | {threads} | {} | {:.3e} |\n",
+            " {} | {} | {:.1} | {threads} | {} | {:.3e} |\n",
             range(&r.summary),
+            limits.join(" / "),
             num("wall_seconds"),
             r.summary["steps"].as_u64().unwrap_or(0),
             num("parcel_steps_per_second")
@@ -130,9 +213,11 @@ pub fn csv(rows: &[Row]) -> String {
     for (key, _) in COLUMNS {
         s.push_str(&format!(",{key}_mean,{key}_stderr"));
     }
-    s.push_str(
-        ",mixture_weight_pa_m,from_s,to_s,wall_seconds,threads,steps,parcel_steps_per_second\n",
-    );
+    s.push_str(",mixture_weight_pa_m,from_s,to_s");
+    for (key, _) in LIMITS {
+        s.push_str(&format!(",{key}_per_step"));
+    }
+    s.push_str(",wall_seconds,threads,steps,parcel_steps_per_second\n");
     for r in rows {
         s.push_str(&r.name);
         for (key, _) in COLUMNS {
@@ -150,10 +235,12 @@ pub fn csv(rows: &[Row]) -> String {
             ",{:e}",
             mixture_weight(&r.summary).unwrap_or(f64::NAN)
         ));
+        s.push_str(&format!(",{:e},{:e}", num(&a["from_s"]), num(&a["to_s"])));
+        for v in &r.limits {
+            s.push_str(&v.map_or(",".to_string(), |v| format!(",{v:e}")));
+        }
         s.push_str(&format!(
-            ",{:e},{:e},{:e},{},{},{:e}\n",
-            num(&a["from_s"]),
-            num(&a["to_s"]),
+            ",{:e},{},{},{:e}\n",
             num(&r.summary["wall_seconds"]),
             r.summary["threads"]
                 .as_u64()
@@ -189,6 +276,7 @@ mod tests {
         let rows = [Row {
             name: "r".into(),
             summary: s,
+            limits: vec![None; LIMITS.len()],
         }];
         assert!(
             markdown(&rows).contains(" 4.58 ± 1.60 (of 159.05) |"),
@@ -197,5 +285,39 @@ mod tests {
         );
         assert!(csv(&rows).contains(",1.59047077"), "{}", csv(&rows));
         assert_eq!(mixture_weight(&summary("poiseuille", 0.0, 1.0)), None);
+    }
+
+    /// By hand: from the row at 1 s to the row at 3 s, 20,000 steps of 1e-4 s, the Θ
+    /// clip counter rises by 600 and the α_s cap's not at all; the g0 counter is not
+    /// among the monitors. Rows outside the window do not count.
+    #[test]
+    fn limiters_per_step_in_the_window() {
+        let csv_text = "time_s,dt_s,theta_clip_count,alpha_cap_count,other\n\
+                        0,1e-4,0,0,1\n\
+                        1,1e-4,100,5,1\n\
+                        2,1e-4,300,5,1\n\
+                        3,1e-4,700,5,1\n\
+                        4,1e-4,9000,9,1\n";
+        let l = limits_per_step(csv_text, 1.0, 3.0, 1e-4);
+        assert_eq!(l, vec![Some(0.03), Some(0.0), None]);
+        // A window without two rows has nothing to say.
+        assert_eq!(limits_per_step(csv_text, 3.5, 3.9, 1e-4), vec![None; 3]);
+        let rows = [Row {
+            name: "r".into(),
+            summary: summary("study-a-ddpm-0.01", 0.01, 163.63),
+            limits: vec![Some(3729.6), Some(0.0), Some(0.00123)],
+        }];
+        let md = markdown(&rows);
+        assert!(
+            md.contains("| Θ clipped / α_s cap / g0 cap per step |"),
+            "{md}"
+        );
+        assert!(md.contains("| 3730 / 0 / 1.2e-3 |"), "{md}");
+        assert!(
+            csv(&rows).contains(",3.7296e3,0e0,1.23e-3,"),
+            "{}",
+            csv(&rows)
+        );
+        assert_eq!(count(Some(1.234)), "1.23");
     }
 }
