@@ -714,16 +714,9 @@ fn plot(dir: &Path, wanted: &[String]) -> ExitCode {
             return ExitCode::from(BAD_INPUT);
         }
     };
-    let mut lines = text.lines();
-    let header: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
-    let rows: Vec<Vec<f64>> = lines
-        .map(|l| {
-            l.split(',')
-                .map(|v| v.parse().unwrap_or(f64::NAN))
-                .collect()
-        })
-        .collect();
-    let default: &[&str] = if header.contains(&"solids_flux_kg_m2s") {
+    let table = crate::simulation::MonitorTable::from_csv(&text);
+    let (header, rows) = (&table.header, &table.rows);
+    let default: &[&str] = if table.column("solids_flux_kg_m2s").is_some() {
         &[
             "solids_flux_kg_m2s",
             "alpha_std",
@@ -745,7 +738,7 @@ fn plot(dir: &Path, wanted: &[String]) -> ExitCode {
     };
     let mut series = Vec::new();
     for n in &names {
-        let Some(k) = header.iter().position(|h| h == n) else {
+        let Some(k) = table.column(n) else {
             eprintln!(
                 "error: {} has no monitor `{n}`; it has: {}",
                 path.display(),

@@ -9,6 +9,7 @@ use std::path::Path;
 use serde_json::Value;
 
 use crate::io::case::Case;
+use crate::simulation::MonitorTable;
 
 /// The monitors the report shows, with their column titles.
 const COLUMNS: &[(&str, &str)] = &[
@@ -38,24 +39,22 @@ pub struct Row {
 /// How often each limiter acted per step within `[from, to]`: the increase of its
 /// cumulative counter between the first monitor row at or after `from` and the last row
 /// at or before `to`, over the steps of `dt` between those rows' times.
-pub fn limits_per_step(monitors_csv: &str, from: f64, to: f64, dt: f64) -> Vec<Option<f64>> {
-    let mut lines = monitors_csv.lines();
-    let header: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
-    let rows: Vec<Vec<f64>> = lines
-        .filter_map(|l| l.split(',').map(|v| v.parse().ok()).collect())
-        .collect();
-    let time = header.iter().position(|h| *h == "time_s");
+pub fn limits_per_step(monitors: &MonitorTable, from: f64, to: f64, dt: f64) -> Vec<Option<f64>> {
+    let time = monitors.column("time_s");
     let window: Vec<&Vec<f64>> = match time {
-        Some(t) => rows
+        Some(t) => monitors
+            .rows
             .iter()
-            .filter(|r| r.len() == header.len() && r[t] >= from - 1e-9 && r[t] <= to + 1e-9)
+            .filter(|r| {
+                r.len() == monitors.header.len() && r[t] >= from - 1e-9 && r[t] <= to + 1e-9
+            })
             .collect(),
         None => Vec::new(),
     };
     LIMITS
         .iter()
         .map(|(key, _)| {
-            let (t, k) = (time?, header.iter().position(|h| h == key)?);
+            let (t, k) = (time?, monitors.column(key)?);
             let (a, b) = (window.first()?, window.last()?);
             let steps = ((b[t] - a[t]) / dt).round();
             (steps > 0.0).then(|| (b[k] - a[k]) / steps)
@@ -65,20 +64,21 @@ pub fn limits_per_step(monitors_csv: &str, from: f64, to: f64, dt: f64) -> Vec<O
 
 /// The limiters of a run folder, from its monitors and its summary's window and case.
 fn limits_of(dir: &Path, summary: &Value) -> Vec<Option<f64>> {
-    let window = window(summary);
-    let dt = summary
-        .get("case_file")
-        .and_then(Value::as_str)
-        .and_then(|text| Case::from_str(text, "summary.json", &[]).ok())
-        .map(|c| c.dt);
     match (
         std::fs::read_to_string(dir.join("monitors.csv")),
-        window,
-        dt,
+        window(summary),
+        case_of(summary),
     ) {
-        (Ok(text), Some((from, to)), Some(dt)) => limits_per_step(&text, from, to, dt),
+        (Ok(text), Some((from, to)), Some(case)) => {
+            limits_per_step(&MonitorTable::from_csv(&text), from, to, case.dt)
+        }
         _ => vec![None; LIMITS.len()],
     }
+}
+
+/// The case a run read, from its summary.
+fn case_of(s: &Value) -> Option<Case> {
+    Case::from_str(s.get("case_file")?.as_str()?, "summary.json", &[]).ok()
 }
 
 /// A count per step as the report writes it: whole numbers from 10 on, two decimals
@@ -130,7 +130,7 @@ fn mean_err(s: &Value, key: &str) -> Option<(f64, f64)> {
 /// side (no wall carries a force; MODEL.md Section 7), from the case the run read and
 /// its mean α_s. None for other domains, or a summary without its case.
 pub fn mixture_weight(s: &Value) -> Option<f64> {
-    let case = Case::from_str(s.get("case_file")?.as_str()?, "summary.json", &[]).ok()?;
+    let case = case_of(s)?;
     let b = case.boundaries;
     if !(b.periodic_x() && b.periodic_y()) {
         return None;
@@ -224,18 +224,13 @@ pub fn csv(rows: &[Row]) -> String {
             let (m, e) = mean_err(&r.summary, key).unwrap_or((f64::NAN, f64::NAN));
             s.push_str(&format!(",{m:e},{e:e}"));
         }
-        let a = &r.summary["solids_flux_kg_m2s"];
-        let a = if a.is_object() {
-            a
-        } else {
-            &r.summary["mean_pressure_gradient_pa_m"]
-        };
+        let (from, to) = window(&r.summary).unwrap_or((f64::NAN, f64::NAN));
         let num = |v: &Value| v.as_f64().unwrap_or(f64::NAN);
         s.push_str(&format!(
             ",{:e}",
             mixture_weight(&r.summary).unwrap_or(f64::NAN)
         ));
-        s.push_str(&format!(",{:e},{:e}", num(&a["from_s"]), num(&a["to_s"])));
+        s.push_str(&format!(",{from:e},{to:e}"));
         for v in &r.limits {
             s.push_str(&v.map_or(",".to_string(), |v| format!(",{v:e}")));
         }
@@ -298,10 +293,11 @@ mod tests {
                         2,1e-4,300,5,1\n\
                         3,1e-4,700,5,1\n\
                         4,1e-4,9000,9,1\n";
-        let l = limits_per_step(csv_text, 1.0, 3.0, 1e-4);
+        let table = MonitorTable::from_csv(csv_text);
+        let l = limits_per_step(&table, 1.0, 3.0, 1e-4);
         assert_eq!(l, vec![Some(0.03), Some(0.0), None]);
         // A window without two rows has nothing to say.
-        assert_eq!(limits_per_step(csv_text, 3.5, 3.9, 1e-4), vec![None; 3]);
+        assert_eq!(limits_per_step(&table, 3.5, 3.9, 1e-4), vec![None; 3]);
         let rows = [Row {
             name: "r".into(),
             summary: summary("study-a-ddpm-0.01", 0.01, 163.63),

@@ -318,6 +318,30 @@ impl MonitorTable {
         }
         s
     }
+
+    /// Reads what [`MonitorTable::to_csv`] wrote (a value that does not parse is NaN).
+    pub fn from_csv(text: &str) -> Self {
+        let mut lines = text.lines();
+        let header = lines
+            .next()
+            .unwrap_or("")
+            .split(',')
+            .map(str::to_string)
+            .collect();
+        let rows = lines
+            .map(|l| {
+                l.split(',')
+                    .map(|v| v.parse().unwrap_or(f64::NAN))
+                    .collect()
+            })
+            .collect();
+        MonitorTable { header, rows }
+    }
+
+    /// The column of the monitor `name`.
+    pub fn column(&self, name: &str) -> Option<usize> {
+        self.header.iter().position(|h| h == name)
+    }
 }
 
 #[cfg(test)]
