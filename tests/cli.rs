@@ -483,4 +483,59 @@ fn report_counts_the_limiters_in_the_window() {
         md.contains("| Θ clipped / α_s cap / g0 cap per step |"),
         "{md}"
     );
+    // The run's own summary gives the same growth of each counter in the window, not a
+    // mean of its running total.
+    let summary: serde_json::Value =
+        serde_json::from_str(&fs::read_to_string(run.join("summary.json")).unwrap()).unwrap();
+    for key in ["theta_clip_count", "alpha_cap_count", "g0_cap_count"] {
+        let k = names.iter().position(|n| *n == key).unwrap();
+        let s = &summary[key];
+        assert_eq!(s["in_window"], rows[last][k] - rows[first][k], "{key}: {s}");
+        assert_eq!(
+            s["per_step"],
+            (rows[last][k] - rows[first][k]) / steps,
+            "{key}: {s}"
+        );
+        assert!(s.get("mean").is_none(), "{key}: {s}");
+    }
+    assert!(summary["solids_flux_kg_m2s"]["mean"].is_f64(), "{summary}");
+}
+
+/// A limiter that acts on much of the domain is named at the end of the run, in the
+/// summary and in the report: here the algebraic Θ with `theta_max` far below what the
+/// flow's shear gives, so that Θ is clipped in nearly every cell with solids.
+#[test]
+fn a_limiter_that_sets_the_flow_is_warned_of() {
+    let tmp = tempfile::tempdir().unwrap();
+    // A small algebraic-Θ riser, 40 steps, with `extra` settings, into `dir`.
+    let run_in = |dir: &Path, extra: &[&str]| {
+        let out = succeeds(
+            ddpm()
+                .args(["run", "riser-ktgf", "--set", "grid.lx=0.024"])
+                .args(["--set", "grid.ly=0.036", "--set", "time.end=0.004"])
+                .args(["--set", "ktgf.variant=\"algebraic-pressure\"", "--set"])
+                .args(["ktgf.hot_square={center=[0.012,0.018],size=0.006,theta=1e-4}"])
+                .args(["--set", "output.monitor_interval=0.001"])
+                .args(extra)
+                .arg("--out")
+                .arg(dir),
+        );
+        String::from_utf8_lossy(&out.stdout).to_string()
+    };
+    let run = tmp.path().join("r");
+    let stdout = run_in(&run, &["--set", "ktgf.theta_max=1e-9"]);
+    assert!(stdout.contains("warning: Θ clipped in "), "{stdout}");
+    let summary: serde_json::Value =
+        serde_json::from_str(&fs::read_to_string(run.join("summary.json")).unwrap()).unwrap();
+    let warnings = summary["limiter_warnings"].as_array().unwrap();
+    assert_eq!(warnings.len(), 1, "{summary}");
+    assert!(
+        warnings[0].as_str().unwrap().contains("(ktgf.theta_max)"),
+        "{summary}"
+    );
+    let md = String::from_utf8_lossy(&succeeds(ddpm().arg("report").arg(&run)).stdout).to_string();
+    assert!(md.contains("- r: Θ clipped in "), "{md}");
+    // With the shipped limit the same run warns of nothing.
+    let stdout = run_in(&tmp.path().join("q"), &[]);
+    assert!(!stdout.contains("warning:"), "{stdout}");
 }

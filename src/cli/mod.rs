@@ -1004,8 +1004,14 @@ fn execute(
     };
     let checks = verification::checks(analytic, sim.model.gas(), sim.time);
     let stats = time_averages(&sim.monitors, case.statistics_start);
-    if let Console::Alone = console {
-        print_summary(&sim, &checks, &stats);
+    let (growths, warnings) = window_counts(case, &sim.monitors, &stats);
+    match console {
+        Console::Alone => print_summary(&sim, &checks, &stats, &growths, &warnings),
+        Console::Among(_) => {
+            for w in &warnings {
+                console.say(&format!("study: {}: warning: {w}", case.name));
+            }
+        }
     }
     let t = &sim.totals;
     let finals: serde_json::Map<String, serde_json::Value> = sim
@@ -1030,9 +1036,16 @@ fn execute(
             "quantity": c.quantity, "measured": c.measured, "analytic": c.analytic, "relative_error": c.relative_error()
         })).collect::<Vec<_>>(),
     });
-    for (name, a) in &stats {
+    for (name, a) in stats
+        .iter()
+        .filter(|(n, _)| !crate::models::is_cumulative(n))
+    {
         summary[name.as_str()] = json!(a);
     }
+    for (name, g) in &growths {
+        summary[name.as_str()] = json!(g);
+    }
+    summary["limiter_warnings"] = json!(warnings);
     summary["case_file"] = json!(case.source);
     summary["picture"] = json!(picture);
     let text = serde_json::to_string_pretty(&summary).expect("serialisable") + "\n";
@@ -1082,10 +1095,39 @@ fn time_averages(table: &MonitorTable, start: Option<f64>) -> Vec<(String, stati
     statistics::averages(&time, &columns, reference, start)
 }
 
+/// What the cumulative monitors did in the averaging window of `stats`, and the
+/// warnings for limiters that acted on a large share of the domain in it.
+fn window_counts(
+    case: &Case,
+    table: &MonitorTable,
+    stats: &[(String, statistics::Average)],
+) -> (Vec<(String, statistics::Growth)>, Vec<String>) {
+    let Some((from, to)) = stats.first().map(|(_, a)| (a.from_s, a.to_s)) else {
+        return (Vec::new(), Vec::new());
+    };
+    let growths = crate::models::CUMULATIVE_MONITORS
+        .iter()
+        .filter_map(|n| {
+            Some((
+                n.to_string(),
+                statistics::growth(table, n, from, to, case.dt)?,
+            ))
+        })
+        .collect();
+    let parcels = stats
+        .iter()
+        .find(|(n, _)| n == "parcels")
+        .map_or(0.0, |(_, a)| a.mean);
+    let limits = report::limits_per_step(table, from, to, case.dt);
+    (growths, report::limiter_warnings(case, parcels, &limits))
+}
+
 fn print_summary<M: crate::models::Model>(
     sim: &Simulation<M>,
     checks: &[Check],
     stats: &[(String, statistics::Average)],
+    growths: &[(String, statistics::Growth)],
+    warnings: &[String],
 ) {
     let t = &sim.totals;
     let per = |x: f64| 1e3 * x / t.steps.max(1) as f64;
@@ -1142,10 +1184,20 @@ fn print_summary<M: crate::models::Model>(
         "monitor", "final", "mean"
     );
     for (m, (_, a)) in sim.latest().iter().zip(stats) {
-        println!(
-            "  {:<32} {:>14.6e} {:>14.6e}   ± {:.2e}",
-            m.name, m.value, a.mean, a.stderr
-        );
+        match growths.iter().find(|(n, _)| n == m.name) {
+            // A counter: what it added in the window, not a mean of its running total.
+            Some((_, g)) => println!(
+                "  {:<32} {:>14.6e} {:>14}   +{:.6e} in the window, {:.3e} a step",
+                m.name, m.value, "", g.in_window, g.per_step
+            ),
+            None => println!(
+                "  {:<32} {:>14.6e} {:>14.6e}   ± {:.2e}",
+                m.name, m.value, a.mean, a.stderr
+            ),
+        }
+    }
+    for w in warnings {
+        println!("\n  warning: {w}");
     }
     if !checks.is_empty() {
         println!(

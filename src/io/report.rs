@@ -9,7 +9,7 @@ use std::path::Path;
 use serde_json::Value;
 
 use crate::io::case::Case;
-use crate::simulation::MonitorTable;
+use crate::simulation::{MonitorTable, statistics};
 
 /// The monitors the report shows, with their column titles.
 const COLUMNS: &[(&str, &str)] = &[
@@ -34,30 +34,54 @@ pub struct Row {
     /// the averaging window (cells, or parcels for the transported Θ_p); `None` where
     /// the run has no such counter or no monitors.
     pub limits: Vec<Option<f64>>,
+    /// [`limiter_warnings`] of the run.
+    pub warnings: Vec<String>,
 }
 
-/// How often each limiter acted per step within `[from, to]`: the increase of its
-/// cumulative counter between the first monitor row at or after `from` and the last row
-/// at or before `to`, over the steps of `dt` between those rows' times.
+/// How often each limiter acted per step within `[from, to]`: the growth of its
+/// cumulative counter ([`statistics::growth`]) per step of `dt`.
 pub fn limits_per_step(monitors: &MonitorTable, from: f64, to: f64, dt: f64) -> Vec<Option<f64>> {
-    let time = monitors.column("time_s");
-    let window: Vec<&Vec<f64>> = match time {
-        Some(t) => monitors
-            .rows
-            .iter()
-            .filter(|r| {
-                r.len() == monitors.header.len() && r[t] >= from - 1e-9 && r[t] <= to + 1e-9
-            })
-            .collect(),
-        None => Vec::new(),
-    };
     LIMITS
         .iter()
-        .map(|(key, _)| {
-            let (t, k) = (time?, monitors.column(key)?);
-            let (a, b) = (window.first()?, window.last()?);
-            let steps = ((b[t] - a[t]) / dt).round();
-            (steps > 0.0).then(|| (b[k] - a[k]) / steps)
+        .map(|(key, _)| statistics::growth(monitors, key, from, to, dt).map(|g| g.per_step))
+        .collect()
+}
+
+/// A limiter acting on more than this share of its cells (or parcels) a step sets the
+/// averages as much as the model does.
+pub const LIMITER_WARNING_SHARE: f64 = 0.01;
+
+/// Warnings for the limiters of [`LIMITS`] that acted, on average over the window, on
+/// more than [`LIMITER_WARNING_SHARE`] of what they count: cells, or for the Θ clip of
+/// a transported Θ the run's `parcels`. `per_step` as [`limits_per_step`] gives it.
+pub fn limiter_warnings(case: &Case, parcels: f64, per_step: &[Option<f64>]) -> Vec<String> {
+    let cells = case.grid.n_cells() as f64;
+    let transported = case
+        .ktgf
+        .as_ref()
+        .is_some_and(|k| k.settings.variant.transported());
+    LIMITS
+        .iter()
+        .zip(per_step)
+        .filter_map(|(&(key, title), v)| {
+            let (whole, what) = if key == "theta_clip_count" && transported {
+                (parcels, "parcels")
+            } else {
+                (cells, "cells")
+            };
+            let share = (*v)? / whole;
+            (share > LIMITER_WARNING_SHARE).then(|| {
+                let setting = match key {
+                    "theta_clip_count" => " (ktgf.theta_max)",
+                    "g0_cap_count" => " (ktgf.g0_alpha_cap)",
+                    _ => " (solids.alpha_max)",
+                };
+                format!(
+                    "{title} in {:.1} % of the {what} a step while the averages were taken: \
+                     they are set by the limiter{setting} as much as by the model",
+                    100.0 * share
+                )
+            })
         })
         .collect()
 }
@@ -108,10 +132,15 @@ pub fn load(dirs: &[impl AsRef<Path>]) -> Result<Vec<Row>, String> {
                 |n| n.to_string_lossy().to_string(),
             );
             let limits = limits_of(d, &summary);
+            let parcels = mean_err(&summary, "parcels").map_or(0.0, |(m, _)| m);
+            let warnings = case_of(&summary)
+                .map(|case| limiter_warnings(&case, parcels, &limits))
+                .unwrap_or_default();
             Ok(Row {
                 name,
                 summary,
                 limits,
+                warnings,
             })
         })
         .collect()
@@ -204,6 +233,17 @@ pub fn markdown(rows: &[Row]) -> String {
             num("parcel_steps_per_second")
         ));
     }
+    if rows.iter().any(|r| !r.warnings.is_empty()) {
+        s.push_str(&format!(
+            "\nLimiters that acted on more than {} % of their cells or parcels a step:\n\n",
+            100.0 * LIMITER_WARNING_SHARE
+        ));
+        for r in rows {
+            for w in &r.warnings {
+                s.push_str(&format!("- {}: {w}\n", r.name));
+            }
+        }
+    }
     s
 }
 
@@ -272,6 +312,7 @@ mod tests {
             name: "r".into(),
             summary: s,
             limits: vec![None; LIMITS.len()],
+            warnings: Vec::new(),
         }];
         assert!(
             markdown(&rows).contains(" 4.58 ± 1.60 (of 159.05) |"),
@@ -280,6 +321,46 @@ mod tests {
         );
         assert!(csv(&rows).contains(",1.59047077"), "{}", csv(&rows));
         assert_eq!(mixture_weight(&summary("poiseuille", 0.0, 1.0)), None);
+    }
+
+    /// The riser of CASES.md A has 67 × 133 = 8,911 cells, so the warning's 1 % is
+    /// 89.11 cells a step: 89 is below it, 90 above. A transported Θ is clipped on
+    /// parcels, so the same count is judged against the parcels (here 89,110: 0.1 %);
+    /// the α_s and g0 caps count cells in every variant.
+    #[test]
+    fn limiters_warn_above_one_percent_of_their_cells_or_parcels() {
+        let case = |name: &str| {
+            let text = builtin().iter().find(|b| b.name == name).unwrap().text;
+            Case::from_str(text, "test", &[]).unwrap()
+        };
+        let (algebraic, transported) = (
+            case("study-a-ddpm-0.01-algebraic-pressure"),
+            case("study-a-ddpm-0.01"),
+        );
+        assert_eq!(algebraic.grid.n_cells(), 8911);
+        let w = |c: &Case, v: [f64; 3]| limiter_warnings(c, 89_110.0, &v.map(Some));
+        assert!(w(&algebraic, [89.0, 89.0, 89.0]).is_empty());
+        let above = w(&algebraic, [3742.0, 0.0, 90.0]);
+        assert_eq!(above.len(), 2, "{above:?}");
+        assert!(
+            above[0].starts_with("Θ clipped in 42.0 % of the cells")
+                && above[0].contains("ktgf.theta_max"),
+            "{above:?}"
+        );
+        assert!(
+            above[1].starts_with("g0 cap in 1.0 % of the cells"),
+            "{above:?}"
+        );
+        let t = w(&transported, [3742.0, 90.0, 0.0]);
+        assert_eq!(t.len(), 2, "{t:?}");
+        assert!(
+            t[0].starts_with("Θ clipped in 4.2 % of the parcels"),
+            "{t:?}"
+        );
+        assert!(t[1].starts_with("α_s cap in 1.0 % of the cells"), "{t:?}");
+        assert!(w(&transported, [891.0, 0.0, 0.0]).is_empty());
+        // No counters, no warnings.
+        assert!(limiter_warnings(&algebraic, 0.0, &[None, None, None]).is_empty());
     }
 
     /// By hand: from the row at 1 s to the row at 3 s, 20,000 steps of 1e-4 s, the Θ
@@ -302,6 +383,7 @@ mod tests {
             name: "r".into(),
             summary: summary("study-a-ddpm-0.01", 0.01, 163.63),
             limits: vec![Some(3729.6), Some(0.0), Some(0.00123)],
+            warnings: vec!["Θ clipped in 41.9 % of the cells".into()],
         }];
         let md = markdown(&rows);
         assert!(
@@ -309,6 +391,10 @@ mod tests {
             "{md}"
         );
         assert!(md.contains("| 3730 / 0 / 1.2e-3 |"), "{md}");
+        assert!(
+            md.contains("cells or parcels a step:\n\n- r: Θ clipped in 41.9 % of the cells\n"),
+            "{md}"
+        );
         assert!(
             csv(&rows).contains(",3.7296e3,0e0,1.23e-3,"),
             "{}",

@@ -18,6 +18,24 @@ pub struct Monitor {
     pub value: f64,
 }
 
+/// The monitors that count from the start of a run (limiter actions, steps taken at a
+/// reduced Δt, solids mass removed at outlets). Their time average means nothing; what
+/// they say about a stretch of the run is how much they grew in it
+/// ([`crate::simulation::statistics::growth`]).
+pub const CUMULATIVE_MONITORS: &[&str] = &[
+    "solids_mass_out_kg_m",
+    "alpha_cap_count",
+    "drag_alpha_floor_count",
+    "g0_cap_count",
+    "theta_clip_count",
+    "dt_reduced_steps",
+];
+
+/// Whether the monitor `name` is one of the [`CUMULATIVE_MONITORS`].
+pub fn is_cumulative(name: &str) -> bool {
+    CUMULATIVE_MONITORS.contains(&name)
+}
+
 /// A cell-centred field written to the output files.
 #[derive(Debug, Clone, PartialEq)]
 pub enum OutputField {

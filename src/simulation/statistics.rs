@@ -10,6 +10,8 @@
 //!   time and levels off once they are longer. The estimate is the largest value over
 //!   the levels that still hold at least 16 blocks.
 
+use super::MonitorTable;
+
 /// The mean of a series with its standard error and the averaged time range.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct Average {
@@ -17,6 +19,40 @@ pub struct Average {
     pub stderr: f64,
     pub from_s: f64,
     pub to_s: f64,
+}
+
+/// How much a cumulative monitor ([`crate::models::CUMULATIVE_MONITORS`]) grew within
+/// a window: from the first monitor row at or after its start to the last at or before
+/// its end.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct Growth {
+    pub in_window: f64,
+    /// `in_window` over the steps of the case's Δt between those two rows' times (a
+    /// step taken at a reduced Δt counts as a fraction of one).
+    pub per_step: f64,
+    pub from_s: f64,
+    pub to_s: f64,
+}
+
+/// The growth of the monitor `name` of `table` within `[from, to]`, per step of `dt`;
+/// `None` where the table has no such column or the window no two rows apart in time.
+pub fn growth(table: &MonitorTable, name: &str, from: f64, to: f64, dt: f64) -> Option<Growth> {
+    let (t, k) = (table.column("time_s")?, table.column(name)?);
+    // The rows' times are multiples of the monitor interval as the clock adds them up;
+    // 1e-9 s keeps the window's own end rows in.
+    let mut inside = table
+        .rows
+        .iter()
+        .filter(|r| r.len() == table.header.len() && r[t] >= from - 1e-9 && r[t] <= to + 1e-9);
+    let a = inside.next()?;
+    let b = inside.next_back()?;
+    let steps = ((b[t] - a[t]) / dt).round();
+    (steps > 0.0).then(|| Growth {
+        in_window: b[k] - a[k],
+        per_step: (b[k] - a[k]) / steps,
+        from_s: a[t],
+        to_s: b[t],
+    })
 }
 
 /// Mean and blocking standard error of a series (at least 2 samples).
@@ -110,6 +146,28 @@ pub fn averages(
 mod tests {
     use super::*;
     use crate::parcels::random::{Purpose, Stream};
+
+    /// By hand: within [0.5, 3] the rows at 1, 2 and 3 s count; the counter rose
+    /// 700 − 100 = 600 over 2 s, 20,000 steps of 1e-4 s, so 0.03 a step. A window with
+    /// one row, or a column that is not there, gives nothing.
+    #[test]
+    fn growth_of_a_counter_in_a_window() {
+        let table = MonitorTable::from_csv(
+            "time_s,dt_s,theta_clip_count\n0,1e-4,0\n1,1e-4,100\n2,1e-4,300\n3,1e-4,700\n4,1e-4,9000\n",
+        );
+        let g = growth(&table, "theta_clip_count", 0.5, 3.0, 1e-4).unwrap();
+        assert_eq!(
+            g,
+            Growth {
+                in_window: 600.0,
+                per_step: 0.03,
+                from_s: 1.0,
+                to_s: 3.0
+            }
+        );
+        assert_eq!(growth(&table, "theta_clip_count", 3.5, 4.5, 1e-4), None);
+        assert_eq!(growth(&table, "g0_cap_count", 0.0, 4.0, 1e-4), None);
+    }
 
     /// An AR(1) series x_{i+1} = φ x_i + σ ε with known variance of its mean:
     /// var(x̄) ≈ σ²/(1−φ²) · (1+φ)/(1−φ) / N for N ≫ the correlation time.
