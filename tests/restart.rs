@@ -224,6 +224,63 @@ fn killed_or_interrupted_run_resumes_bit_for_bit() {
     same(&interrupted, &reference);
 }
 
+/// Ctrl-C stops a run after the step it is in, not at its next checkpoint: here a run
+/// without a checkpoint interval, 30 s of simulated time long, is interrupted once its
+/// first fields are written and must stop within seconds with a checkpoint at an early
+/// time, which `ddpm resume` continues.
+#[test]
+fn interrupted_run_stops_at_once() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("int");
+    let bin = assert_cmd::cargo::cargo_bin("ddpm");
+    let child = std::process::Command::new(bin)
+        .args(["run", "riser-ktgf"])
+        .args(common::SMALL_RISER)
+        .args(MONITORS)
+        .args(["--set", "time.end=30", "--out"])
+        .arg(&out)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let start = Instant::now();
+    while std::fs::read_dir(out.join("vtk")).map_or(true, |mut d| d.next().is_none()) {
+        assert!(
+            start.elapsed() < Duration::from_secs(60),
+            "no fields appeared"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    std::thread::sleep(Duration::from_millis(200));
+    std::process::Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    let signalled = Instant::now();
+    let mut child = child;
+    while child.try_wait().unwrap().is_none() {
+        if signalled.elapsed() > Duration::from_secs(20) {
+            child.kill().unwrap();
+            panic!("still running 20 s after Ctrl-C");
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let output = child.wait_with_output().unwrap();
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    assert_eq!(output.status.code(), Some(130), "{stdout}");
+    // "stopped at step N (t = T s)", T far from the end.
+    let t: f64 = stdout
+        .split("(t = ")
+        .nth(1)
+        .and_then(|r| r.split(' ').next())
+        .and_then(|v| v.parse().ok())
+        .unwrap_or_else(|| panic!("no stop line: {stdout}"));
+    assert!(t > 0.0 && t < 5.0, "stopped at t = {t}: {stdout}");
+    assert!(out.join("checkpoint.bin").is_file());
+    let r = resume(&out, Some(&format!("{}", t + 0.002)));
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+}
+
 /// `ddpm bench --from DIR` times steps from a run's last checkpoint (its case and its
 /// state), and refuses a folder without one, naming the file.
 #[test]

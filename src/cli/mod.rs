@@ -424,6 +424,12 @@ impl Observer for Terminal {
         }
     }
 
+    /// Ctrl-C ends the run after the step it is in; [`execute`] then writes the
+    /// checkpoint.
+    fn stop_requested(&self) -> bool {
+        STOP.load(Ordering::SeqCst)
+    }
+
     fn monitor(&mut self, p: &Progress, table: &MonitorTable) {
         self.bar.set_message(monitor_line(p.time, p.latest));
         if self.last_write.elapsed().as_secs_f64() > 5.0 {
