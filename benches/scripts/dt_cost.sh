@@ -7,6 +7,7 @@
 #
 #   benches/scripts/dt_cost.sh results/ddpm-study/study-a-ddpm-0.01 1e-4 2e-4 4e-4
 #   REPS=3 STEPS=100 THREADS="1 2" BIN=target/release/ddpm benches/scripts/dt_cost.sh …
+#   SET='ktgf.variant="transport-full"' benches/scripts/dt_cost.sh …   # one more --set
 set -euo pipefail
 FROM=$1
 shift
@@ -14,10 +15,12 @@ REPS=${REPS:-3}
 STEPS=${STEPS:-100}
 THREADS=${THREADS:-1 2}
 BIN=${BIN:-target/release/ddpm}
+EXTRA=()
+[ -n "${SET:-}" ] && EXTRA=(--set "$SET")
 for r in $(seq "$REPS"); do
   for dt in "$@"; do
     for t in $THREADS; do
-      echo "$dt $t $("$BIN" bench --from "$FROM" --set time.dt="$dt" --steps "$STEPS" \
+      echo "$dt $t $("$BIN" bench --from "$FROM" --set time.dt="$dt" "${EXTRA[@]}" --steps "$STEPS" \
         --warmup 10 --threads "$t" --no-copy 2>&1 | grep '^{')"
     done
   done
