@@ -87,11 +87,11 @@ pub fn limiter_warnings(case: &Case, parcels: f64, per_step: &[Option<f64>]) -> 
 }
 
 /// The limiters of a run folder, from its monitors and its summary's window and case.
-fn limits_of(dir: &Path, summary: &Value) -> Vec<Option<f64>> {
+fn limits_of(dir: &Path, summary: &Value, case: Option<&Case>) -> Vec<Option<f64>> {
     match (
         std::fs::read_to_string(dir.join("monitors.csv")),
         window(summary),
-        case_of(summary),
+        case,
     ) {
         (Ok(text), Some((from, to)), Some(case)) => {
             limits_per_step(&MonitorTable::from_csv(&text), from, to, case.dt)
@@ -131,9 +131,11 @@ pub fn load(dirs: &[impl AsRef<Path>]) -> Result<Vec<Row>, String> {
                 || d.display().to_string(),
                 |n| n.to_string_lossy().to_string(),
             );
-            let limits = limits_of(d, &summary);
+            // The case the run read, parsed once for both.
+            let case = case_of(&summary);
+            let limits = limits_of(d, &summary, case.as_ref());
             let parcels = mean_err(&summary, "parcels").map_or(0.0, |(m, _)| m);
-            let warnings = case_of(&summary)
+            let warnings = case
                 .map(|case| limiter_warnings(&case, parcels, &limits))
                 .unwrap_or_default();
             Ok(Row {
