@@ -539,3 +539,90 @@ fn a_limiter_that_sets_the_flow_is_warned_of() {
     let stdout = run_in(&tmp.path().join("q"), &[]);
     assert!(!stdout.contains("warning:"), "{stdout}");
 }
+
+/// `ddpm summarize` averages a finished run's `monitors.csv` again: over the case's
+/// window it writes the run's own `summary.json` back byte for byte (the CSV and the
+/// JSON both carry every value exactly), also from a summary in the form of an older
+/// version (its counters as a mean and standard error, no warnings); from another start
+/// it gives the plain mean of the rows from there, which `ddpm report` then shows. A
+/// window past the monitors, or a run without a summary, is refused and nothing written.
+#[test]
+fn summarize_averages_a_run_again() {
+    let tmp = tempfile::tempdir().unwrap();
+    let run = tmp.path().join("r");
+    succeeds(
+        ddpm()
+            .args(["run", "riser-ktgf", "--set", "grid.lx=0.024", "--set"])
+            .args(["grid.ly=0.036", "--set"])
+            .args(["ktgf.hot_square={center=[0.012,0.018],size=0.006,theta=1.0}"])
+            .args(["--set", "time.end=0.008", "--set"])
+            .args(["output.monitor_interval=0.0005", "--set"])
+            .args(["output.statistics_start=0.002", "--out"])
+            .arg(&run),
+    );
+    let path = run.join("summary.json");
+    let written = fs::read_to_string(&path).unwrap();
+    let again = |extra: &[&str]| succeeds(ddpm().arg("summarize").arg(&run).args(extra));
+    again(&[]);
+    assert_eq!(fs::read_to_string(&path).unwrap(), written);
+
+    // The older form: counters averaged like the other monitors, no warnings.
+    let mut old: serde_json::Value = serde_json::from_str(&written).unwrap();
+    for key in ["theta_clip_count", "alpha_cap_count", "dt_reduced_steps"] {
+        old[key] = serde_json::json!({"mean": 3.5, "stderr": 0.5, "from_s": 0.002, "to_s": 0.008});
+    }
+    old.as_object_mut().unwrap().remove("limiter_warnings");
+    fs::write(&path, serde_json::to_string_pretty(&old).unwrap()).unwrap();
+    again(&[]);
+    assert_eq!(fs::read_to_string(&path).unwrap(), written);
+
+    // From 0.005 s: the mean of the flux over the rows from there.
+    let out = again(&["--from", "0.005"]);
+    let stdout = String::from_utf8_lossy(&out.stdout).to_string();
+    assert!(stdout.contains("averaged over 0.005–0.008 s"), "{stdout}");
+    let csv_text = fs::read_to_string(run.join("monitors.csv")).unwrap();
+    let mut lines = csv_text.lines();
+    let names: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let k = names
+        .iter()
+        .position(|n| *n == "solids_flux_kg_m2s")
+        .unwrap();
+    let flux: Vec<f64> = lines
+        .map(|l| {
+            l.split(',')
+                .map(|v| v.parse().unwrap())
+                .collect::<Vec<f64>>()
+        })
+        .filter(|r| r[0] >= 0.005 - 1e-12)
+        .map(|r| r[k])
+        .collect();
+    assert_eq!(flux.len(), 7);
+    let s: serde_json::Value = serde_json::from_str(&fs::read_to_string(&path).unwrap()).unwrap();
+    let mean = flux.iter().sum::<f64>() / flux.len() as f64;
+    assert_eq!(s["solids_flux_kg_m2s"]["mean"], mean, "{s}");
+    assert!((s["solids_flux_kg_m2s"]["from_s"].as_f64().unwrap() - 0.005).abs() < 1e-12);
+    assert_eq!(s["wall_seconds"], old["wall_seconds"]);
+    let md = String::from_utf8_lossy(&succeeds(ddpm().arg("report").arg(&run)).stdout).to_string();
+    assert!(md.contains("| 0.005–0.008 |"), "{md}");
+
+    // Refused: a window that starts after the last row, a run that has not finished.
+    let before = fs::read_to_string(&path).unwrap();
+    let out = ddpm()
+        .arg("summarize")
+        .arg(&run)
+        .args(["--from", "0.01"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("--from 0.01") && err.contains("to 0.008 s"),
+        "{err}"
+    );
+    assert_eq!(fs::read_to_string(&path).unwrap(), before);
+    fs::remove_file(&path).unwrap();
+    let out = ddpm().arg("summarize").arg(&run).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("has not finished"), "{err}");
+}

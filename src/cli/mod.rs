@@ -63,6 +63,19 @@ enum Command {
         #[arg(long, value_enum, default_value = "markdown")]
         format: ReportFormat,
     },
+    /// Average a finished run's monitors again and rewrite its summary.json: over the
+    /// case's averaging window (bringing a summary of an older version up to date), or
+    /// from another start (how the averages depend on the window). The run's cost and
+    /// final values are kept; `ddpm report` then shows the new averages.
+    Summarize {
+        /// Run output folders.
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+        /// Start of the averaging window, s (default: the case's
+        /// `output.statistics_start`, or the detected end of the transient).
+        #[arg(long, value_name = "SECONDS")]
+        from: Option<f64>,
+    },
     /// Run a list of cases one after another into DIR/<case> (finished runs are
     /// skipped, interrupted ones resumed), then write DIR/report.md of every finished run
     /// in DIR.
@@ -188,6 +201,7 @@ pub fn main() -> ExitCode {
                 ExitCode::from(BAD_INPUT)
             }
         },
+        Command::Summarize { dirs, from } => summarize(&dirs, from),
         Command::Study {
             dir,
             cases,
@@ -1009,12 +1023,11 @@ fn execute(
         }
     };
     let checks = verification::checks(analytic, sim.model.gas(), sim.time);
-    let stats = time_averages(&sim.monitors, case.statistics_start);
-    let (growths, warnings) = window_counts(case, &sim.monitors, &stats);
+    let averages = averaged(case, &sim.monitors, case.statistics_start);
     match console {
-        Console::Alone => print_summary(&sim, &checks, &stats, &growths, &warnings),
+        Console::Alone => print_summary(&sim, &checks, &averages),
         Console::Among(_) => {
-            for w in &warnings {
+            for w in &averages.warnings {
                 console.say(&format!("study: {}: warning: {w}", case.name));
             }
         }
@@ -1042,16 +1055,7 @@ fn execute(
             "quantity": c.quantity, "measured": c.measured, "analytic": c.analytic, "relative_error": c.relative_error()
         })).collect::<Vec<_>>(),
     });
-    for (name, a) in stats
-        .iter()
-        .filter(|(n, _)| !crate::models::is_cumulative(n))
-    {
-        summary[name.as_str()] = json!(a);
-    }
-    for (name, g) in &growths {
-        summary[name.as_str()] = json!(g);
-    }
-    summary["limiter_warnings"] = json!(warnings);
+    averages.put(&mut summary);
     summary["case_file"] = json!(case.source);
     summary["picture"] = json!(picture);
     let text = serde_json::to_string_pretty(&summary).expect("serialisable") + "\n";
@@ -1101,6 +1105,142 @@ fn time_averages(table: &MonitorTable, start: Option<f64>) -> Vec<(String, stati
     statistics::averages(&time, &columns, reference, start)
 }
 
+/// `ddpm summarize`: every folder is read and averaged before any summary is written,
+/// so that a bad folder or window leaves all of them as they were.
+fn summarize(dirs: &[PathBuf], from: Option<f64>) -> ExitCode {
+    if let Some(f) = from
+        && !(f.is_finite() && f >= 0.0)
+    {
+        eprintln!("error: --from {f}: the start of the averaging window must be a time ≥ 0 s");
+        return ExitCode::from(BAD_INPUT);
+    }
+    let mut done = Vec::with_capacity(dirs.len());
+    for dir in dirs {
+        match summarized(dir, from) {
+            Ok(s) => done.push(s),
+            Err(e) => {
+                eprintln!("error: {e}");
+                return ExitCode::from(BAD_INPUT);
+            }
+        }
+    }
+    for (dir, summary, finals, av) in &done {
+        let path = dir.join("summary.json");
+        let text = serde_json::to_string_pretty(summary).expect("serialisable") + "\n";
+        if let Err(e) = write_atomic(&path, text.as_bytes()) {
+            eprintln!("error: cannot write {}: {e}", path.display());
+            return ExitCode::FAILURE;
+        }
+        println!("{}:", path.display());
+        let finals: Vec<(&str, f64)> = finals.iter().map(|(n, v)| (n.as_str(), *v)).collect();
+        print_averages(&finals, av);
+        println!();
+    }
+    ExitCode::SUCCESS
+}
+
+/// A run folder's summary with its monitors averaged again from `from` (the case's
+/// window when `None`), and the monitors' final values.
+#[allow(clippy::type_complexity)]
+fn summarized(
+    dir: &Path,
+    from: Option<f64>,
+) -> Result<(PathBuf, serde_json::Value, Vec<(String, f64)>, Averaged), String> {
+    let read = |name: &str| {
+        let path = dir.join(name);
+        std::fs::read_to_string(&path).map_err(|e| match e.kind() {
+            std::io::ErrorKind::NotFound if name == "summary.json" => format!(
+                "{}: not found: the run has not finished (ddpm resume {})",
+                path.display(),
+                dir.display()
+            ),
+            _ => format!("{}: {e}", path.display()),
+        })
+    };
+    let case = Case::from_file(&dir.join("case.toml"), &[]).map_err(|e| e.to_string())?;
+    let path = dir.join("summary.json");
+    let mut summary: serde_json::Value = serde_json::from_str(&read("summary.json")?)
+        .map_err(|e| format!("{}: {e}", path.display()))?;
+    if !summary.get("steps").is_some_and(serde_json::Value::is_u64) {
+        return Err(format!("{}: not the summary of a run", path.display()));
+    }
+    let table = MonitorTable::from_csv(&read("monitors.csv")?);
+    let span = table
+        .column("time_s")
+        .filter(|_| table.rows.len() >= 2)
+        .map(|k| (table.rows[0][k], table.rows[table.rows.len() - 1][k]));
+    let Some((first, last)) = span else {
+        return Err(format!(
+            "{}: fewer than two monitor rows, nothing to average",
+            dir.join("monitors.csv").display()
+        ));
+    };
+    if let Some(f) = from
+        && f >= last
+    {
+        return Err(format!(
+            "--from {f}: the monitors of {} run from {first} to {last} s",
+            dir.display()
+        ));
+    }
+    let av = averaged(&case, &table, from.or(case.statistics_start));
+    av.put(&mut summary);
+    let finals = table.header[2..]
+        .iter()
+        .cloned()
+        .zip(table.rows[table.rows.len() - 1][2..].iter().copied())
+        .collect();
+    Ok((dir.to_path_buf(), summary, finals, av))
+}
+
+/// What a run's monitors say over its averaging window: what `summary.json` and the
+/// end-of-run table give of them.
+struct Averaged {
+    /// The time average of every monitor column.
+    stats: Vec<(String, statistics::Average)>,
+    /// The growth of each cumulative monitor in the window.
+    growths: Vec<(String, statistics::Growth)>,
+    /// The limiters that acted on a large share of the domain in the window.
+    warnings: Vec<String>,
+}
+
+/// The averages of a run's monitor table from `start` (the detected end of the
+/// transient when `None`) to its end.
+fn averaged(case: &Case, table: &MonitorTable, start: Option<f64>) -> Averaged {
+    let stats = time_averages(table, start);
+    let (growths, warnings) = window_counts(case, table, &stats);
+    Averaged {
+        stats,
+        growths,
+        warnings,
+    }
+}
+
+impl Averaged {
+    /// Writes the averages into a summary: a mean and standard error for each monitor,
+    /// the growth in the window for a counter, and the limiter warnings. Whatever the
+    /// summary held under those keys (from another window, or in the form of an older
+    /// version) is replaced.
+    fn put(&self, summary: &mut serde_json::Value) {
+        if let Some(map) = summary.as_object_mut() {
+            for (name, _) in &self.stats {
+                map.remove(name);
+            }
+        }
+        for (name, a) in self
+            .stats
+            .iter()
+            .filter(|(n, _)| !crate::models::is_cumulative(n))
+        {
+            summary[name.as_str()] = json!(a);
+        }
+        for (name, g) in &self.growths {
+            summary[name.as_str()] = json!(g);
+        }
+        summary["limiter_warnings"] = json!(self.warnings);
+    }
+}
+
 /// What the cumulative monitors did in the averaging window of `stats`, and the
 /// warnings for limiters that acted on a large share of the domain in it.
 fn window_counts(
@@ -1128,13 +1268,7 @@ fn window_counts(
     (growths, report::limiter_warnings(case, parcels, &limits))
 }
 
-fn print_summary<M: crate::models::Model>(
-    sim: &Simulation<M>,
-    checks: &[Check],
-    stats: &[(String, statistics::Average)],
-    growths: &[(String, statistics::Growth)],
-    warnings: &[String],
-) {
+fn print_summary<M: crate::models::Model>(sim: &Simulation<M>, checks: &[Check], av: &Averaged) {
     let t = &sim.totals;
     let per = |x: f64| 1e3 * x / t.steps.max(1) as f64;
     println!(
@@ -1161,7 +1295,32 @@ fn print_summary<M: crate::models::Model>(
             t.parcel_steps as f64 / t.wall_seconds
         );
     }
-    let get = |n: &str| stats.iter().find(|(k, _)| k == n).map(|(_, a)| *a);
+    let finals: Vec<(&str, f64)> = sim.latest().iter().map(|m| (m.name, m.value)).collect();
+    print_averages(&finals, av);
+    if !checks.is_empty() {
+        println!(
+            "\n  {:<34} {:>14} {:>14} {:>10}",
+            "analytic comparison", "measured", "analytic", "rel. err."
+        );
+        for c in checks {
+            let rel = if c.analytic == 0.0 {
+                "—".to_string()
+            } else {
+                format!("{:.2e}", c.relative_error())
+            };
+            println!(
+                "  {:<34} {:>14.6e} {:>14.6e} {:>10}",
+                c.quantity, c.measured, c.analytic, rel
+            );
+        }
+    }
+}
+
+/// The study's measures, every monitor's final value and mean (or, for a counter, its
+/// growth in the window), and the limiter warnings. `finals` pairs each monitor of
+/// `av.stats`, in its order, with its last value.
+fn print_averages(finals: &[(&str, f64)], av: &Averaged) {
+    let get = |n: &str| av.stats.iter().find(|(k, _)| k == n).map(|(_, a)| *a);
     if let (Some(flux), Some(std), Some(theta)) = (
         get("solids_flux_kg_m2s"),
         get("alpha_std"),
@@ -1184,42 +1343,25 @@ fn print_summary<M: crate::models::Model>(
             theta.mean, theta.stderr
         );
     }
-    let from = stats.first().map_or(0.0, |(_, a)| a.from_s);
+    let from = av.stats.first().map_or(0.0, |(_, a)| a.from_s);
     println!(
         "\n  {:<32} {:>14} {:>14}   ± stderr (mean from {from:.4} s)",
         "monitor", "final", "mean"
     );
-    for (m, (_, a)) in sim.latest().iter().zip(stats) {
-        match growths.iter().find(|(n, _)| n == m.name) {
+    for (&(name, value), (_, a)) in finals.iter().zip(&av.stats) {
+        match av.growths.iter().find(|(n, _)| n == name) {
             // A counter: what it added in the window, not a mean of its running total.
             Some((_, g)) => println!(
                 "  {:<32} {:>14.6e} {:>14}   +{:.6e} in the window, {:.3e} a step",
-                m.name, m.value, "", g.in_window, g.per_step
+                name, value, "", g.in_window, g.per_step
             ),
             None => println!(
                 "  {:<32} {:>14.6e} {:>14.6e}   ± {:.2e}",
-                m.name, m.value, a.mean, a.stderr
+                name, value, a.mean, a.stderr
             ),
         }
     }
-    for w in warnings {
+    for w in &av.warnings {
         println!("\n  warning: {w}");
-    }
-    if !checks.is_empty() {
-        println!(
-            "\n  {:<34} {:>14} {:>14} {:>10}",
-            "analytic comparison", "measured", "analytic", "rel. err."
-        );
-        for c in checks {
-            let rel = if c.analytic == 0.0 {
-                "—".to_string()
-            } else {
-                format!("{:.2e}", c.relative_error())
-            };
-            println!(
-                "  {:<34} {:>14.6e} {:>14.6e} {:>10}",
-                c.quantity, c.measured, c.analytic, rel
-            );
-        }
     }
 }
