@@ -554,3 +554,33 @@ fn results_do_not_depend_on_the_thread_count() {
         );
     }
 }
+
+/// The DDPM's counters (limiter actions, reduced steps, mass out) are flagged as such,
+/// and they are exactly the names `CUMULATIVE_MONITORS` lists, by which the summaries
+/// and the report read them from a run's `monitors.csv`: a counter added to the model
+/// without the list (its running total would be averaged as if it were a measure), or
+/// a name in the list that no model reports, fails here. The gas-only model has none.
+#[test]
+fn counters_are_the_cumulative_monitors() {
+    use ddpm::models::CUMULATIVE_MONITORS;
+    let m = build(&riser_case(8, 8, "[ktgf]\n"), None);
+    let mut counters: Vec<&str> = m
+        .monitors()
+        .iter()
+        .filter(|x| x.cumulative)
+        .map(|x| x.name)
+        .collect();
+    counters.sort_unstable();
+    let mut listed = CUMULATIVE_MONITORS.to_vec();
+    listed.sort_unstable();
+    assert_eq!(counters, listed);
+    let mut names: Vec<&str> = m.monitors().iter().map(|x| x.name).collect();
+    let n = names.len();
+    names.sort_unstable();
+    names.dedup();
+    assert_eq!(names.len(), n, "a monitor name twice");
+    let tg = ddpm::io::case::find_builtin("taylor-green").unwrap();
+    let gas = Case::from_str(tg.text, "taylor-green.toml", &[]).unwrap();
+    let (g, _) = setup::model(&gas);
+    assert!(g.monitors().iter().all(|x| !x.cumulative));
+}

@@ -90,42 +90,15 @@ pub fn gas_monitors(gas: &GasSolver, continuity_residual: f64, last: &StepReport
     let vmax = gas.v.data.iter().fold(f64::NEG_INFINITY, |m, v| m.max(*v));
     let vmin = gas.v.data.iter().fold(f64::INFINITY, |m, v| m.min(*v));
     vec![
-        Monitor {
-            name: "mean_pressure_gradient_pa_m",
-            value: gas.g_mean,
-        },
-        Monitor {
-            name: "superficial_velocity_m_s",
-            value: gas.superficial_velocity(),
-        },
-        Monitor {
-            name: "gas_kinetic_energy_j_m",
-            value: ke,
-        },
-        Monitor {
-            name: "gas_v_max_m_s",
-            value: vmax,
-        },
-        Monitor {
-            name: "gas_v_min_m_s",
-            value: vmin,
-        },
-        Monitor {
-            name: "gas_u_max_abs_m_s",
-            value: gas.u.max_abs(),
-        },
-        Monitor {
-            name: "continuity_residual_1_s",
-            value: continuity_residual,
-        },
-        Monitor {
-            name: "pressure_iterations",
-            value: last.pressure_iterations as f64,
-        },
-        Monitor {
-            name: "momentum_iterations",
-            value: last.momentum_iterations as f64,
-        },
+        Monitor::value("mean_pressure_gradient_pa_m", gas.g_mean),
+        Monitor::value("superficial_velocity_m_s", gas.superficial_velocity()),
+        Monitor::value("gas_kinetic_energy_j_m", ke),
+        Monitor::value("gas_v_max_m_s", vmax),
+        Monitor::value("gas_v_min_m_s", vmin),
+        Monitor::value("gas_u_max_abs_m_s", gas.u.max_abs()),
+        Monitor::value("continuity_residual_1_s", continuity_residual),
+        Monitor::value("pressure_iterations", last.pressure_iterations as f64),
+        Monitor::value("momentum_iterations", last.momentum_iterations as f64),
     ]
 }
 

@@ -16,6 +16,31 @@ use gas::GasTimings;
 pub struct Monitor {
     pub name: &'static str,
     pub value: f64,
+    /// A counter from the start of the run (one of [`CUMULATIVE_MONITORS`]): what it
+    /// says about a stretch of the run is its growth, not its mean.
+    pub cumulative: bool,
+}
+
+impl Monitor {
+    /// A monitor of the state: its time average is a measure of the flow.
+    pub fn value(name: &'static str, value: f64) -> Self {
+        Monitor {
+            name,
+            value,
+            cumulative: false,
+        }
+    }
+
+    /// A counter from the start of the run; its name must be in
+    /// [`CUMULATIVE_MONITORS`] (which reads the counters of a run's `monitors.csv` by
+    /// name), as the models' tests check.
+    pub fn count(name: &'static str, value: f64) -> Self {
+        Monitor {
+            name,
+            value,
+            cumulative: true,
+        }
+    }
 }
 
 /// The monitors that count from the start of a run (limiter actions, steps taken at a

@@ -692,70 +692,31 @@ impl Model for Ddpm {
         };
         let mut m = gas_monitors(&self.gas, self.continuity_residual, &self.last);
         m.extend([
-            Monitor {
-                name: "solids_flux_kg_m2s",
-                value: mom[1] / area,
-            },
-            Monitor {
-                name: "alpha_std",
-                value: std(&self.alpha_s),
-            },
-            Monitor {
-                name: "alpha_std_raw",
-                value: std(&self.alpha_s_raw),
-            },
-            Monitor {
-                name: "alpha_s_max",
-                value: self.alpha_s.data.iter().fold(0.0, |a: f64, b| a.max(*b)),
-            },
-            Monitor {
-                name: "alpha_s_mean",
-                value: self.alpha_s.mean(),
-            },
-            Monitor {
-                name: "parcels",
-                value: p.len() as f64,
-            },
-            Monitor {
-                name: "solids_mass_kg_m",
-                value: p.total_mass(),
-            },
-            Monitor {
-                name: "grid_minus_parcel_volume_rel",
-                value: self.smoothing_volume_error,
-            },
-            Monitor {
-                name: "solids_mass_out_kg_m",
-                value: self.counters.mass_out,
-            },
-            Monitor {
-                name: "alpha_cap_count",
-                value: self.counters.alpha_cap as f64,
-            },
-            Monitor {
-                name: "drag_alpha_floor_count",
-                value: self.counters.drag_alpha_floor as f64,
-            },
-            Monitor {
-                name: "theta_mass_avg_m2_s2",
-                value: self.theta_mass_average(),
-            },
-            Monitor {
-                name: "granular_sound_speed_max_m_s",
-                value: self.ktgf_fields.sound_speed_max,
-            },
-            Monitor {
-                name: "g0_cap_count",
-                value: self.counters.g0_cap as f64,
-            },
-            Monitor {
-                name: "theta_clip_count",
-                value: self.counters.theta_clip as f64,
-            },
-            Monitor {
-                name: "dt_reduced_steps",
-                value: self.counters.dt_reduced as f64,
-            },
+            Monitor::value("solids_flux_kg_m2s", mom[1] / area),
+            Monitor::value("alpha_std", std(&self.alpha_s)),
+            Monitor::value("alpha_std_raw", std(&self.alpha_s_raw)),
+            Monitor::value(
+                "alpha_s_max",
+                self.alpha_s.data.iter().fold(0.0, |a: f64, b| a.max(*b)),
+            ),
+            Monitor::value("alpha_s_mean", self.alpha_s.mean()),
+            Monitor::value("parcels", p.len() as f64),
+            Monitor::value("solids_mass_kg_m", p.total_mass()),
+            Monitor::value("grid_minus_parcel_volume_rel", self.smoothing_volume_error),
+            Monitor::count("solids_mass_out_kg_m", self.counters.mass_out),
+            Monitor::count("alpha_cap_count", self.counters.alpha_cap as f64),
+            Monitor::count(
+                "drag_alpha_floor_count",
+                self.counters.drag_alpha_floor as f64,
+            ),
+            Monitor::value("theta_mass_avg_m2_s2", self.theta_mass_average()),
+            Monitor::value(
+                "granular_sound_speed_max_m_s",
+                self.ktgf_fields.sound_speed_max,
+            ),
+            Monitor::count("g0_cap_count", self.counters.g0_cap as f64),
+            Monitor::count("theta_clip_count", self.counters.theta_clip as f64),
+            Monitor::count("dt_reduced_steps", self.counters.dt_reduced as f64),
         ]);
         m
     }
