@@ -150,12 +150,14 @@ fn time_steps(
         ms(gas.correction)
     );
     println!(
-        "  solids: deposit {:.3}, smoothing {:.3}, KTGF {:.3}, drag {:.3}, push {:.3} ms",
+        "  solids: deposit {:.3}, smoothing {:.3}, KTGF {:.3}, drag {:.3}, push {:.3} ms; \
+         Θ_p {:.3} ms beside the pressure solve",
         ms(solids.deposit),
         ms(solids.smoothing),
         ms(solids.ktgf),
         ms(solids.drag),
-        ms(solids.push)
+        ms(solids.push),
+        ms(solids.theta_p)
     );
     let parcels = parcel_steps as f64 / steps.max(1) as f64;
     let memory = (copy && parcels > 0.0).then(|| memory_report(parcels, &solids, steps));
@@ -189,6 +191,8 @@ fn time_steps(
             "gas_correction": ms(gas.correction), "deposit": ms(solids.deposit), "smoothing": ms(solids.smoothing),
             "ktgf": ms(solids.ktgf), "drag": ms(solids.drag), "push": ms(solids.push),
         },
+        // Not a stage of the split: it runs beside the pressure solve.
+        "theta_p_beside_pressure_solve_ms": ms(solids.theta_p),
         "memory": memory.as_ref().map(|m| json!({
             "copy_gb_s_1_thread": m.dram_1, "copy_gb_s_all_threads": m.dram_n, "copy_bytes": m.dram_bytes,
             "cached_copy_gb_s_1_thread": m.cached_1, "cached_copy_gb_s_all_threads": m.cached_n,
@@ -223,7 +227,8 @@ fn memory_report(parcels: f64, solids: &SolidsTimings, steps: u64) -> Memory {
         copy_rate(cached_bytes, 50),
         parallel_copy_rate(cached_bytes, 50),
     );
-    let pass_seconds = (solids.deposit + solids.drag + solids.push) / steps.max(1) as f64;
+    let pass_seconds =
+        (solids.deposit + solids.drag + solids.theta_p + solids.push) / steps.max(1) as f64;
     Memory {
         dram_1,
         dram_n,

@@ -1285,13 +1285,14 @@ fn print_summary<M: crate::models::Model>(sim: &Simulation<M>, checks: &[Check],
     );
     if t.parcel_steps > 0 {
         println!(
-            "  solids {:.3} ms/step: deposit {:.3}, smoothing {:.3}, KTGF {:.3}, drag {:.3}, push {:.3}; {:.3e} parcel steps/s",
+            "  solids {:.3} ms/step: deposit {:.3}, smoothing {:.3}, KTGF {:.3}, drag {:.3}, push {:.3} (Θ_p {:.3} beside the pressure solve); {:.3e} parcel steps/s",
             per(t.solids.total()),
             per(t.solids.deposit),
             per(t.solids.smoothing),
             per(t.solids.ktgf),
             per(t.solids.drag),
             per(t.solids.push),
+            per(t.solids.theta_p),
             t.parcel_steps as f64 / t.wall_seconds
         );
     }

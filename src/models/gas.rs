@@ -573,6 +573,22 @@ impl GasSolver {
         alpha_next: &CellField,
         coupling: &Coupling,
     ) -> Result<GasStepReport, GasError> {
+        self.step_beside(dt, alpha_next, coupling, &mut || {})
+    }
+
+    /// [`GasSolver::step`], with `beside` run once alongside the pressure solve (on
+    /// another worker thread where one is free; after the solve on one thread), for
+    /// the caller's work that does not depend on this step of the gas: the solve is
+    /// serial and would leave the other threads idle. `beside` is not run when the
+    /// step fails before the pressure solve; its time is in no stage of the timings
+    /// (the pressure solve's is its own).
+    pub fn step_beside(
+        &mut self,
+        dt: f64,
+        alpha_next: &CellField,
+        coupling: &Coupling,
+        beside: &mut (dyn FnMut() + Send),
+    ) -> Result<GasStepReport, GasError> {
         let order2 = self.settings.time_scheme == TimeScheme::SecondOrder
             && self.steps > 0
             && dt == self.last_dt;
@@ -771,34 +787,42 @@ impl GasSolver {
                 }
             }
         }
-        let stats = if let Some(t) = target {
-            // ⟨αv⟩ = S* − ⟨αβ ∂_yφ⟩ + δG ⟨αβ⟩ = U, with Σ_f αβ ∂_yφ = cᵀφ: the
-            // constraint row −cᵀφ + δG Σαβ = N (U − S*) borders the pressure equation.
-            let (s_star, s_ab) = superficial_sums(&g, &w.ay[0], &w.v_star, &w.beta_y);
-            let nf = (g.nx * g.ny) as f64;
-            dg = 0.0;
-            let stats = w.poisson.solve_bordered(
-                &mut w.rhs,
-                &mut w.phi,
-                Some((&w.border, s_ab, nf * (t - s_star / nf))),
-                &mut dg,
-                flux_scale,
-            );
-            // δG from the constraint row with the final φ: ⟨αv⟩ = U to round-off.
-            let mut s_phi = 0.0;
-            for k in 0..g.n_cells() {
-                s_phi += w.border[k] * w.phi[k];
-            }
-            dg = (nf * t - s_star + s_phi) / s_ab;
-            stats
-        } else {
-            if dg != 0.0 {
+        lap(&mut timings.pressure_setup);
+        let solve = || {
+            let start = Instant::now();
+            let stats = if let Some(t) = target {
+                // ⟨αv⟩ = S* − ⟨αβ ∂_yφ⟩ + δG ⟨αβ⟩ = U, with Σ_f αβ ∂_yφ = cᵀφ: the
+                // constraint row −cᵀφ + δG Σαβ = N (U − S*) borders the pressure equation.
+                let (s_star, s_ab) = superficial_sums(&g, &w.ay[0], &w.v_star, &w.beta_y);
+                let nf = (g.nx * g.ny) as f64;
+                dg = 0.0;
+                let stats = w.poisson.solve_bordered(
+                    &mut w.rhs,
+                    &mut w.phi,
+                    Some((&w.border, s_ab, nf * (t - s_star / nf))),
+                    &mut dg,
+                    flux_scale,
+                );
+                // δG from the constraint row with the final φ: ⟨αv⟩ = U to round-off.
+                let mut s_phi = 0.0;
                 for k in 0..g.n_cells() {
-                    w.rhs[k] += dg * w.border[k];
+                    s_phi += w.border[k] * w.phi[k];
                 }
-            }
-            w.poisson.solve(&mut w.rhs, &mut w.phi, flux_scale)
+                dg = (nf * t - s_star + s_phi) / s_ab;
+                stats
+            } else {
+                if dg != 0.0 {
+                    for k in 0..g.n_cells() {
+                        w.rhs[k] += dg * w.border[k];
+                    }
+                }
+                w.poisson.solve(&mut w.rhs, &mut w.phi, flux_scale)
+            };
+            (stats, start.elapsed().as_secs_f64())
         };
+        let ((stats, solve_s), ()) = rayon::join(solve, beside);
+        timings.pressure_solve += solve_s;
+        lap(&mut 0.0);
         if !stats.converged {
             return Err(GasError::NotConverged {
                 what: "pressure",
@@ -806,7 +830,6 @@ impl GasSolver {
             });
         }
         let (p_iters, p_res) = (stats.iterations, stats.relative_residual);
-        lap(&mut timings.pressure_solve);
         let phi = &w.phi;
 
         // Correction.

@@ -92,6 +92,10 @@ pub struct SolidsTimings {
     pub drag: f64,
     /// Velocity update, move, boundaries, injection, sorting (after the gas).
     pub push: f64,
+    /// The Θ_p update, its own time. It runs beside the gas's pressure solve, on
+    /// another thread where one is free, so it is not in [`SolidsTimings::total`] (nor
+    /// in the step's time, where it overlaps the solve).
+    pub theta_p: f64,
 }
 
 impl SolidsTimings {
@@ -105,6 +109,7 @@ impl SolidsTimings {
         self.ktgf += o.ktgf;
         self.drag += o.drag;
         self.push += o.push;
+        self.theta_p += o.theta_p;
     }
 }
 

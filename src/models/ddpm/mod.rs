@@ -169,7 +169,11 @@ pub struct Ddpm {
     /// Σ m Θ per cell.
     mtheta: Vec<f64>,
     smooth_w: Vec<f64>,
-    scratch: Vec<f64>,
+    /// Work fields of the smoothing and its transpose, two so that the x and y
+    /// components are done side by side; the raw mass-weighted u_s and Θ per cell.
+    scratch: [Vec<f64>; 2],
+    us_raw: [Vec<f64>; 2],
+    theta_raw: Vec<f64>,
     /// α_s from the parcels before and after the smoothing.
     pub alpha_s_raw: CellField,
     pub alpha_s: CellField,
@@ -220,7 +224,9 @@ impl Ddpm {
             mom: [vec![0.0; n], vec![0.0; n]],
             mtheta: vec![0.0; n],
             smooth_w: vec![0.0; n],
-            scratch: vec![0.0; n],
+            scratch: [vec![0.0; n], vec![0.0; n]],
+            us_raw: [vec![0.0; n], vec![0.0; n]],
+            theta_raw: vec![0.0; n],
             alpha_s_raw: CellField::new(&g, 0.0),
             alpha_s: CellField::new(&g, 0.0),
             us: [CellField::new(&g, 0.0), CellField::new(&g, 0.0)],
@@ -279,13 +285,13 @@ impl Ddpm {
             self.alpha_s_raw.data[c] = self.volume[c] / vol;
             // Raw velocity per cell; the mass weights go into the smoothing.
             for d in 0..2 {
-                self.us[d].data[c] = if self.mass[c] > 0.0 {
+                self.us_raw[d][c] = if self.mass[c] > 0.0 {
                     self.mom[d][c] / self.mass[c]
                 } else {
                     0.0
                 };
             }
-            self.theta.data[c] = if self.mass[c] > 0.0 {
+            self.theta_raw[c] = if self.mass[c] > 0.0 {
                 self.mtheta[c] / self.mass[c]
             } else {
                 0.0
@@ -297,29 +303,32 @@ impl Ddpm {
                 n_min: self.solids.smoothing_min_parcels,
             };
             sm.weights(&self.count, &mut self.smooth_w);
-            sm.extensive(
-                &self.smooth_w,
+            // The four fields are smoothed independently of each other, two by two side
+            // by side.
+            let (w, mass) = (&self.smooth_w, &self.mass);
+            let [ux, uy] = &mut self.us;
+            let ([rx, ry], theta_raw) = (&self.us_raw, &self.theta_raw);
+            let (alpha_raw, alpha, theta) = (
                 &self.alpha_s_raw.data,
                 &mut self.alpha_s.data,
-            );
-            for d in 0..2 {
-                self.scratch.copy_from_slice(&self.us[d].data);
-                sm.intensive(
-                    &self.smooth_w,
-                    &self.mass,
-                    &self.scratch,
-                    &mut self.us[d].data,
-                );
-            }
-            self.scratch.copy_from_slice(&self.theta.data);
-            sm.intensive(
-                &self.smooth_w,
-                &self.mass,
-                &self.scratch,
                 &mut self.theta.data,
+            );
+            rayon::join(
+                || {
+                    sm.extensive(w, alpha_raw, alpha);
+                    sm.intensive(w, mass, theta_raw, theta);
+                },
+                || {
+                    sm.intensive(w, mass, rx, &mut ux.data);
+                    sm.intensive(w, mass, ry, &mut uy.data);
+                },
             );
         } else {
             self.alpha_s.data.copy_from_slice(&self.alpha_s_raw.data);
+            for d in 0..2 {
+                self.us[d].data.copy_from_slice(&self.us_raw[d]);
+            }
+            self.theta.data.copy_from_slice(&self.theta_raw);
         }
         // The smoothing does not conserve the grid integral of α_s; its error is
         // reported. In a closed domain (no outlet) the incompressible gas cannot take a
@@ -378,35 +387,34 @@ impl Ddpm {
                 self.pgrad[1][c] = 0.5 * (gy(i, j) + gy(i, j + 1));
             }
         }
-        for d in 0..2 {
-            self.carry_to_parcels(Carried::PressureGradient(d));
-        }
+        self.carry_to_parcels(Carried::PressureGradient);
     }
 
-    /// Replaces a cell field by the parcels' share of it, Sᵀ C f: the transposes of the
-    /// cap (the diagonal `cap_factor`) and of the smoothing, so that what the parcels
-    /// feel from it sums to what the grid's α_s = C S α_raw gives it.
+    /// Replaces the x and y components of a cell vector field by the parcels' share of
+    /// them, Sᵀ C f: the transposes of the cap (the diagonal `cap_factor`) and of the
+    /// smoothing, so that what the parcels feel from it sums to what the grid's
+    /// α_s = C S α_raw gives it. The two components side by side.
     fn carry_to_parcels(&mut self, which: Carried) {
-        let field = match which {
-            Carried::PressureGradient(d) => &mut self.pgrad[d],
-            Carried::KtgfAcceleration(d) => &mut self.ktgf_accel[d],
+        let [fx, fy] = match which {
+            Carried::PressureGradient => &mut self.pgrad,
+            Carried::KtgfAcceleration => &mut self.ktgf_accel,
         };
-        for (s, (f, c)) in self
-            .scratch
-            .iter_mut()
-            .zip(field.iter().zip(&self.cap_factor))
-        {
-            *s = f * c;
-        }
-        if self.solids.smoothing_min_parcels > 1.0 {
-            let sm = Smoother {
-                neighbours: &self.neighbours,
-                n_min: self.solids.smoothing_min_parcels,
-            };
-            sm.extensive_adjoint(&self.smooth_w, &self.scratch, field);
-        } else {
-            field.copy_from_slice(&self.scratch);
-        }
+        let [sx, sy] = &mut self.scratch;
+        let sm = (self.solids.smoothing_min_parcels > 1.0).then_some(Smoother {
+            neighbours: &self.neighbours,
+            n_min: self.solids.smoothing_min_parcels,
+        });
+        let (cap, w) = (&self.cap_factor, &self.smooth_w);
+        let carry = |field: &mut Vec<f64>, scratch: &mut Vec<f64>| {
+            for (s, (f, c)) in scratch.iter_mut().zip(field.iter().zip(cap)) {
+                *s = f * c;
+            }
+            match &sm {
+                Some(sm) => sm.extensive_adjoint(w, scratch, field),
+                None => field.copy_from_slice(scratch),
+            }
+        };
+        rayon::join(|| carry(fx, sx), || carry(fy, sy));
     }
 
     /// The parcels' share of the KTGF acceleration per cell: the cells' accelerations
@@ -418,8 +426,8 @@ impl Ddpm {
     fn parcel_ktgf_acceleration(&mut self) {
         for d in 0..2 {
             self.ktgf_accel[d].copy_from_slice(&self.ktgf_fields.accel_cell[d]);
-            self.carry_to_parcels(Carried::KtgfAcceleration(d));
         }
+        self.carry_to_parcels(Carried::KtgfAcceleration);
     }
 
     /// Injects the parcels of every patch for one step.
@@ -484,12 +492,12 @@ impl Ddpm {
     }
 }
 
-/// The cell fields the parcels feel through the transposes of the cap and the smoothing
-/// (`Ddpm::carry_to_parcels`), by component.
+/// The cell vector fields the parcels feel through the transposes of the cap and the
+/// smoothing (`Ddpm::carry_to_parcels`).
 #[derive(Clone, Copy)]
 enum Carried {
-    PressureGradient(usize),
-    KtgfAcceleration(usize),
+    PressureGradient,
+    KtgfAcceleration,
 }
 
 /// Copies face 0 onto the periodic seam face of face fields that were deposited into.
@@ -613,18 +621,11 @@ impl Model for Ddpm {
 
         lap(&mut t.drag);
 
-        // 3. The gas (it times itself).
-        let report = self.gas.step(dt, &self.alpha_g, &self.coupling)?;
-        lap(&mut 0.0);
-        self.continuity_residual = report.continuity_residual;
-
-        // 4. Parcel velocities with the new gas, then positions.
-        self.parcel_pressure_gradient();
-        let n = self.parcels.len();
-        let ktgf_accel = self
-            .ktgf
-            .is_some()
-            .then(|| [&self.ktgf_accel[0][..], &self.ktgf_accel[1][..]]);
+        // 3. The gas (it times itself), and beside its serial pressure solve Θ_p, which
+        // depends on neither the new gas nor the move (only on this step's KTGF fields
+        // and drag): on two or more threads it takes a thread the solve leaves idle.
+        // Its own time is kept apart (`theta_p`), outside the stages that add up to
+        // the step.
         let f = &self.ktgf_fields;
         let theta = self.ktgf.as_ref().map(|set| passes::ThetaInputs {
             transported: set.variant.transported(),
@@ -636,6 +637,29 @@ impl Model for Ddpm {
             dissipation_coefficient: &f.dissipation_coefficient.data,
             theta: &f.theta.data,
         });
+        let nearest = self.solids.deposition == Deposition::NearestCell;
+        let (gas, parcels, chunks) = (&mut self.gas, &mut self.parcels, &mut self.chunks);
+        let (alpha_g, coupling) = (&self.alpha_g, &self.coupling);
+        let (mut theta_clips, mut theta_s) = (0, 0.0);
+        let report = gas.step_beside(dt, alpha_g, coupling, &mut || {
+            if let Some(t) = &theta {
+                let start = Instant::now();
+                theta_clips = passes::theta(t, nearest, dt, parcels, chunks);
+                theta_s = start.elapsed().as_secs_f64();
+            }
+        })?;
+        self.counters.theta_clip += theta_clips;
+        t.theta_p = theta_s;
+        lap(&mut 0.0);
+        self.continuity_residual = report.continuity_residual;
+
+        // 4. Parcel velocities with the new gas, then positions.
+        self.parcel_pressure_gradient();
+        let n = self.parcels.len();
+        let ktgf_accel = self
+            .ktgf
+            .is_some()
+            .then(|| [&self.ktgf_accel[0][..], &self.ktgf_accel[1][..]]);
         let pushed = passes::push(
             &passes::PushInputs {
                 shapes: &self.shapes,
@@ -646,7 +670,6 @@ impl Model for Ddpm {
                     ktgf_accel,
                     pgrad: [&self.pgrad[0], &self.pgrad[1]],
                 },
-                theta,
                 boundaries: self.gas.boundaries,
                 wall_restitution: self.solids.wall_restitution,
                 dt,
@@ -655,7 +678,6 @@ impl Model for Ddpm {
             &mut self.chunks,
             &mut self.leaving,
         );
-        self.counters.theta_clip += pushed.theta_clips;
         // Outlets: removed last to first, each replaced by the last parcel.
         for &k in self.leaving.iter().rev() {
             self.counters.parcels_out += 1;

@@ -1,10 +1,10 @@
-//! The three passes of a DDPM step over the parcels, threaded over fixed chunks.
+//! The passes of a DDPM step over the parcels, threaded over fixed chunks.
 //!
 //! The parcels are cut into chunks of [`CHUNK`] consecutive parcels, a size that does
 //! not depend on the number of threads. Each chunk deposits into buffers of its own
 //! that cover only the band of grid rows its parcels touch (the parcels are kept
 //! ordered by cell, so a chunk spans a few rows); the buffers are then added into the
-//! grid one chunk after the other, in chunk order. Every grid sum is thus the same
+//! grid in chunk order, the grid rows in parallel. Every grid sum is thus the same
 //! sequence of floating-point additions whatever the number of threads, and a run gives
 //! the same numbers, bit for bit, on 1, 2 or N threads (no atomics, no per-thread
 //! partial sums).
@@ -12,8 +12,10 @@
 //! 1. [`deposit`]: parcel count, volume, mass, momentum and m Θ per cell.
 //! 2. [`drag`]: F_D, B = ΔtF_D/(1+ΔtF_D) and ũ_old of every parcel (kept in its
 //!    chunk for the push), β̃ and β̃ ũ_old on the faces, m F_D per cell.
-//! 3. [`push`]: the new velocity and position of every parcel, the sides (periodic
-//!    wrap, wall reflection, outlet flagged) and Θ_p.
+//! 3. [`theta`]: Θ_p of every parcel, from the KTGF fields and what the drag pass kept
+//!    (run beside the gas's pressure solve: it does not need the new gas).
+//! 4. [`push`]: the new velocity and position of every parcel with the new gas, and the
+//!    sides (periodic wrap, wall reflection, outlet flagged).
 //!
 //! The band of a chunk is found in [`deposit`] and reused by [`drag`], which runs on
 //! the same positions (both come before the push of the step).
@@ -32,10 +34,11 @@ use crate::parcels::{self, ParcelSlices, Parcels};
 /// reads x, y, u, v, d, ρ, weight, Θ (64); the drag reads x, y, u, v, d, ρ, weight
 /// (56) and writes B, F_D, ũ_old, ṽ_old (32), the two face stencils (64, compact),
 /// the cell (4, for the nearest-cell deposition of the study; a whole stencil, 48,
-/// with area weighting) and the KTGF acceleration (16); the push reads x, y, u, v, ρ,
-/// Θ (48) and what the drag wrote (116) and writes x, y, u, v, Θ (40). The re-sort
-/// every few steps is not counted.
-pub const PARCEL_BYTES_PER_STEP: usize = 64 + (56 + 32 + 68 + 16) + (48 + 116 + 40);
+/// with area weighting) and the KTGF acceleration (16); the Θ_p update reads ρ, Θ (16),
+/// the cell and F_D (12) and writes Θ (8); the push reads x, y, u, v, ρ (40) and what
+/// the drag wrote for it (108: the stencils, the cell, the KTGF acceleration, B, ũ_old,
+/// ṽ_old) and writes x, y, u, v (32). The re-sort every few steps is not counted.
+pub const PARCEL_BYTES_PER_STEP: usize = 64 + (56 + 32 + 68 + 16) + (16 + 12 + 8) + (40 + 108 + 32);
 
 /// Parcels per chunk: small enough that two threads share the work evenly, large
 /// enough that a chunk's band (its rows plus one on either side) is mostly its own.
@@ -112,8 +115,27 @@ impl Band {
         }
     }
 
+    /// The row in the band of grid row `g` of a layout of `n_rows` rows, if the band
+    /// holds it: the inverse of [`Band::rows`].
+    #[inline]
+    fn local_row(&self, g: usize, n_rows: usize) -> Option<usize> {
+        if g >= n_rows {
+            return None;
+        }
+        let r = if self.periodic {
+            if g >= self.ny {
+                return None;
+            }
+            (g + self.ny - self.base) % self.ny
+        } else {
+            g.checked_sub(self.base)?
+        };
+        (r < self.rows).then_some(r)
+    }
+
     /// (row in the band, row in the grid) of every band row that exists in a layout
-    /// of `n_rows` rows.
+    /// of `n_rows` rows: the reference of [`Band::local_row`] in the tests.
+    #[cfg(test)]
     fn rows(&self, n_rows: usize) -> impl Iterator<Item = (usize, usize)> + '_ {
         (0..self.rows).filter_map(move |r| {
             let g = if self.periodic {
@@ -199,31 +221,46 @@ pub fn deposit(shapes: &Shapes, p: &Parcels, all: &mut Vec<Chunk>, out: CellSums
                 deposit_chunk::<false>(shapes, p, range, ch);
             }
         });
+    // The chunks' buffers added into the grid row by row, the rows in parallel: each
+    // cell gets its chunks' sums in chunk order, whatever the thread that does its row.
     let [mx, my] = out.mom;
-    for f in [
-        &mut *out.count,
-        &mut *out.volume,
-        &mut *out.mass,
-        &mut *mx,
-        &mut *my,
-        &mut *out.mtheta,
-    ] {
-        f.fill(0.0);
-    }
-    for ch in &all[..p.len().div_ceil(CHUNK)] {
-        for (r, row) in ch.band.rows(g.ny) {
-            for i in 0..nx {
-                let (s, c) = (ch.cells[r * nx + i], row * nx + i);
-                out.count[c] += s[0];
-                out.volume[c] += s[1];
-                out.mass[c] += s[2];
-                mx[c] += s[3];
-                my[c] += s[4];
-                out.mtheta[c] += s[5];
+    let chunks = &all[..p.len().div_ceil(CHUNK)];
+    (
+        out.count.par_chunks_mut(nx),
+        out.volume.par_chunks_mut(nx),
+        out.mass.par_chunks_mut(nx),
+        mx.par_chunks_mut(nx),
+        my.par_chunks_mut(nx),
+        out.mtheta.par_chunks_mut(nx),
+    )
+        .into_par_iter()
+        .with_min_len(ROWS_MIN)
+        .enumerate()
+        .for_each(|(row, (count, volume, mass, mx, my, mtheta))| {
+            for f in [&mut *count, volume, mass, mx, my, mtheta] {
+                f.fill(0.0);
             }
-        }
-    }
+            for ch in chunks {
+                let Some(r) = ch.band.local_row(row, g.ny) else {
+                    continue;
+                };
+                let cells = &ch.cells[r * nx..(r + 1) * nx];
+                for i in 0..nx {
+                    let s = cells[i];
+                    count[i] += s[0];
+                    volume[i] += s[1];
+                    mass[i] += s[2];
+                    mx[i] += s[3];
+                    my[i] += s[4];
+                    mtheta[i] += s[5];
+                }
+            }
+        });
 }
+
+/// Grid rows a task of the row-parallel reductions takes at least (a row is little
+/// work: a few chunks' buffers of one row).
+const ROWS_MIN: usize = 8;
 
 fn deposit_chunk<const NEAREST: bool>(
     shapes: &Shapes,
@@ -386,38 +423,72 @@ pub fn drag(inp: &DragInputs, p: &Parcels, all: &mut Vec<Chunk>, out: DragSums) 
                 drag_chunk::<false>(inp, p, range, want_k, ch)
             };
         });
-    let mut k_cell = out.k_cell;
-    if let Some(k) = k_cell.as_deref_mut() {
-        k.fill(0.0);
-    }
-    for f in [&mut *out.k_x, &mut *out.ku_x, &mut *out.k_y, &mut *out.kv_y] {
-        f.fill(0.0);
-    }
-    let mut floor_hits = 0;
-    for ch in &all[..n.div_ceil(CHUNK)] {
-        floor_hits += ch.floor_hits;
-        for (r, row) in ch.band.rows(ny) {
-            if let Some(k) = k_cell.as_deref_mut() {
-                for i in 0..nx {
-                    k[row * nx + i] += ch.k_cell[r * nx + i];
+    // Added into the grid row by row, the rows in parallel, each cell and face in chunk
+    // order (as in `deposit`).
+    let chunks = &all[..n.div_ceil(CHUNK)];
+    let s = nx + 1;
+    let x_faces = (out.k_x.par_chunks_mut(s), out.ku_x.par_chunks_mut(s)).into_par_iter();
+    let y_faces = (out.k_y.par_chunks_mut(nx), out.kv_y.par_chunks_mut(nx)).into_par_iter();
+    let cells = |k: &mut [f64]| {
+        k.par_chunks_mut(nx)
+            .with_min_len(ROWS_MIN)
+            .enumerate()
+            .for_each(|(row, k)| {
+                k.fill(0.0);
+                for ch in chunks {
+                    if let Some(r) = ch.band.local_row(row, ny) {
+                        for (k, v) in k.iter_mut().zip(&ch.k_cell[r * nx..(r + 1) * nx]) {
+                            *k += v;
+                        }
+                    }
                 }
+            });
+    };
+    rayon::join(
+        || {
+            x_faces
+                .with_min_len(ROWS_MIN)
+                .enumerate()
+                .for_each(|(row, (k, ku))| {
+                    sum_face_row(chunks, row, ny, s, |ch| &ch.xf, k, ku);
+                });
+            y_faces
+                .with_min_len(ROWS_MIN)
+                .enumerate()
+                .for_each(|(row, (k, kv))| {
+                    sum_face_row(chunks, row, ny + 1, nx, |ch| &ch.yf, k, kv);
+                });
+        },
+        || {
+            if let Some(k) = out.k_cell {
+                cells(k);
             }
-            let s = nx + 1;
-            for i in 0..s {
-                let v = ch.xf[r * s + i];
-                out.k_x[row * s + i] += v[0];
-                out.ku_x[row * s + i] += v[1];
-            }
-        }
-        for (r, row) in ch.band.rows(ny + 1) {
-            for i in 0..nx {
-                let v = ch.yf[r * nx + i];
-                out.k_y[row * nx + i] += v[0];
-                out.kv_y[row * nx + i] += v[1];
+        },
+    );
+    chunks.iter().map(|ch| ch.floor_hits).sum()
+}
+
+/// Face row `row` (of `n_rows`, `stride` faces each) of β̃ (`k`) and β̃ ũ_old (`ku`): the
+/// `faces` buffers of the chunks whose bands hold it, added in chunk order.
+fn sum_face_row(
+    chunks: &[Chunk],
+    row: usize,
+    n_rows: usize,
+    stride: usize,
+    faces: impl Fn(&Chunk) -> &Vec<[f64; 2]>,
+    k: &mut [f64],
+    ku: &mut [f64],
+) {
+    k.fill(0.0);
+    ku.fill(0.0);
+    for ch in chunks {
+        if let Some(r) = ch.band.local_row(row, n_rows) {
+            for (i, v) in faces(ch)[r * stride..(r + 1) * stride].iter().enumerate() {
+                k[i] += v[0];
+                ku[i] += v[1];
             }
         }
     }
-    floor_hits
 }
 
 fn drag_chunk<const NEAREST: bool>(
@@ -565,21 +636,19 @@ pub struct PushInputs<'a> {
     pub u_g: &'a [f64],
     pub v_g: &'a [f64],
     pub forces: BodyForces<'a>,
-    pub theta: Option<ThetaInputs<'a>>,
     pub boundaries: Boundaries,
     pub wall_restitution: f64,
     pub dt: f64,
 }
 
-/// What the push found: Θ_p clipped, and the first non-finite parcel (id, x, y).
+/// What the push found: the first non-finite parcel (id, x, y).
 pub struct PushReport {
-    pub theta_clips: u64,
     pub non_finite: Option<(u64, f64, f64)>,
 }
 
-/// New velocities and positions of every parcel with the new gas, then the sides and
-/// Θ_p. Parcels that left through an outlet are listed in `leaving` (ascending), for
-/// the caller to remove.
+/// New velocities and positions of every parcel with the new gas, then the sides.
+/// Parcels that left through an outlet are listed in `leaving` (ascending), for the
+/// caller to remove.
 pub fn push(
     inp: &PushInputs,
     p: &mut Parcels,
@@ -599,12 +668,8 @@ pub fn push(
             }
         });
     leaving.clear();
-    let mut report = PushReport {
-        theta_clips: 0,
-        non_finite: None,
-    };
+    let mut report = PushReport { non_finite: None };
     for (c, ch) in chunks.iter().enumerate() {
-        report.theta_clips += ch.theta_clips;
         report.non_finite = report.non_finite.or(ch.non_finite);
         leaving.extend(ch.leaving.iter().map(|&l| c * CHUNK + l as usize));
     }
@@ -621,11 +686,8 @@ fn push_chunk<const NEAREST: bool>(
     let (lx, ly) = (g.lx(), g.ly());
     let bc = inp.boundaries;
     let dt = inp.dt;
-    ch.theta_clips = 0;
     ch.non_finite = None;
     ch.leaving.clear();
-    // Two loops: the motion (with the sides), then Θ_p, each with a short body so that
-    // the processor overlaps successive parcels (Θ_p does not depend on the move).
     let n = p.x.len();
     let (x, y, u, v) = (&mut p.x[..n], &mut p.y[..n], &mut p.u[..n], &mut p.v[..n]);
     let (rho, id) = (p.rho, p.id);
@@ -657,21 +719,55 @@ fn push_chunk<const NEAREST: bool>(
             ch.leaving.push(l as u32);
         }
     }
-    let Some(t) = &inp.theta else {
-        return;
+}
+
+/// Θ_p of every parcel (MODEL.md equation 11, or the grid Θ at its cell when Θ is not
+/// transported), from the KTGF fields of the step and what the drag pass kept (the
+/// cell and F_D of each parcel): it depends on neither the new gas nor the move, so it
+/// can run beside the gas step. Returns how many parcels were clipped at Θ_max.
+pub fn theta(t: &ThetaInputs, nearest: bool, dt: f64, p: &mut Parcels, all: &mut [Chunk]) -> u64 {
+    let n = p.len();
+    let chunks = &mut all[..n.div_ceil(CHUNK)];
+    p.theta
+        .par_chunks_mut(CHUNK)
+        .zip(p.rho.par_chunks(CHUNK))
+        .zip(chunks.par_iter_mut())
+        .for_each(|((theta, rho), ch)| {
+            ch.theta_clips = if nearest {
+                theta_chunk::<true>(t, dt, theta, rho, ch)
+            } else {
+                theta_chunk::<false>(t, dt, theta, rho, ch)
+            };
+        });
+    chunks.iter().map(|ch| ch.theta_clips).sum()
+}
+
+fn theta_chunk<const NEAREST: bool>(
+    t: &ThetaInputs,
+    dt: f64,
+    theta: &mut [f64],
+    rho: &[f64],
+    ch: &Chunk,
+) -> u64 {
+    let n = theta.len();
+    let (cell_idx, cell_st) = if NEAREST {
+        (&ch.cell_idx[..n], &ch.cell_st[..0])
+    } else {
+        (&ch.cell_idx[..0], &ch.cell_st[..n])
     };
     if !t.transported {
         for l in 0..n {
             // The cell stencil of the parcel's position before the move, as in the drag.
             let sc = &cell_stencil_of::<NEAREST>(cell_idx, cell_st, l);
-            p.theta[l] = gather_cell::<NEAREST>(sc, t.theta);
+            theta[l] = gather_cell::<NEAREST>(sc, t.theta);
         }
-        return;
+        return 0;
     }
     // In batches: the grid values gathered at each parcel's cell stencil (before the
     // move, as in the drag), then the update (`theta_p`), four wide where it can be;
     // batches of the drag pass's size.
     const BATCH: usize = crate::parcels::shape::BATCH;
+    let mut clips = 0;
     let (mut alpha, mut source, mut diss) = ([0.0; BATCH], [0.0; BATCH], [0.0; BATCH]);
     let mut cond = [0.0; BATCH];
     for start in (0..n).step_by(BATCH) {
@@ -691,13 +787,14 @@ fn push_chunk<const NEAREST: bool>(
             source: &source[..len],
             conduction_coefficient: &cond[..len],
             dissipation_coefficient: &diss[..len],
-            rho_p: &p.rho[start..end],
+            rho_p: &rho[start..end],
             f_d: &ch.f_d[start..end],
             dt,
             theta_max: t.theta_max,
         };
-        ch.theta_clips += theta_p::advance(&batch, &mut p.theta[start..end]);
+        clips += theta_p::advance(&batch, &mut theta[start..end]);
     }
+    clips
 }
 
 /// Applies the sides of one axis to a parcel at `pos` moving at `vel`: a periodic
@@ -751,6 +848,15 @@ mod tests {
                 let b = Band::of(&g, periodic, &ys);
                 let n_rows = if periodic { g.ny } else { g.ny + 1 };
                 let mapped: Vec<(usize, usize)> = b.rows(n_rows).collect();
+                // `local_row` is its inverse: the band row of each of these grid rows,
+                // and no other grid row, for the cell rows and the y-face rows alike.
+                for rows in [g.ny, g.ny + 1] {
+                    let mapped: Vec<(usize, usize)> = b.rows(rows).collect();
+                    for row in 0..rows + 2 {
+                        let want = mapped.iter().find(|m| m.1 == row).map(|m| m.0);
+                        assert_eq!(b.local_row(row, rows), want, "row {row} of {b:?}");
+                    }
+                }
                 let mut grid_rows: Vec<usize> = mapped.iter().map(|m| m.1).collect();
                 grid_rows.sort();
                 grid_rows.dedup();
