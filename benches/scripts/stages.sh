@@ -5,17 +5,25 @@
 # rounds for each binary, and the median of the per-round ratios first / last
 # (> 1: the last is faster).
 #
+# CASE may be a run's output folder: the steps are then timed from its last checkpoint
+# (a developed flow, `ddpm bench --from`). EXTRA holds further `ddpm bench` arguments,
+# split at spaces.
+#
 #   benches/scripts/stages.sh CASE old/target/release/ddpm target/release/ddpm
 #   REPS=5 STEPS=100 THREADS=1 benches/scripts/stages.sh …
+#   EXTRA='--set time.dt=2e-4' benches/scripts/stages.sh results/ddpm-study/study-a-ddpm-0.01 …
 set -euo pipefail
 CASE=$1
 shift
 REPS=${REPS:-5}
 STEPS=${STEPS:-100}
 THREADS=${THREADS:-1}
+START=("$CASE")
+[ -d "$CASE" ] && START=(--from "$CASE")
+read -r -a MORE <<< "${EXTRA:-}"
 for r in $(seq "$REPS"); do
   for b in "$@"; do
-    echo "$b $("$b" bench "$CASE" --steps "$STEPS" --warmup 10 --threads "$THREADS" --no-copy 2>&1 | grep '^{')"
+    echo "$b $("$b" bench "${START[@]}" "${MORE[@]}" --steps "$STEPS" --warmup 10 --threads "$THREADS" --no-copy 2>&1 | grep '^{')"
   done
 done | python3 -c '
 import json, statistics, sys
