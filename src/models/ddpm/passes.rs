@@ -18,7 +18,8 @@
 //!    sides (periodic wrap, wall reflection, outlet flagged).
 //!
 //! The band of a chunk is found in [`deposit`] and reused by [`drag`], which runs on
-//! the same positions (both come before the push of the step).
+//! the same positions (both come before the push of the step); so are, with the
+//! nearest-cell deposition, each parcel's cell and face stencils.
 
 use rayon::prelude::*;
 
@@ -30,15 +31,16 @@ use crate::parcels::shape::{Bilinear, Deposition, NearestBatch, Shapes, Stencil4
 use crate::parcels::{self, ParcelSlices, Parcels};
 
 /// Bytes of the parcel arrays one DDPM step with the KTGF reads or writes per parcel
-/// (the grid fields, a few hundred kB, stay in cache and are not counted): the deposit
-/// reads x, y, u, v, d, ρ, weight, Θ (64); the drag reads x, y, u, v, d, ρ, weight
-/// (56) and writes B, F_D, ũ_old, ṽ_old (32), the two face stencils (64, compact),
-/// the cell (4, for the nearest-cell deposition of the study; a whole stencil, 48,
-/// with area weighting) and the KTGF acceleration (16); the Θ_p update reads ρ, Θ (16),
+/// (the grid fields, a few hundred kB, stay in cache and are not counted), with the
+/// nearest-cell deposition of the study: the deposit reads x, y, u, v, d, ρ, weight, Θ
+/// (64) and writes the two face stencils (64, compact) and the cell (4); the drag reads
+/// u, v, d, ρ, weight (40) and the stencils and cell (68), and writes B, F_D, ũ_old,
+/// ṽ_old (32) and the KTGF acceleration (16); the Θ_p update reads ρ, Θ (16),
 /// the cell and F_D (12) and writes Θ (8); the push reads x, y, u, v, ρ (40) and what
 /// the drag wrote for it (108: the stencils, the cell, the KTGF acceleration, B, ũ_old,
 /// ṽ_old) and writes x, y, u, v (32). The re-sort every few steps is not counted.
-pub const PARCEL_BYTES_PER_STEP: usize = 64 + (56 + 32 + 68 + 16) + (16 + 12 + 8) + (40 + 108 + 32);
+pub const PARCEL_BYTES_PER_STEP: usize =
+    (64 + 68) + (40 + 68 + 32 + 16) + (16 + 12 + 8) + (40 + 108 + 32);
 
 /// Parcels per chunk: small enough that two threads share the work evenly, large
 /// enough that a chunk's band (its rows plus one on either side) is mostly its own.
@@ -69,11 +71,22 @@ impl Band {
     /// above).
     fn of(grid: &Grid, periodic: bool, y: &[f64]) -> Band {
         let ny = grid.ny;
-        let (mut lo, mut hi) = (usize::MAX, 0);
+        // The row of a height is monotone in it, so the lowest and highest rows are
+        // those of the lowest and highest parcel: one division a chunk, not a parcel.
+        // A NaN height (row 0, as `cell_row` gives it) takes no part in the comparisons
+        // and puts row 0 in the band.
+        let (mut y_lo, mut y_hi, mut nan) = (f64::INFINITY, f64::NEG_INFINITY, false);
         for &yk in y {
-            let j = cell_row(grid, yk);
-            lo = lo.min(j);
-            hi = hi.max(j);
+            y_lo = if yk < y_lo { yk } else { y_lo };
+            y_hi = if yk > y_hi { yk } else { y_hi };
+            nan |= yk.is_nan();
+        }
+        let (mut lo, mut hi) = (usize::MAX, 0);
+        if y_lo <= y_hi {
+            (lo, hi) = (cell_row(grid, y_lo), cell_row(grid, y_hi));
+        }
+        if nan {
+            lo = 0;
         }
         if y.is_empty() {
             return Band {
@@ -165,8 +178,9 @@ pub struct Chunk {
     v_old: Vec<f64>,
     /// Per parcel: its x-face and y-face stencils (compact), its cell (the index alone for the
     /// nearest cell, `cell_idx`; the stencil for area weighting, `cell_st`) and its
-    /// KTGF acceleration, found by the drag pass and used again by the push (same
-    /// positions, same KTGF fields).
+    /// KTGF acceleration, used by the drag pass and again by the push (same positions,
+    /// same KTGF fields). The stencils are found by the deposit with the nearest cell
+    /// (in batches, with the cell it deposits to), by the drag with area weighting.
     faces: Vec<[Bilinear; 2]>,
     cell_idx: Vec<u32>,
     cell_st: Vec<Stencil4>,
@@ -216,6 +230,9 @@ pub fn deposit(shapes: &Shapes, p: &Parcels, all: &mut Vec<Chunk>, out: CellSums
             ch.band = Band::of(g, py, &p.y[range.clone()]);
             zeroed(&mut ch.cells, ch.band.rows * nx, [0.0; 6]);
             if nearest {
+                // Every entry is written by the pass.
+                ch.faces.resize(range.len(), [Bilinear::default(); 2]);
+                ch.cell_idx.resize(range.len(), 0);
                 deposit_chunk::<true>(shapes, p, range, ch);
             } else {
                 deposit_chunk::<false>(shapes, p, range, ch);
@@ -281,26 +298,42 @@ fn deposit_chunk<const NEAREST: bool>(
         theta,
     } = p.slices(range);
     first_n!(n; x, y, u, v, d, rho, weight, theta);
-    for k in 0..n {
+    let sums = |k: usize| {
         let vk = parcels::volume(weight[k], d[k]);
         let mk = rho[k] * vk;
-        let a = [1.0, vk, mk, mk * u[k], mk * v[k], mk * theta[k]];
-        let sc = cell_stencil::<NEAREST>(shapes, x[k], y[k]);
-        for m in 0..if NEAREST { 1 } else { 4 } {
-            let s = &mut ch.cells[ch.band.local(sc.idx[m], nx)];
-            for q in 0..6 {
-                s[q] += if NEAREST { a[q] } else { sc.w[m] * a[q] };
+        [1.0, vk, mk, mk * u[k], mk * v[k], mk * theta[k]]
+    };
+    if !NEAREST {
+        for k in 0..n {
+            let a = sums(k);
+            let sc = shapes.area_weighting(x[k], y[k]);
+            for m in 0..4 {
+                let s = &mut ch.cells[ch.band.local(sc.idx[m], nx)];
+                for q in 0..6 {
+                    s[q] += sc.w[m] * a[q];
+                }
             }
         }
+        return;
     }
-}
-
-#[inline(always)]
-fn cell_stencil<const NEAREST: bool>(shapes: &Shapes, x: f64, y: f64) -> Stencil4 {
-    if NEAREST {
-        shapes.nearest_cell(x, y)
-    } else {
-        shapes.area_weighting(x, y)
+    // The nearest cell with the two face stencils, in batches (four wide where the
+    // processor can), kept for the drag pass, which runs on the same positions.
+    let mut stencils = NearestBatch::default();
+    const BATCH: usize = crate::parcels::shape::BATCH;
+    let (faces, cells) = (&mut ch.faces[..n], &mut ch.cell_idx[..n]);
+    for start in (0..n).step_by(BATCH) {
+        let end = (start + BATCH).min(n);
+        shapes.nearest_batch(&x[start..end], &y[start..end], &mut stencils);
+        for k in start..end {
+            let cell = stencils.cell[k - start];
+            faces[k] = stencils.faces(k - start);
+            cells[k] = cell;
+            let a = sums(k);
+            let s = &mut ch.cells[ch.band.local(cell, nx)];
+            for q in 0..6 {
+                s[q] += a[q];
+            }
+        }
     }
 }
 
@@ -410,10 +443,9 @@ pub fn drag(inp: &DragInputs, p: &Parcels, all: &mut Vec<Chunk>, out: DragSums) 
             for v in [&mut ch.b, &mut ch.f_d, &mut ch.u_old, &mut ch.v_old] {
                 v.resize(len, 0.0);
             }
-            ch.faces.resize(len, [Bilinear::default(); 2]);
-            if nearest {
-                ch.cell_idx.resize(len, 0);
-            } else {
+            // With the nearest cell the deposit pass found the stencils.
+            if !nearest {
+                ch.faces.resize(len, [Bilinear::default(); 2]);
                 ch.cell_st.resize(len, Stencil4::default());
             }
             ch.kacc.resize(len, [0.0; 2]);
@@ -534,19 +566,11 @@ fn drag_chunk<const NEAREST: bool>(
     // of ~1,000 instructions a parcel did not; the arithmetic is the same.
     const BATCH: usize = crate::parcels::shape::BATCH;
     let (mut slip, mut ag, mut hind) = ([0.0; BATCH], [0.0; BATCH], [0.0; BATCH]);
-    let mut stencils = NearestBatch::default();
     for start in (0..n).step_by(BATCH) {
         let end = (start + BATCH).min(n);
-        if NEAREST {
-            sh.nearest_batch(&x[start..end], &y[start..end], &mut stencils);
-        }
         for l in start..end {
             let (compact, sc) = if NEAREST {
-                let k = l - start;
-                (
-                    stencils.faces(k),
-                    cell_stencil_of::<true>(&stencils.cell, &[], k),
-                )
+                (faces[l], cell_stencil_of::<true>(cell_idx, &[], l))
             } else {
                 sh.all_parts::<false>(x[l], y[l])
             };
@@ -569,10 +593,8 @@ fn drag_chunk<const NEAREST: bool>(
             u_old[l] = u[l] + dt * ax;
             v_old[l] = v[l] + dt * ay;
             kaccs[l] = kacc;
-            faces[l] = compact;
-            if NEAREST {
-                cell_idx[l] = sc.idx[0];
-            } else {
+            if !NEAREST {
+                faces[l] = compact;
                 cell_st[l] = sc;
             }
         }
