@@ -433,6 +433,19 @@ fn bench_prints_text_and_json() {
     assert!(json["stages_ms"]["gas_pressure_solve"].as_f64().unwrap() >= 0.0);
 }
 
+/// A run of the built-in KTGF riser on 16 × 24 cells, its hot square of Θ = 1 m²/s² in
+/// the middle, into `dir`, with the settings `set` (each a `--set`).
+fn small_ktgf_run(dir: &Path, set: &[&str]) {
+    let mut cmd = ddpm();
+    cmd.args(["run", "riser-ktgf", "--set", "grid.lx=0.024", "--set"])
+        .args(["grid.ly=0.036", "--set"])
+        .args(["ktgf.hot_square={center=[0.012,0.018],size=0.006,theta=1.0}"]);
+    for s in set {
+        cmd.args(["--set", s]);
+    }
+    succeeds(cmd.arg("--out").arg(dir));
+}
+
 /// `ddpm report` reads each run's monitors for how often its limiters acted per step in
 /// the averaging window: for a DDPM run, the increase of each cumulative counter from
 /// the window's first monitor row to its last, over the steps between them.
@@ -440,19 +453,13 @@ fn bench_prints_text_and_json() {
 fn report_counts_the_limiters_in_the_window() {
     let tmp = tempfile::tempdir().unwrap();
     let run = tmp.path().join("r");
-    succeeds(
-        ddpm()
-            .args(["run", "riser-ktgf", "--set", "grid.lx=0.024", "--set"])
-            .args(["grid.ly=0.036", "--set"])
-            .args(["ktgf.hot_square={center=[0.012,0.018],size=0.006,theta=1.0}"])
-            .args([
-                "--set",
-                "time.end=0.006",
-                "--set",
-                "output.monitor_interval=0.001",
-            ])
-            .args(["--set", "output.statistics_start=0.002", "--out"])
-            .arg(&run),
+    small_ktgf_run(
+        &run,
+        &[
+            "time.end=0.006",
+            "output.monitor_interval=0.001",
+            "output.statistics_start=0.002",
+        ],
     );
     let out = succeeds(ddpm().args(["report", "--format", "csv"]).arg(&run));
     let text = String::from_utf8_lossy(&out.stdout).to_string();
@@ -550,15 +557,13 @@ fn a_limiter_that_sets_the_flow_is_warned_of() {
 fn summarize_averages_a_run_again() {
     let tmp = tempfile::tempdir().unwrap();
     let run = tmp.path().join("r");
-    succeeds(
-        ddpm()
-            .args(["run", "riser-ktgf", "--set", "grid.lx=0.024", "--set"])
-            .args(["grid.ly=0.036", "--set"])
-            .args(["ktgf.hot_square={center=[0.012,0.018],size=0.006,theta=1.0}"])
-            .args(["--set", "time.end=0.008", "--set"])
-            .args(["output.monitor_interval=0.0005", "--set"])
-            .args(["output.statistics_start=0.002", "--out"])
-            .arg(&run),
+    small_ktgf_run(
+        &run,
+        &[
+            "time.end=0.008",
+            "output.monitor_interval=0.0005",
+            "output.statistics_start=0.002",
+        ],
     );
     let path = run.join("summary.json");
     let written = fs::read_to_string(&path).unwrap();
