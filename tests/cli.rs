@@ -631,3 +631,22 @@ fn summarize_averages_a_run_again() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("has not finished"), "{err}");
 }
+
+/// A table printed into a pipe whose reader has gone (`ddpm cases | head -1` once `head`
+/// has its line) ends the command quietly, as other command-line tools do, not with a
+/// panic and its backtrace on the terminal.
+#[cfg(unix)]
+#[test]
+fn a_closed_pipe_ends_a_command_quietly() {
+    let (reader, writer) = std::io::pipe().unwrap();
+    drop(reader);
+    let out = std::process::Command::new(assert_cmd::cargo::cargo_bin!("ddpm"))
+        .arg("cases")
+        .stdout(writer)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!err.contains("panicked"), "{err}");
+    use std::os::unix::process::ExitStatusExt;
+    assert_eq!(out.status.signal(), Some(13), "{:?}", out.status);
+}

@@ -165,6 +165,14 @@ enum ReportFormat {
 const BAD_INPUT: u8 = 2;
 
 pub fn main() -> ExitCode {
+    // Rust ignores SIGPIPE, so a table printed into a pipe that has closed (`ddpm report
+    // … | head`) would end in a panic at the next line; with the default action the
+    // program ends there quietly, as other command-line tools do.
+    #[cfg(unix)]
+    // SAFETY: setting a signal's disposition to its default, before any thread starts.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
     let cli = Cli::parse();
     match cli.command.unwrap_or(Command::Run(RunArgs::default())) {
         Command::Run(args) => run(args),
@@ -1124,14 +1132,17 @@ fn summarize(dirs: &[PathBuf], from: Option<f64>) -> ExitCode {
             }
         }
     }
-    for (dir, summary, finals, av) in &done {
+    // Every summary written before any table is printed.
+    for (dir, summary, _, _) in &done {
         let path = dir.join("summary.json");
         let text = serde_json::to_string_pretty(summary).expect("serialisable") + "\n";
         if let Err(e) = write_atomic(&path, text.as_bytes()) {
             eprintln!("error: cannot write {}: {e}", path.display());
             return ExitCode::FAILURE;
         }
-        println!("{}:", path.display());
+    }
+    for (dir, _, finals, av) in &done {
+        println!("{}:", dir.join("summary.json").display());
         let finals: Vec<(&str, f64)> = finals.iter().map(|(n, v)| (n.as_str(), *v)).collect();
         print_averages(&finals, av);
         println!();
