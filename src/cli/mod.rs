@@ -1133,7 +1133,7 @@ fn summarize(dirs: &[PathBuf], from: Option<f64>) -> ExitCode {
         }
     }
     // Every summary written before any table is printed.
-    for (dir, summary, _, _) in &done {
+    for Summarized { dir, summary, .. } in &done {
         let path = dir.join("summary.json");
         let text = serde_json::to_string_pretty(summary).expect("serialisable") + "\n";
         if let Err(e) = write_atomic(&path, text.as_bytes()) {
@@ -1141,7 +1141,10 @@ fn summarize(dirs: &[PathBuf], from: Option<f64>) -> ExitCode {
             return ExitCode::FAILURE;
         }
     }
-    for (dir, _, finals, av) in &done {
+    for Summarized {
+        dir, finals, av, ..
+    } in &done
+    {
         println!("{}:", dir.join("summary.json").display());
         let finals: Vec<(&str, f64)> = finals.iter().map(|(n, v)| (n.as_str(), *v)).collect();
         print_averages(&finals, av);
@@ -1150,13 +1153,18 @@ fn summarize(dirs: &[PathBuf], from: Option<f64>) -> ExitCode {
     ExitCode::SUCCESS
 }
 
+/// A run folder's summary averaged again by [`summarized`], before it is written.
+struct Summarized {
+    dir: PathBuf,
+    summary: serde_json::Value,
+    /// Each monitor's last value, in the order of `av.stats`.
+    finals: Vec<(String, f64)>,
+    av: Averaged,
+}
+
 /// A run folder's summary with its monitors averaged again from `from` (the case's
 /// window when `None`), and the monitors' final values.
-#[allow(clippy::type_complexity)]
-fn summarized(
-    dir: &Path,
-    from: Option<f64>,
-) -> Result<(PathBuf, serde_json::Value, Vec<(String, f64)>, Averaged), String> {
+fn summarized(dir: &Path, from: Option<f64>) -> Result<Summarized, String> {
     let read = |name: &str| {
         let path = dir.join(name);
         std::fs::read_to_string(&path).map_err(|e| match e.kind() {
@@ -1201,7 +1209,12 @@ fn summarized(
         .cloned()
         .zip(table.rows[table.rows.len() - 1][2..].iter().copied())
         .collect();
-    Ok((dir.to_path_buf(), summary, finals, av))
+    Ok(Summarized {
+        dir: dir.to_path_buf(),
+        summary,
+        finals,
+        av,
+    })
 }
 
 /// What a run's monitors say over its averaging window: what `summary.json` and the
