@@ -15,7 +15,7 @@
 # skipped without it). ONLY (an extended regular expression) runs the runs whose
 # names it matches, all of them by default; SED_ALL, a sed expression applied to every
 # run's case.toml first (the scheme of a run made with another). Then packing_rate.py OUT/* prints the table of the README.
-# About 20 minutes on two CPUs.
+# All the runs take about 40 minutes on two CPUs.
 set -euo pipefail
 FROM=$(realpath "$1"); OUT=$2; BIN=$(realpath "${3:-target/release/ddpm}")
 PATCHED=${4:+$(realpath "$4")}
