@@ -56,6 +56,11 @@ full-half-predicted-4e-4|4e-4||DDPM_PREDICT=0.5|patched
 full-half-predicted-2e-4|2e-4||DDPM_PREDICT=0.5|patched
 full-half-predicted-1e-4|1e-4||DDPM_PREDICT=0.5|patched
 full-half-predicted-5e-5|5e-5||DDPM_PREDICT=0.5|patched
+full-mid-conservative-2e-4|2e-4||DDPM_PREDICT=0.5 DDPM_CONSERVE=1|patched
+full-mid-conservative-1e-4|1e-4||DDPM_PREDICT=0.5 DDPM_CONSERVE=1|patched
+full-mid-conservative-5e-5|5e-5||DDPM_PREDICT=0.5 DDPM_CONSERVE=1|patched
+full-mid-conservative-2.5e-5|2.5e-5||DDPM_PREDICT=0.5 DDPM_CONSERVE=1|patched
+full-1.25e-5|1.25e-5|||plain
 drag-only-area-2e-4|2e-4|$NOKTGF;s/^deposition = .*/deposition = \"area-weighting\"/||plain
 drag-only-area-5e-5|5e-5|$NOKTGF;s/^deposition = .*/deposition = \"area-weighting\"/||plain
 drag-only-bdf1-2e-4|2e-4|$NOKTGF;s/^scheme = .*/scheme = \"first-order\"/||plain
