@@ -25,7 +25,9 @@ def summary(rows, window):
     first, last = rows[0], rows[-1]
     span = last["time_s"] - first["time_s"]
     # Steps from the time and the step of each monitor interval: the monitors are
-    # written every interval, each row holding the step in use at its end.
+    # written every interval, each row holding the step in use at its end. Where the
+    # granular CFL shortened steps (the last column) this count, and so the cells per
+    # step, is an estimate: the monitors do not count the steps themselves.
     steps = 0.0
     for a, b in zip(rows, rows[1:]):
         steps += (b["time_s"] - a["time_s"]) / b["dt_s"]
@@ -44,7 +46,6 @@ def summary(rows, window):
     stds = [a / n for a, n in sums if n > 0]
     theta = sum(r["theta_mass_avg_m2_s2"] for r in rows[1:]) / (len(rows) - 1)
     return {
-        "span": span,
         "caps_per_step": caps / (steps + reduced),
         "g0_per_step": g0 / (steps + reduced),
         "stds": stds,

@@ -1,21 +1,22 @@
 #!/usr/bin/env bash
-# Paired short runs from one developed state: what sets how many cells reach the
-# packing limit, and with it the std of α_s, at ᾱ_s = 0.05. Every run starts from the
-# same checkpoint and runs SPAN s (default 0.3 s) on one thread, two runs at a time;
-# the runs differ in Δt and in one choice of the model or the scheme each. While
-# their flows are still close to each other (the first few tenths of a second), the
+# Paired short runs from one developed state: what the step changes in the clustering
+# (the std of α_s and the cells at the packing limit) at the dense loadings. Every run
+# starts from the same checkpoint and runs SPAN s (default 0.3 s) on one thread, two
+# runs at a time; the runs differ in Δt and in one choice of the model or the scheme
+# each. While their flows are still close to each other (about the first 0.1 s), the
 # differences between them are the effect of that choice, not the chaos of the flow.
 #
 #   run.sh FROM OUT [BIN] [PATCHED_BIN]
 #
-# FROM: a run folder with a checkpoint (full-length-0.05-dt2e-4 at 20 s, or any
-# developed run of study-a-ddpm-0.05); OUT: where the runs go; BIN: the ddpm binary
-# (default target/release/ddpm); PATCHED_BIN: a binary built with variants.patch
-# applied (the Θ_p substeps and the packing experiment; the runs that need it are
-# skipped without it). ONLY (an extended regular expression) runs the runs whose
-# names it matches, all of them by default; SED_ALL, a sed expression applied to every
-# run's case.toml first (the scheme of a run made with another). Then packing_rate.py OUT/* prints the table of the README.
-# All the runs take about 40 minutes on two CPUs.
+# FROM: a run folder with a checkpoint of a developed flow (full-length-0.05-dt2e-4 at
+# 20 s; for the other loadings see README.md); OUT: where the runs go; BIN: the ddpm
+# binary (default target/release/ddpm); PATCHED_BIN: a binary built with
+# variants.patch applied (the experiments chosen by DDPM_* variables; the runs that
+# need it are skipped without it). ONLY (an extended regular expression) runs the runs
+# whose names it matches, all of them by default; SED_ALL, a sed expression applied to
+# every run's case.toml first (the scheme of a run made with another). Then
+# packing_rate.py OUT/* prints the table of the README. All the runs take about 40
+# minutes on two CPUs.
 set -euo pipefail
 FROM=$(realpath "$1"); OUT=$2; BIN=$(realpath "${3:-target/release/ddpm}")
 PATCHED=${4:+$(realpath "$4")}
