@@ -33,12 +33,22 @@ static GLOBAL: Counting = Counting;
 
 #[test]
 fn a_ddpm_step_allocates_nothing() {
+    // Both instants the gas may see the solids at (the second deposits the parcels half
+    // a step ahead as well).
+    for at in ["start-of-step", "mid-step"] {
+        steps_allocate_nothing(at);
+    }
+}
+
+fn steps_allocate_nothing(at: &str) {
     // The study's full-physics case on a 24 × 48 section (11,520 parcels: six chunks).
     let b = find_builtin("study-a-ddpm-0.01").unwrap();
+    let at = format!("solids.gas_alpha_at={at}");
     let overrides: Vec<String> = [
         "grid.lx=0.036",
         "grid.ly=0.072",
         "ktgf.hot_square={center=[0.018,0.036],size=0.009,theta=1.0}",
+        &at,
     ]
     .iter()
     .map(|s| s.to_string())
@@ -60,6 +70,6 @@ fn a_ddpm_step_allocates_nothing() {
             m.step(case.dt).unwrap();
         }
         let allocated = ALLOCATIONS.load(Ordering::Relaxed) - before;
-        assert_eq!(allocated, 0, "{allocated} allocations in 25 steps");
+        assert_eq!(allocated, 0, "{at}: {allocated} allocations in 25 steps");
     });
 }

@@ -121,10 +121,16 @@ fn momentum_step(m: &mut Ddpm, dt: f64) -> [f64; 2] {
 /// Δ(P_gas + P_solids) = Δt Σ [G (V_domain) + g (M_gas + M_solids)] per step.
 /// (With BDF1 for the gas: the parcels' momentum is advanced by backward Euler, and so
 /// is the gas's; BDF2 conserves 1.5 Pⁿ⁺¹ − 0.5 Pⁿ instead.)
+///
+/// So does the step whose gas sees the parcels half a step ahead (`gas_alpha_at =
+/// "mid-step"`): the parcels feel the new pressure through the transposes of the
+/// deposit the gas saw.
 #[test]
 fn riser_conserves_parcels_mass_and_mixture_momentum() {
     for deposition in ["nearest-cell", "area-weighting"] {
-        conservation(deposition, "");
+        for at in ["start-of-step", "mid-step"] {
+            conservation(deposition, at, "");
+        }
     }
 }
 
@@ -139,29 +145,32 @@ fn riser_conserves_parcels_mass_and_mixture_momentum() {
 /// pressure gradient then carried.)
 #[test]
 fn riser_with_ktgf_conserves_mixture_momentum() {
-    for (variant, deposition) in [
-        ("transport-full", "nearest-cell"),
-        ("transport-full", "area-weighting"),
-        ("transport-pressure", "nearest-cell"),
-        ("algebraic-pressure", "nearest-cell"),
+    for (variant, deposition, at) in [
+        ("transport-full", "nearest-cell", "start-of-step"),
+        ("transport-full", "area-weighting", "start-of-step"),
+        ("transport-pressure", "nearest-cell", "start-of-step"),
+        ("algebraic-pressure", "nearest-cell", "start-of-step"),
+        ("transport-full", "nearest-cell", "mid-step"),
+        ("transport-full", "area-weighting", "mid-step"),
     ] {
         let ktgf = format!(
             "[ktgf]\nvariant = \"{variant}\"\ninitial_theta = 1e-4\n\
              hot_square = {{ center = [0.012, 0.024], size = 0.006, theta = 1.0 }}\n"
         );
-        conservation(deposition, &ktgf);
+        conservation(deposition, at, &ktgf);
     }
 }
 
-fn conservation(deposition: &str, extra: &str) {
+fn conservation(deposition: &str, at: &str, extra: &str) {
     let case = riser_case(16, 32, extra);
     let label = format!(
-        "{deposition}, {}",
+        "{deposition}, {at}, {}",
         extra.lines().nth(1).unwrap_or("no KTGF")
     );
     let overrides = [
         "time.scheme=first-order".to_string(),
         format!("solids.deposition={deposition}"),
+        format!("solids.gas_alpha_at={at}"),
     ];
     let case = Case::from_str(&case.source, "t.toml", &overrides).unwrap();
     let mut m = build(&case, None);
@@ -510,6 +519,12 @@ fn monitor(m: &Ddpm, name: &str) -> f64 {
 /// parcels: four chunks of the parcel passes, shared unevenly by 3 threads).
 #[test]
 fn results_do_not_depend_on_the_thread_count() {
+    for at in ["start-of-step", "mid-step"] {
+        same_on_any_thread_count(at);
+    }
+}
+
+fn same_on_any_thread_count(at: &str) {
     let run = |threads: usize| {
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
@@ -519,7 +534,10 @@ fn results_do_not_depend_on_the_thread_count() {
             let c = riser_case(
                 20,
                 40,
-                "[ktgf]\nhot_square = { center = [0.015, 0.03], size = 0.009, theta = 1.0 }\n",
+                &format!(
+                    "gas_alpha_at = \"{at}\"\n[ktgf]\n\
+                     hot_square = {{ center = [0.015, 0.03], size = 0.009, theta = 1.0 }}\n"
+                ),
             );
             let mut m = build(&c, None);
             for _ in 0..100 {
@@ -550,7 +568,7 @@ fn results_do_not_depend_on_the_thread_count() {
         let differ = one.iter().zip(&other).filter(|(a, b)| a != b).count();
         assert_eq!(
             differ, 0,
-            "{differ} values differ between 1 and {threads} threads"
+            "{at}: {differ} values differ between 1 and {threads} threads"
         );
     }
 }
@@ -583,4 +601,91 @@ fn counters_are_the_cumulative_monitors() {
     let gas = Case::from_str(tg.text, "taylor-green.toml", &[]).unwrap();
     let (g, _) = setup::model(&gas);
     assert!(g.monitors().iter().all(|x| !x.cumulative));
+}
+
+/// With `gas_alpha_at = "mid-step"` the gas step is given the α_g of the parcels moved
+/// half a step ahead, x + ½Δt u: the same, to round-off, as the α_g of a model built
+/// from the parcels moved there by hand (this test's own wrap at the periodic sides and
+/// mirror at the walls), and far from that of the parcels where they are. Parcels at
+/// 1 m/s in random directions with Δt = 2e-3 s move 1 mm in half a step, two thirds of
+/// a cell, so many cross a periodic side or meet a wall; both kernels, periodic and
+/// walled boxes. (Built anew, the parcels are sorted by cell, so each cell's sum is
+/// added in another order: hence round-off, 1e-12, and not the same bits.)
+#[test]
+fn mid_step_gas_sees_the_parcels_half_a_step_ahead() {
+    use ddpm::parcels::random::{Purpose, Stream};
+    for (left, deposition) in [
+        ("periodic", "nearest-cell"),
+        ("free-slip-wall", "area-weighting"),
+    ] {
+        let extra = format!(
+            "[solids]\nvolume_fraction = 0.0\ndeposition = \"{deposition}\"\n\
+             gas_alpha_at = \"mid-step\"\n[physics]\ngravity = [0.0, 0.0]\n"
+        );
+        let case = common::grid_case(
+            "ahead",
+            3,
+            12,
+            16,
+            [left, left, "periodic", "periodic"],
+            &extra,
+        );
+        let (lx, ly) = (12.0 * 0.0015, 16.0 * 0.0015);
+        let mut rng = Stream::new(7, Purpose::InitialPositions, 0);
+        let mut p = Parcels::default();
+        for id in 0..2000 {
+            let angle = std::f64::consts::TAU * rng.uniform();
+            p.push(NewParcel {
+                x: lx * rng.uniform(),
+                y: ly * rng.uniform(),
+                u: angle.cos(),
+                v: angle.sin(),
+                d: 100e-6,
+                rho: 1500.0,
+                weight: 1.0e4,
+                theta: 0.0,
+                tag: 0,
+                id,
+            });
+        }
+        let dt = 2e-3;
+        let mut moved = p.clone();
+        for k in 0..moved.len() {
+            let (x, y) = (
+                moved.x[k] + 0.5 * dt * moved.u[k],
+                moved.y[k] + 0.5 * dt * moved.v[k],
+            );
+            moved.x[k] = if left == "periodic" {
+                x.rem_euclid(lx)
+            } else if x < 0.0 {
+                -x
+            } else if x >= lx {
+                2.0 * lx - x
+            } else {
+                x
+            };
+            moved.y[k] = y.rem_euclid(ly);
+        }
+        let mut m = build(&case, Some(p));
+        let start: Vec<f64> = m.alpha_g.data.clone();
+        m.step(dt).unwrap();
+        let expected = build(&case, Some(moved)).alpha_g.data;
+        let seen = &m.gas.alpha().data;
+        let diff = |a: &[f64], b: &[f64]| {
+            a.iter()
+                .zip(b)
+                .map(|(a, b)| (a - b).abs())
+                .fold(0.0, f64::max)
+        };
+        let (off, moved_by) = (diff(seen, &expected), diff(&start, &expected));
+        println!("{left}, {deposition}: |α_g − moved| {off:.2e}, the move itself {moved_by:.2e}");
+        assert!(
+            off < 1e-12,
+            "{left}, {deposition}: the gas's α_g is {off:.2e} off the moved parcels'"
+        );
+        assert!(
+            moved_by > 1e-3,
+            "{left}, {deposition}: the move changed α_g by {moved_by:.2e} only"
+        );
+    }
 }

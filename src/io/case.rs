@@ -15,7 +15,7 @@ use crate::boundary::{Boundaries, Boundary, Side};
 use crate::closures::drag::DragLaw;
 use crate::closures::ktgf::{Conductivity, Ktgf, RadialDistribution, Viscosity};
 use crate::grid::Grid;
-use crate::models::ddpm::{InjectionPatch, SolidsSettings};
+use crate::models::ddpm::{GasAlphaAt, InjectionPatch, SolidsSettings};
 use crate::models::gas::{GasSettings, MeanPressureGradient, TimeScheme};
 use crate::models::ktgf_fields::{KtgfSettings, KtgfVariant};
 use crate::operators::Convection;
@@ -198,6 +198,9 @@ pub struct SolidsSpec {
     /// Steps between re-sorts of the parcels by cell.
     #[serde(default = "default_sort_interval")]
     pub sort_interval: i64,
+    /// Which solids the gas step sees: of the start of the step or half a step ahead.
+    #[serde(default = "default_gas_alpha_at", deserialize_with = "default_choice")]
+    pub gas_alpha_at: GasAlphaAt,
     #[serde(default)]
     pub injection: Vec<InjectionSpec>,
 }
@@ -228,6 +231,9 @@ fn default_drag() -> DragLaw {
 }
 fn default_sort_interval() -> i64 {
     20
+}
+fn default_gas_alpha_at() -> GasAlphaAt {
+    GasAlphaAt::StartOfStep
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
@@ -1182,6 +1188,7 @@ fn validate_solids(
             smoothing_min_parcels: sp.smoothing_min_parcels as f64,
             drag: sp.drag,
             sort_interval: sp.sort_interval as u64,
+            gas_alpha_at: sp.gas_alpha_at,
         },
         volume_fraction: sp.volume_fraction,
         parcels_per_cell: sp.parcels_per_cell,

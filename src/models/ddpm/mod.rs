@@ -13,6 +13,16 @@
 //!    incompressible gas cannot change its volume, the cap keeps the grid's solids
 //!    volume the parcels' total: one factor on every cell below α_max takes up what
 //!    the cap removes (`parcels::cap`).
+//!
+//!    With [`GasAlphaAt::MidStep`] the gas is given instead the α_g of the parcels moved
+//!    half a step ahead, xⁿ + ½Δt u_pⁿ (deposited, smoothed and capped the same way,
+//!    after step 2): the middle of the move the step makes, so that ∂α_g/∂t over a gas
+//!    step is centred on it rather than lagging it. The new pressure comes back to the
+//!    parcels through the transposes of that deposit (its cap, its smoothing, each
+//!    parcel's cell there), so momentum still adds up to round-off, and Θ_p takes its
+//!    grid terms at the parcel's cell there, with that deposit's α_s (the midpoint of
+//!    its path; the KTGF fields themselves, the drag and ũ_old stay those of xⁿ). It
+//!    costs a second deposit of count and volume a step.
 //! 2. For every parcel, with F_D frozen from the slip at tⁿ, the implicit parcel
 //!    velocity is affine in the gas velocity at the parcel:
 //!
@@ -72,6 +82,19 @@ mod theta_p;
 
 pub use passes::PARCEL_BYTES_PER_STEP;
 
+/// Which solids the gas step is given: the α_g of the parcels at the start of the step
+/// (the study's DDPM, and the default), or of the parcels moved half a step ahead, with
+/// Θ_p's grid terms taken there too (the module header, step 1). Paired short runs
+/// (`results/dt-check/packing/README.md`) find the std of α_s half a step ahead nearly
+/// independent of Δt at ᾱ_s = 0.01 and no nearer the small-step values than the start
+/// of the step at 0.03–0.05.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum GasAlphaAt {
+    StartOfStep,
+    MidStep,
+}
+
 /// Properties and numerical choices of the solids phase.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SolidsSettings {
@@ -89,6 +112,8 @@ pub struct SolidsSettings {
     pub drag: DragLaw,
     /// Steps between re-sorts of the parcels by cell.
     pub sort_interval: u64,
+    /// The instant whose solids the gas sees.
+    pub gas_alpha_at: GasAlphaAt,
 }
 
 /// A boundary patch through which parcels enter.
@@ -189,6 +214,8 @@ pub struct Ddpm {
     ktgf_accel: [Vec<f64>; 2],
     /// α_s used / α_s smoothed per cell: the closed-domain rescaling and the cap.
     cap_factor: Vec<f64>,
+    /// The deposit half a step ahead that the gas sees with `GasAlphaAt::MidStep`.
+    ahead: AheadDeposit,
     /// (Σ α_s smoothed − Σ α_s raw) / Σ α_s raw of the last deposition.
     smoothing_volume_error: f64,
     coupling: Coupling,
@@ -235,6 +262,7 @@ impl Ddpm {
             pgrad: [vec![0.0; n], vec![0.0; n]],
             ktgf_accel: [vec![0.0; n], vec![0.0; n]],
             cap_factor: vec![1.0; n],
+            ahead: AheadDeposit::new(&g),
             smoothing_volume_error: 0.0,
             coupling: Coupling::none(&g),
             chunks: Vec::new(),
@@ -330,35 +358,64 @@ impl Ddpm {
             }
             self.theta.data.copy_from_slice(&self.theta_raw);
         }
-        // The smoothing does not conserve the grid integral of α_s; its error is
-        // reported. In a closed domain (no outlet) the incompressible gas cannot take a
-        // change of its total volume, so there the cap keeps α_s's total the parcels'
-        // (`parcels::cap`).
-        let (raw, smoothed): (f64, f64) = (
-            self.alpha_s_raw.data.iter().sum(),
-            self.alpha_s.data.iter().sum(),
-        );
-        self.smoothing_volume_error = if raw > 0.0 {
-            (smoothed - raw) / raw
-        } else {
-            0.0
-        };
-        let closed = !self.gas.boundaries.fixes_pressure();
-        self.counters.alpha_cap += crate::parcels::cap::cap(
+        let (error, capped) = cap_alpha(
+            &self.alpha_s_raw.data,
             &mut self.alpha_s.data,
             &mut self.cap_factor,
+            &mut self.alpha_g.data,
             self.solids.alpha_max,
-            closed.then_some((raw, smoothed)),
+            !self.gas.boundaries.fixes_pressure(),
         );
-        for (ag, a) in self.alpha_g.data.iter_mut().zip(&self.alpha_s.data) {
-            *ag = 1.0 - a;
+        self.smoothing_volume_error = error;
+        self.counters.alpha_cap += capped;
+    }
+
+    /// The deposit of the parcels moved half a step ahead (`GasAlphaAt::MidStep`):
+    /// count and volume, α_s smoothed (with weights of its own counts) and capped as
+    /// [`Ddpm::deposit`] does it, and the α_g the gas then sees. Cells capped are counted
+    /// with the start of the step's.
+    fn deposit_ahead(&mut self, dt: f64) {
+        let a = &mut self.ahead;
+        passes::deposit_ahead(
+            &self.shapes,
+            &self.gas.boundaries,
+            &self.parcels,
+            0.5 * dt,
+            &mut self.chunks,
+            &mut a.count,
+            &mut a.volume,
+        );
+        let vol = self.gas.grid.cell_volume();
+        for (r, v) in a.alpha_raw.iter_mut().zip(&a.volume) {
+            *r = v / vol;
         }
+        if self.solids.smoothing_min_parcels > 1.0 {
+            let sm = Smoother {
+                neighbours: &self.neighbours,
+                n_min: self.solids.smoothing_min_parcels,
+            };
+            sm.weights(&a.count, &mut a.smooth_w);
+            sm.extensive(&a.smooth_w, &a.alpha_raw, &mut a.alpha_s);
+        } else {
+            a.alpha_s.copy_from_slice(&a.alpha_raw);
+        }
+        let (_, capped) = cap_alpha(
+            &a.alpha_raw,
+            &mut a.alpha_s,
+            &mut a.cap_factor,
+            &mut a.alpha_g.data,
+            self.solids.alpha_max,
+            !self.gas.boundaries.fixes_pressure(),
+        );
+        self.counters.alpha_cap += capped;
     }
 
     /// The pressure gradient the parcels feel, Sᵀ C ∇̄p per cell, from the gas
     /// pressure (p′ and G): ∇̄p is the mean of the two face gradients of each cell; a
-    /// boundary face takes the gradient of its inner neighbour.
-    fn parcel_pressure_gradient(&mut self) {
+    /// boundary face takes the gradient of its inner neighbour. Carried back through the
+    /// deposit half a step ahead where `ahead` (the one the gas saw with
+    /// `GasAlphaAt::MidStep`), else through that of the start of the step.
+    fn parcel_pressure_gradient(&mut self, ahead: bool) {
         let g = &self.gas.grid;
         let bc = &self.gas.boundaries;
         let p = &self.gas.p;
@@ -387,14 +444,15 @@ impl Ddpm {
                 self.pgrad[1][c] = 0.5 * (gy(i, j) + gy(i, j + 1));
             }
         }
-        self.carry_to_parcels(Carried::PressureGradient);
+        self.carry_to_parcels(Carried::PressureGradient, ahead);
     }
 
     /// Replaces the x and y components of a cell vector field by the parcels' share of
     /// them, Sᵀ C f: the transposes of the cap (the diagonal `cap_factor`) and of the
     /// smoothing, so that what the parcels feel from it sums to what the grid's
-    /// α_s = C S α_raw gives it. The two components side by side.
-    fn carry_to_parcels(&mut self, which: Carried) {
+    /// α_s = C S α_raw gives it; the cap and smoothing of the deposit half a step ahead
+    /// where `ahead`. The two components side by side.
+    fn carry_to_parcels(&mut self, which: Carried, ahead: bool) {
         let [fx, fy] = match which {
             Carried::PressureGradient => &mut self.pgrad,
             Carried::KtgfAcceleration => &mut self.ktgf_accel,
@@ -404,7 +462,11 @@ impl Ddpm {
             neighbours: &self.neighbours,
             n_min: self.solids.smoothing_min_parcels,
         });
-        let (cap, w) = (&self.cap_factor, &self.smooth_w);
+        let (cap, w) = if ahead {
+            (&self.ahead.cap_factor, &self.ahead.smooth_w)
+        } else {
+            (&self.cap_factor, &self.smooth_w)
+        };
         let carry = |field: &mut Vec<f64>, scratch: &mut Vec<f64>| {
             for (s, (f, c)) in scratch.iter_mut().zip(field.iter().zip(cap)) {
                 *s = f * c;
@@ -427,7 +489,7 @@ impl Ddpm {
         for d in 0..2 {
             self.ktgf_accel[d].copy_from_slice(&self.ktgf_fields.accel_cell[d]);
         }
-        self.carry_to_parcels(Carried::KtgfAcceleration);
+        self.carry_to_parcels(Carried::KtgfAcceleration, false);
     }
 
     /// Injects the parcels of every patch for one step.
@@ -492,6 +554,60 @@ impl Ddpm {
     }
 }
 
+/// The cap of a smoothed deposit `alpha` (of the raw `raw`) at `alpha_max`, its factors
+/// into `factor` and 1 − α into `alpha_g`; returns the smoothing's relative volume error
+/// and how many cells were capped. The smoothing does not conserve the grid integral of
+/// α_s; its error is reported. In a `closed` domain (no outlet) the incompressible gas
+/// cannot take a change of its total volume, so there the cap keeps α_s's total the
+/// parcels' (`parcels::cap`).
+fn cap_alpha(
+    raw: &[f64],
+    alpha: &mut [f64],
+    factor: &mut [f64],
+    alpha_g: &mut [f64],
+    alpha_max: f64,
+    closed: bool,
+) -> (f64, u64) {
+    let (raw, smoothed): (f64, f64) = (raw.iter().sum(), alpha.iter().sum());
+    let error = if raw > 0.0 {
+        (smoothed - raw) / raw
+    } else {
+        0.0
+    };
+    let capped =
+        crate::parcels::cap::cap(alpha, factor, alpha_max, closed.then_some((raw, smoothed)));
+    for (ag, a) in alpha_g.iter_mut().zip(alpha.iter()) {
+        *ag = 1.0 - a;
+    }
+    (error, capped)
+}
+
+/// The grid fields of the deposit half a step ahead (`Ddpm::deposit_ahead`).
+struct AheadDeposit {
+    count: Vec<f64>,
+    volume: Vec<f64>,
+    alpha_raw: Vec<f64>,
+    alpha_s: Vec<f64>,
+    smooth_w: Vec<f64>,
+    cap_factor: Vec<f64>,
+    alpha_g: CellField,
+}
+
+impl AheadDeposit {
+    fn new(g: &crate::grid::Grid) -> Self {
+        let n = g.n_cells();
+        AheadDeposit {
+            count: vec![0.0; n],
+            volume: vec![0.0; n],
+            alpha_raw: vec![0.0; n],
+            alpha_s: vec![0.0; n],
+            smooth_w: vec![0.0; n],
+            cap_factor: vec![1.0; n],
+            alpha_g: CellField::new(g, 1.0),
+        }
+    }
+}
+
 /// The cell vector fields the parcels feel through the transposes of the cap and the
 /// smoothing (`Ddpm::carry_to_parcels`).
 #[derive(Clone, Copy)]
@@ -539,7 +655,7 @@ impl Model for Ddpm {
         // 1. Parcels → grid, and the pressure gradient the solids feel at tⁿ.
         self.deposit();
         lap(&mut t.deposit);
-        self.parcel_pressure_gradient();
+        self.parcel_pressure_gradient(false);
         lap(&mut t.smoothing);
         if let Some(set) = &self.ktgf {
             let f = &mut self.ktgf_fields;
@@ -620,6 +736,11 @@ impl Model for Ddpm {
         sync_seams(&g, &self.gas.boundaries, &mut c.us_x, &mut c.us_y);
 
         lap(&mut t.drag);
+        let mid = self.solids.gas_alpha_at == GasAlphaAt::MidStep;
+        if mid {
+            self.deposit_ahead(dt);
+            lap(&mut t.deposit);
+        }
 
         // 3. The gas (it times itself), and beside its serial pressure solve Θ_p, which
         // depends on neither the new gas nor the move (only on this step's KTGF fields
@@ -630,16 +751,26 @@ impl Model for Ddpm {
         let theta = self.ktgf.as_ref().map(|set| passes::ThetaInputs {
             transported: set.variant.transported(),
             theta_max: set.theta_max,
-            alpha_s: &self.alpha_s.data,
+            alpha_s: if mid {
+                &self.ahead.alpha_s
+            } else {
+                &self.alpha_s.data
+            },
             production: &f.production.data,
             conduction_inflow: &f.conduction_inflow.data,
             conduction_coefficient: &f.conduction_coefficient.data,
             dissipation_coefficient: &f.dissipation_coefficient.data,
             theta: &f.theta.data,
+            ahead: mid,
         });
         let nearest = self.solids.deposition == Deposition::NearestCell;
         let (gas, parcels, chunks) = (&mut self.gas, &mut self.parcels, &mut self.chunks);
-        let (alpha_g, coupling) = (&self.alpha_g, &self.coupling);
+        let alpha_g = if mid {
+            &self.ahead.alpha_g
+        } else {
+            &self.alpha_g
+        };
+        let coupling = &self.coupling;
         let (mut theta_clips, mut theta_s) = (0, 0.0);
         let report = gas.step_beside(dt, alpha_g, coupling, &mut || {
             if let Some(t) = &theta {
@@ -654,7 +785,7 @@ impl Model for Ddpm {
         self.continuity_residual = report.continuity_residual;
 
         // 4. Parcel velocities with the new gas, then positions.
-        self.parcel_pressure_gradient();
+        self.parcel_pressure_gradient(mid);
         let n = self.parcels.len();
         let ktgf_accel = self
             .ktgf
@@ -673,6 +804,7 @@ impl Model for Ddpm {
                 boundaries: self.gas.boundaries,
                 wall_restitution: self.solids.wall_restitution,
                 dt,
+                pressure_ahead: mid,
             },
             &mut self.parcels,
             &mut self.chunks,

@@ -17,6 +17,11 @@
 //! 4. [`push`]: the new velocity and position of every parcel with the new gas, and the
 //!    sides (periodic wrap, wall reflection, outlet flagged).
 //!
+//! With the gas given the solids of the middle of the step ([`super::GasAlphaAt`]),
+//! [`deposit_ahead`] runs between the drag and the gas: parcel count and volume per
+//! cell of the parcels moved half a step ahead, each parcel's cell of that deposit kept
+//! for the push (the pressure force comes back through it).
+//!
 //! The band of a chunk is found in [`deposit`] and reused by [`drag`], which runs on
 //! the same positions (both come before the push of the step); so are, with the
 //! nearest-cell deposition, each parcel's cell and face stencils.
@@ -185,12 +190,40 @@ pub struct Chunk {
     cell_idx: Vec<u32>,
     cell_st: Vec<Stencil4>,
     kacc: Vec<[f64; 2]>,
+    /// The deposit half a step ahead (`deposit_ahead`): the parcels' positions there,
+    /// the band of rows they touch, count and volume per cell of that band, and each
+    /// parcel's cell (`cell_ahead`, nearest cell) or cell stencil (`st_ahead`, area
+    /// weighting) there, which the push gathers the pressure gradient with.
+    x_ahead: Vec<f64>,
+    y_ahead: Vec<f64>,
+    band_ahead: Band,
+    cells_ahead: Vec<[f64; 2]>,
+    cell_ahead: Vec<u32>,
+    st_ahead: Vec<Stencil4>,
     floor_hits: u64,
     theta_clips: u64,
     /// Parcels of the chunk (index within it) that left through an outlet.
     leaving: Vec<u32>,
     /// The first parcel of the chunk whose velocity is not finite: id, x, y.
     non_finite: Option<(u64, f64, f64)>,
+}
+
+impl Chunk {
+    /// The cells (nearest cell) or cell stencils (area weighting) of the chunk's first
+    /// `n` parcels, of the deposit of the start of the step or of that half a step
+    /// ahead (`ahead`); the other slice is empty.
+    fn cells<const NEAREST: bool>(&self, n: usize, ahead: bool) -> (&[u32], &[Stencil4]) {
+        let (idx, st) = if ahead {
+            (&self.cell_ahead, &self.st_ahead)
+        } else {
+            (&self.cell_idx, &self.cell_st)
+        };
+        if NEAREST {
+            (&idx[..n], &st[..0])
+        } else {
+            (&idx[..0], &st[..n])
+        }
+    }
 }
 
 /// The chunks of `n` parcels, grown as needed (their buffers are reused step to step).
@@ -335,6 +368,114 @@ fn deposit_chunk<const NEAREST: bool>(
             }
         }
     }
+}
+
+/// Parcel count and volume per cell of the parcels moved half a step ahead,
+/// x + ½Δt u (the sides as [`ahead`] takes them), with the deposition's kernel: what the
+/// gas is given with [`super::GasAlphaAt::MidStep`]. Each cell's sums are the same
+/// sequence of additions as [`deposit`]'s of parcels placed there, so they are the same
+/// bits. The parcels are not moved; each one's cell (stencil) there is kept for the push.
+pub fn deposit_ahead(
+    shapes: &Shapes,
+    bc: &Boundaries,
+    p: &Parcels,
+    half_dt: f64,
+    all: &mut Vec<Chunk>,
+    count: &mut [f64],
+    volume: &mut [f64],
+) {
+    let g = shapes.grid();
+    let (nx, ny) = (g.nx, g.ny);
+    let (lx, ly) = (g.lx(), g.ly());
+    let nearest = shapes.deposition == Deposition::NearestCell;
+    let n = p.len();
+    chunks(all, n)
+        .par_iter_mut()
+        .enumerate()
+        .for_each(|(c, ch)| {
+            let range = c * CHUNK..((c + 1) * CHUNK).min(n);
+            let len = range.len();
+            let ParcelSlices {
+                x,
+                y,
+                u,
+                v,
+                d,
+                weight,
+                ..
+            } = p.slices(range);
+            first_n!(len; x, y, u, v, d, weight);
+            ch.x_ahead.clear();
+            ch.y_ahead.clear();
+            for k in 0..len {
+                ch.x_ahead
+                    .push(ahead(x[k], u[k], half_dt, lx, bc.left, bc.right));
+                ch.y_ahead
+                    .push(ahead(y[k], v[k], half_dt, ly, bc.bottom, bc.top));
+            }
+            ch.band_ahead = Band::of(g, shapes.periodic_y(), &ch.y_ahead);
+            zeroed(&mut ch.cells_ahead, ch.band_ahead.rows * nx, [0.0; 2]);
+            let (xa, ya) = (&ch.x_ahead[..len], &ch.y_ahead[..len]);
+            let (band, cells) = (ch.band_ahead, &mut ch.cells_ahead);
+            if nearest {
+                ch.cell_ahead.resize(len, 0);
+                for k in 0..len {
+                    let cell = shapes.nearest_cell(xa[k], ya[k]).idx[0];
+                    ch.cell_ahead[k] = cell;
+                    let s = &mut cells[band.local(cell, nx)];
+                    s[0] += 1.0;
+                    s[1] += parcels::volume(weight[k], d[k]);
+                }
+            } else {
+                ch.st_ahead.resize(len, Stencil4::default());
+                for k in 0..len {
+                    let sc = shapes.area_weighting(xa[k], ya[k]);
+                    ch.st_ahead[k] = sc;
+                    let vk = parcels::volume(weight[k], d[k]);
+                    for m in 0..4 {
+                        let s = &mut cells[band.local(sc.idx[m], nx)];
+                        s[0] += sc.w[m];
+                        s[1] += sc.w[m] * vk;
+                    }
+                }
+            }
+        });
+    let chunks = &all[..n.div_ceil(CHUNK)];
+    (count.par_chunks_mut(nx), volume.par_chunks_mut(nx))
+        .into_par_iter()
+        .with_min_len(ROWS_MIN)
+        .enumerate()
+        .for_each(|(row, (count, volume))| {
+            count.fill(0.0);
+            volume.fill(0.0);
+            for ch in chunks {
+                if let Some(r) = ch.band_ahead.local_row(row, ny) {
+                    for (i, s) in ch.cells_ahead[r * nx..(r + 1) * nx].iter().enumerate() {
+                        count[i] += s[0];
+                        volume[i] += s[1];
+                    }
+                }
+            }
+        });
+}
+
+/// The position half a step ahead along one axis, pos + ½Δt vel, brought back into
+/// the domain as the push would take the parcel there: wrapped at a periodic side,
+/// reflected at a wall or an inlet, held inside at an outlet (the parcel is still in
+/// the domain at the start of the step).
+#[inline(always)]
+fn ahead(pos: f64, vel: f64, half_dt: f64, len: f64, lo: Boundary, hi: Boundary) -> f64 {
+    let s = pos + half_dt * vel;
+    if (0.0..len).contains(&s) {
+        return s;
+    }
+    let (b, at) = if s < 0.0 { (lo, 0.0) } else { (hi, len) };
+    let s = match b {
+        Boundary::Periodic => s.rem_euclid(len),
+        Boundary::PressureOutlet { .. } => s,
+        _ => 2.0 * at - s,
+    };
+    s.clamp(0.0, len * (1.0 - 1e-15))
 }
 
 /// The cell stencil of parcel l of a chunk, from what the drag pass kept of it.
@@ -650,6 +791,9 @@ pub struct ThetaInputs<'a> {
     pub conduction_coefficient: &'a [f64],
     pub dissipation_coefficient: &'a [f64],
     pub theta: &'a [f64],
+    /// The fields taken at each parcel's cell of [`deposit_ahead`] rather than of the
+    /// start of the step (`alpha_s` is then that deposit's).
+    pub ahead: bool,
 }
 
 /// Inputs of the push.
@@ -661,6 +805,9 @@ pub struct PushInputs<'a> {
     pub boundaries: Boundaries,
     pub wall_restitution: f64,
     pub dt: f64,
+    /// The pressure gradient gathered at the parcels' cells of [`deposit_ahead`] (the
+    /// deposit the gas saw) rather than at their cells of the start of the step.
+    pub pressure_ahead: bool,
 }
 
 /// What the push found: the first non-finite parcel (id, x, y).
@@ -708,45 +855,50 @@ fn push_chunk<const NEAREST: bool>(
     let (lx, ly) = (g.lx(), g.ly());
     let bc = inp.boundaries;
     let dt = inp.dt;
-    ch.non_finite = None;
-    ch.leaving.clear();
+    // Taken out of the chunk while its other buffers are read, and put back at the end
+    // (a `Vec` moves without allocating).
+    let mut non_finite = None;
+    let mut leaving = std::mem::take(&mut ch.leaving);
+    leaving.clear();
     let n = p.x.len();
     let (x, y, u, v) = (&mut p.x[..n], &mut p.y[..n], &mut p.u[..n], &mut p.v[..n]);
     let (rho, id) = (p.rho, p.id);
     let (faces, kacc, b, u_old, v_old) = (&ch.faces, &ch.kacc, &ch.b, &ch.u_old, &ch.v_old);
     first_n!(n; rho, id, faces, kacc, b, u_old, v_old);
-    let (cell_idx, cell_st) = if NEAREST {
-        (&ch.cell_idx[..n], &ch.cell_st[..0])
-    } else {
-        (&ch.cell_idx[..0], &ch.cell_st[..n])
-    };
+    // The cells the pressure gradient is gathered with: those of the deposit the gas saw.
+    let (cell_idx, cell_st) = ch.cells::<NEAREST>(n, inp.pressure_ahead);
     for l in 0..n {
         let (sx, sy) = (&faces[l][0].expand(), &faces[l][1].expand());
         let sc = &cell_stencil_of::<NEAREST>(cell_idx, cell_st, l);
         let ug = sx.gather(inp.u_g);
         let vg = sy.gather(inp.v_g);
+        // The KTGF acceleration was gathered by the drag pass (`kacc`); `sc` serves the
+        // pressure gradient alone.
         let [ax, ay] = inp.forces.with::<NEAREST>(kacc[l], rho[l], sc);
         let (un, vn) = (u[l] + dt * ax, v[l] + dt * ay);
         u[l] = un + b[l] * (ug - u_old[l]);
         v[l] = vn + b[l] * (vg - v_old[l]);
         x[l] += dt * u[l];
         y[l] += dt * v[l];
-        if ch.non_finite.is_none() && !(u[l].is_finite() && v[l].is_finite()) {
-            ch.non_finite = Some((id[l], x[l], y[l]));
+        if non_finite.is_none() && !(u[l].is_finite() && v[l].is_finite()) {
+            non_finite = Some((id[l], x[l], y[l]));
         }
         let mut remove = false;
         remove |= side(&mut x[l], &mut u[l], lx, bc.left, bc.right, inp);
         remove |= side(&mut y[l], &mut v[l], ly, bc.bottom, bc.top, inp);
         if remove {
-            ch.leaving.push(l as u32);
+            leaving.push(l as u32);
         }
     }
+    ch.non_finite = non_finite;
+    ch.leaving = leaving;
 }
 
 /// Θ_p of every parcel (MODEL.md equation 11, or the grid Θ at its cell when Θ is not
 /// transported), from the KTGF fields of the step and what the drag pass kept (the
-/// cell and F_D of each parcel): it depends on neither the new gas nor the move, so it
-/// can run beside the gas step. Returns how many parcels were clipped at Θ_max.
+/// cell and F_D of each parcel; with `ahead`, the fields are taken at the parcel's cell
+/// of the deposit half a step ahead, the middle of its move): it depends on neither the
+/// new gas nor the move, so it can run beside the gas step. Returns how many parcels were clipped at Θ_max.
 pub fn theta(t: &ThetaInputs, nearest: bool, dt: f64, p: &mut Parcels, all: &mut [Chunk]) -> u64 {
     let n = p.len();
     let chunks = &mut all[..n.div_ceil(CHUNK)];
@@ -772,21 +924,18 @@ fn theta_chunk<const NEAREST: bool>(
     ch: &Chunk,
 ) -> u64 {
     let n = theta.len();
-    let (cell_idx, cell_st) = if NEAREST {
-        (&ch.cell_idx[..n], &ch.cell_st[..0])
-    } else {
-        (&ch.cell_idx[..0], &ch.cell_st[..n])
-    };
+    let (cell_idx, cell_st) = ch.cells::<NEAREST>(n, t.ahead);
     if !t.transported {
         for l in 0..n {
-            // The cell stencil of the parcel's position before the move, as in the drag.
+            // The cell stencil of the parcel before the move, as in the drag (or half a
+            // step ahead).
             let sc = &cell_stencil_of::<NEAREST>(cell_idx, cell_st, l);
             theta[l] = gather_cell::<NEAREST>(sc, t.theta);
         }
         return 0;
     }
     // In batches: the grid values gathered at each parcel's cell stencil (before the
-    // move, as in the drag), then the update (`theta_p`), four wide where it can be;
+    // move, as in the drag, or half a step ahead), then the update (`theta_p`), four wide where it can be;
     // batches of the drag pass's size.
     const BATCH: usize = crate::parcels::shape::BATCH;
     let mut clips = 0;
