@@ -29,7 +29,9 @@ T0=$(awk -F, 'END { print $1 }' "$FROM/monitors.csv")
 END=$(python3 -c "print($T0 + $SPAN)")
 NOKTGF='/^\[ktgf\]/,$d'
 # name | Δt | sed expression on case.toml | environment | which binary
-RUNS="full-2e-4|2e-4|||plain
+MID='s/^\[solids\]/[solids]\ngas_alpha_at = "mid-step"/'
+RUNS="full-4e-4|4e-4|||plain
+full-2e-4|2e-4|||plain
 full-1e-4|1e-4|||plain
 full-5e-5|5e-5|||plain
 full-2.5e-5|2.5e-5|||plain
@@ -69,7 +71,11 @@ drag-only-bdf1-5e-5|5e-5|$NOKTGF;s/^scheme = .*/scheme = \"first-order\"/||plain
 g0-cap-0.999-1e-4|1e-4|s/^granular_cfl = .*/granular_cfl = 0.5\ng0_alpha_cap = 0.6293/||plain
 g0-cap-0.999-5e-5|5e-5|s/^granular_cfl = .*/granular_cfl = 0.5\ng0_alpha_cap = 0.6293/||plain
 packing-1e-4|1e-4||DDPM_PACKING=1|patched
-packing-5e-5|5e-5||DDPM_PACKING=1|patched"
+packing-5e-5|5e-5||DDPM_PACKING=1|patched
+full-mid-step-4e-4|4e-4|$MID||plain
+full-mid-step-2e-4|2e-4|$MID||plain
+full-mid-step-1e-4|1e-4|$MID||plain
+full-mid-step-5e-5|5e-5|$MID||plain"
 one() {
   IFS='|' read -r name dt sed envs which <<< "$1"
   local bin=$BIN
