@@ -80,11 +80,26 @@ impl Band {
         // those of the lowest and highest parcel: one division a chunk, not a parcel.
         // A NaN height (row 0, as `cell_row` gives it) takes no part in the comparisons
         // and puts row 0 in the band.
-        let (mut y_lo, mut y_hi, mut nan) = (f64::INFINITY, f64::NEG_INFINITY, false);
-        for &yk in y {
-            y_lo = if yk < y_lo { yk } else { y_lo };
-            y_hi = if yk > y_hi { yk } else { y_hi };
+        // Four lanes, so that successive comparisons do not wait on each other; the
+        // lowest and highest are exact whatever the order they are found in.
+        let (mut lo4, mut hi4, mut nan) = ([f64::INFINITY; 4], [f64::NEG_INFINITY; 4], false);
+        let quads = y.chunks_exact(4);
+        for (k, &yk) in quads.remainder().iter().enumerate() {
+            lo4[k] = if yk < lo4[k] { yk } else { lo4[k] };
+            hi4[k] = if yk > hi4[k] { yk } else { hi4[k] };
             nan |= yk.is_nan();
+        }
+        for q in quads {
+            for k in 0..4 {
+                lo4[k] = if q[k] < lo4[k] { q[k] } else { lo4[k] };
+                hi4[k] = if q[k] > hi4[k] { q[k] } else { hi4[k] };
+                nan |= q[k].is_nan();
+            }
+        }
+        let (mut y_lo, mut y_hi) = (f64::INFINITY, f64::NEG_INFINITY);
+        for k in 0..4 {
+            y_lo = if lo4[k] < y_lo { lo4[k] } else { y_lo };
+            y_hi = if hi4[k] > y_hi { hi4[k] } else { y_hi };
         }
         let (mut lo, mut hi) = (usize::MAX, 0);
         if y_lo <= y_hi {
@@ -1004,6 +1019,33 @@ fn side(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The band's rows come from the lowest and highest height, found in four lanes:
+    /// the same band as the rows of every parcel give one by one, for any length (the
+    /// lanes' remainder) and any order, with a NaN height putting row 0 in.
+    #[test]
+    fn band_spans_the_rows_of_its_lowest_and_highest_parcel() {
+        let g = Grid::new(4, 40, 4.0, 40.0);
+        let mut y: Vec<f64> = (0..23)
+            .map(|k| 3.0 + ((k * 37) % 23) as f64 * 0.5)
+            .collect();
+        for len in 1..=y.len() {
+            for periodic in [true, false] {
+                let b = Band::of(&g, periodic, &y[..len]);
+                let rows: Vec<usize> = y[..len].iter().map(|&v| cell_row(&g, v)).collect();
+                let (lo, hi) = (*rows.iter().min().unwrap(), *rows.iter().max().unwrap());
+                let want = if periodic {
+                    (lo - 1, hi - lo + 3)
+                } else {
+                    (lo - 1, hi + 2 - (lo - 1))
+                };
+                assert_eq!((b.base, b.rows), want, "{len} heights, periodic {periodic}");
+            }
+        }
+        y[5] = f64::NAN;
+        let b = Band::of(&g, false, &y);
+        assert_eq!(b.base, 0, "a NaN height puts row 0 in the band");
+    }
 
     #[test]
     fn band_maps_every_row_it_holds_once() {
