@@ -8,6 +8,7 @@
 #   benches/scripts/dt_cost.sh results/ddpm-study/study-a-ddpm-0.01 1e-4 2e-4 4e-4
 #   REPS=3 STEPS=100 THREADS="1 2" BIN=target/release/ddpm benches/scripts/dt_cost.sh …
 #   SET='ktgf.variant="transport-full"' benches/scripts/dt_cost.sh …   # one more --set
+#   benches/scripts/dt_cost.sh FROM 2e-4 4e-4,solids.gas_alpha_at=mid-step   # a Δt with a --set of its own
 set -euo pipefail
 FROM=$1
 shift
@@ -18,10 +19,14 @@ BIN=${BIN:-target/release/ddpm}
 EXTRA=()
 [ -n "${SET:-}" ] && EXTRA=(--set "$SET")
 for r in $(seq "$REPS"); do
-  for dt in "$@"; do
+  for arg in "$@"; do
+    # "Δt" or "Δt,key=value": the second form adds that --set for this Δt alone.
+    dt=${arg%%,*}
+    OWN=()
+    [ "$arg" != "$dt" ] && OWN=(--set "${arg#*,}")
     for t in $THREADS; do
-      echo "$dt $t $("$BIN" bench --from "$FROM" --set time.dt="$dt" "${EXTRA[@]}" --steps "$STEPS" \
-        --warmup 10 --threads "$t" --no-copy 2>&1 | grep '^{')"
+      echo "$arg $t $("$BIN" bench --from "$FROM" --set time.dt="$dt" "${EXTRA[@]}" "${OWN[@]}" \
+        --steps "$STEPS" --warmup 10 --threads "$t" --no-copy 2>&1 | grep '^{')"
     done
   done
 done | python3 -c '
@@ -30,10 +35,11 @@ runs = {}
 for line in sys.stdin:
     dt, threads, js = line.split(" ", 2)
     runs.setdefault((dt, threads), []).append(json.loads(js))
-print("dt (s)", "threads", "ms/step", "momentum solve", "pressure solve", sep="\t")
+print("dt (s)", "threads", "ms/step", "momentum solve", "pressure solve", "deposit", sep="\t")
 for (dt, threads), js in runs.items():
     med = lambda f: "%.3f" % statistics.median(f(j) for j in js)
     print(dt, threads, med(lambda j: j["ms_per_step_median"]),
           med(lambda j: j["stages_ms"]["gas_momentum_solve"]),
-          med(lambda j: j["stages_ms"]["gas_pressure_solve"]), sep="\t")
+          med(lambda j: j["stages_ms"]["gas_pressure_solve"]),
+          med(lambda j: j["stages_ms"]["deposit"]), sep="\t")
 '
