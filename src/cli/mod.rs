@@ -1288,8 +1288,15 @@ fn window_counts(
         .iter()
         .find(|(n, _)| n == "parcels")
         .map_or(0.0, |(_, a)| a.mean);
+    let theta = stats
+        .iter()
+        .find(|(n, _)| n == "theta_mass_avg_m2_s2")
+        .map(|(_, a)| a.mean);
     let limits = report::limits_per_step(table, from, to, case.dt);
-    (growths, report::limiter_warnings(case, parcels, &limits))
+    (
+        growths,
+        report::limiter_warnings(case, parcels, theta, &limits),
+    )
 }
 
 fn print_summary<M: crate::models::Model>(sim: &Simulation<M>, checks: &[Check], av: &Averaged) {

@@ -54,12 +54,22 @@ pub const LIMITER_WARNING_SHARE: f64 = 0.01;
 /// Warnings for the limiters of [`LIMITS`] that acted, on average over the window, on
 /// more than [`LIMITER_WARNING_SHARE`] of what they count: cells, or for the Θ clip of
 /// a transported Θ the run's `parcels`. `per_step` as [`limits_per_step`] gives it.
-pub fn limiter_warnings(case: &Case, parcels: f64, per_step: &[Option<f64>]) -> Vec<String> {
+///
+/// A transported Θ clipped on fewer parcels is warned about too where those parcels,
+/// held at Θ_max, make more than that share of the run's mass-averaged Θ (`theta_mean`,
+/// the mean of its monitor): Θ_max is far above the flow's Θ (1 m²/s² against a few
+/// 1e-3 in the study's riser), so a runaway on 0.1 % of the parcels can set a tenth of
+/// the average.
+pub fn limiter_warnings(
+    case: &Case,
+    parcels: f64,
+    theta_mean: Option<f64>,
+    per_step: &[Option<f64>],
+) -> Vec<String> {
     let cells = case.grid.n_cells() as f64;
-    let transported = case
-        .ktgf
-        .as_ref()
-        .is_some_and(|k| k.settings.variant.transported());
+    let ktgf = case.ktgf.as_ref().map(|k| &k.settings);
+    let transported = ktgf.is_some_and(|k| k.variant.transported());
+    let theta_max = ktgf.map_or(f64::INFINITY, |k| k.theta_max);
     LIMITS
         .iter()
         .zip(per_step)
@@ -70,15 +80,26 @@ pub fn limiter_warnings(case: &Case, parcels: f64, per_step: &[Option<f64>]) -> 
                 (cells, "cells")
             };
             let share = (*v)? / whole;
-            (share > LIMITER_WARNING_SHARE).then(|| {
+            // The clipped parcels' part of the mass-averaged Θ.
+            let of_theta = (key == "theta_clip_count" && transported)
+                .then_some(theta_mean)
+                .flatten()
+                .filter(|m| *m > 0.0)
+                .map(|m| share * theta_max / m);
+            let warn = share > LIMITER_WARNING_SHARE
+                || of_theta.is_some_and(|f| f > LIMITER_WARNING_SHARE);
+            warn.then(|| {
                 let setting = match key {
                     "theta_clip_count" => " (ktgf.theta_max)",
                     "g0_cap_count" => " (ktgf.g0_alpha_cap)",
                     _ => " (solids.alpha_max)",
                 };
+                let part = of_theta.map_or(String::new(), |f| {
+                    format!(", at Θ_max {:.1} % of the mass-averaged Θ,", 100.0 * f)
+                });
                 format!(
-                    "{title} in {:.1} % of the {what} a step while the averages were taken: \
-                     they are set by the limiter{setting} as much as by the model",
+                    "{title} in {:.1} % of the {what} a step{part} while the averages were \
+                     taken: they are set by the limiter{setting} as much as by the model",
                     100.0 * share
                 )
             })
@@ -135,8 +156,9 @@ pub fn load(dirs: &[impl AsRef<Path>]) -> Result<Vec<Row>, String> {
             let case = case_of(&summary);
             let limits = limits_of(d, &summary, case.as_ref());
             let parcels = mean_err(&summary, "parcels").map_or(0.0, |(m, _)| m);
+            let theta = mean_err(&summary, "theta_mass_avg_m2_s2").map(|(m, _)| m);
             let warnings = case
-                .map(|case| limiter_warnings(&case, parcels, &limits))
+                .map(|case| limiter_warnings(&case, parcels, theta, &limits))
                 .unwrap_or_default();
             Ok(Row {
                 name,
@@ -237,7 +259,8 @@ pub fn markdown(rows: &[Row]) -> String {
     }
     if rows.iter().any(|r| !r.warnings.is_empty()) {
         s.push_str(&format!(
-            "\nLimiters that acted on more than {} % of their cells or parcels a step:\n\n",
+            "\nLimiters that acted on more than {} % of their cells or parcels a step, or whose \
+             clipped Θ made more than that share of the mass-averaged Θ:\n\n",
             100.0 * LIMITER_WARNING_SHARE
         ));
         for r in rows {
@@ -340,7 +363,7 @@ mod tests {
             case("study-a-ddpm-0.01"),
         );
         assert_eq!(algebraic.grid.n_cells(), 8911);
-        let w = |c: &Case, v: [f64; 3]| limiter_warnings(c, 89_110.0, &v.map(Some));
+        let w = |c: &Case, v: [f64; 3]| limiter_warnings(c, 89_110.0, None, &v.map(Some));
         assert!(w(&algebraic, [89.0, 89.0, 89.0]).is_empty());
         let above = w(&algebraic, [3742.0, 0.0, 90.0]);
         assert_eq!(above.len(), 2, "{above:?}");
@@ -362,7 +385,35 @@ mod tests {
         assert!(t[1].starts_with("α_s cap in 1.0 % of the cells"), "{t:?}");
         assert!(w(&transported, [891.0, 0.0, 0.0]).is_empty());
         // No counters, no warnings.
-        assert!(limiter_warnings(&algebraic, 0.0, &[None, None, None]).is_empty());
+        assert!(limiter_warnings(&algebraic, 0.0, None, &[None, None, None]).is_empty());
+        // With the mass-averaged Θ known (0.005 m²/s²), a transported Θ clipped at
+        // Θ_max = 1 m²/s² on 5 of the 89,110 parcels a step holds 5/89,110/0.005 =
+        // 1.1 % of the average, 4 parcels 0.9 %: the first is warned about, the second
+        // not; 62 parcels (0.07 %, the half-step-ahead run at 4e-4 s) are 13.9 %.
+        let wt = |c: &Case, clips: f64| {
+            limiter_warnings(
+                c,
+                89_110.0,
+                Some(0.005),
+                &[Some(clips), Some(0.0), Some(0.0)],
+            )
+        };
+        assert!(wt(&transported, 4.0).is_empty());
+        let five = wt(&transported, 5.0);
+        assert_eq!(five.len(), 1, "{five:?}");
+        assert!(
+            five[0].contains("at Θ_max 1.1 % of the mass-averaged Θ"),
+            "{five:?}"
+        );
+        let runaway = wt(&transported, 62.0);
+        assert!(
+            runaway[0].starts_with(
+                "Θ clipped in 0.1 % of the parcels a step, at Θ_max 13.9 % of the mass-averaged Θ,"
+            ),
+            "{runaway:?}"
+        );
+        // A cell Θ (the algebraic variant) is judged by its cells alone.
+        assert!(wt(&algebraic, 62.0).is_empty());
     }
 
     /// By hand: from the row at 1 s to the row at 3 s, 20,000 steps of 1e-4 s, the Θ
@@ -394,7 +445,7 @@ mod tests {
         );
         assert!(md.contains("| 3730 / 0 / 1.2e-3 |"), "{md}");
         assert!(
-            md.contains("cells or parcels a step:\n\n- r: Θ clipped in 41.9 % of the cells\n"),
+            md.contains("of the mass-averaged Θ:\n\n- r: Θ clipped in 41.9 % of the cells\n"),
             "{md}"
         );
         assert!(
