@@ -326,11 +326,7 @@ impl Ddpm {
                 0.0
             };
         }
-        if self.solids.smoothing_min_parcels > 1.0 {
-            let sm = Smoother {
-                neighbours: &self.neighbours,
-                n_min: self.solids.smoothing_min_parcels,
-            };
+        if let Some(sm) = smoother(&self.neighbours, &self.solids) {
             sm.weights(&self.count, &mut self.smooth_w);
             // The four fields are smoothed independently of each other, two by two side
             // by side.
@@ -390,11 +386,7 @@ impl Ddpm {
         for (r, v) in a.alpha_raw.iter_mut().zip(&a.volume) {
             *r = v / vol;
         }
-        if self.solids.smoothing_min_parcels > 1.0 {
-            let sm = Smoother {
-                neighbours: &self.neighbours,
-                n_min: self.solids.smoothing_min_parcels,
-            };
+        if let Some(sm) = smoother(&self.neighbours, &self.solids) {
             sm.weights(&a.count, &mut a.smooth_w);
             sm.extensive(&a.smooth_w, &a.alpha_raw, &mut a.alpha_s);
         } else {
@@ -459,10 +451,7 @@ impl Ddpm {
             Carried::KtgfAcceleration => &mut self.ktgf_accel,
         };
         let [sx, sy] = &mut self.scratch;
-        let sm = (self.solids.smoothing_min_parcels > 1.0).then_some(Smoother {
-            neighbours: &self.neighbours,
-            n_min: self.solids.smoothing_min_parcels,
-        });
+        let sm = smoother(&self.neighbours, &self.solids);
         let (cap, w) = if ahead {
             (&self.ahead.cap_factor, &self.ahead.smooth_w)
         } else {
@@ -553,6 +542,15 @@ impl Ddpm {
         let (g, p) = (self.gas.momentum(), self.parcels.momentum());
         [g[0] + p[0], g[1] + p[1]]
     }
+}
+
+/// The smoothing over N_min parcels of the settings, `None` where it is switched off
+/// (N_min ≤ 1).
+fn smoother<'a>(neighbours: &'a Neighbours, solids: &SolidsSettings) -> Option<Smoother<'a>> {
+    (solids.smoothing_min_parcels > 1.0).then_some(Smoother {
+        neighbours,
+        n_min: solids.smoothing_min_parcels,
+    })
 }
 
 /// The cap of a smoothed deposit `alpha` (of the raw `raw`) at `alpha_max`, its factors

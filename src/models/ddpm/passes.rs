@@ -205,11 +205,11 @@ pub struct Chunk {
     cell_idx: Vec<u32>,
     cell_st: Vec<Stencil4>,
     kacc: Vec<[f64; 2]>,
-    /// The deposit half a step ahead (`deposit_ahead`): the parcels' positions there,
-    /// the band of rows they touch, count and volume per cell of that band, and each
-    /// parcel's cell (`cell_ahead`, nearest cell) or cell stencil (`st_ahead`, area
-    /// weighting) there, which the push gathers the pressure gradient with.
-    x_ahead: Vec<f64>,
+    /// The deposit half a step ahead (`deposit_ahead`): the parcels' heights there
+    /// (for the band), the band of rows they touch, count and volume per cell of that
+    /// band, and each parcel's cell (`cell_ahead`, nearest cell) or cell stencil
+    /// (`st_ahead`, area weighting) there, which the push gathers the pressure
+    /// gradient with.
     y_ahead: Vec<f64>,
     band_ahead: Band,
     cells_ahead: Vec<[f64; 2]>,
@@ -420,22 +420,21 @@ pub fn deposit_ahead(
                 ..
             } = p.slices(range);
             first_n!(len; x, y, u, v, d, weight);
-            ch.x_ahead.clear();
+            // The heights first, for the band; x ahead where the cells are found.
             ch.y_ahead.clear();
             for k in 0..len {
-                ch.x_ahead
-                    .push(ahead(x[k], u[k], half_dt, lx, bc.left, bc.right));
                 ch.y_ahead
                     .push(ahead(y[k], v[k], half_dt, ly, bc.bottom, bc.top));
             }
             ch.band_ahead = Band::of(g, shapes.periodic_y(), &ch.y_ahead);
             zeroed(&mut ch.cells_ahead, ch.band_ahead.rows * nx, [0.0; 2]);
-            let (xa, ya) = (&ch.x_ahead[..len], &ch.y_ahead[..len]);
+            let ya = &ch.y_ahead[..len];
+            let xa = |k: usize| ahead(x[k], u[k], half_dt, lx, bc.left, bc.right);
             let (band, cells) = (ch.band_ahead, &mut ch.cells_ahead);
             if nearest {
                 ch.cell_ahead.resize(len, 0);
                 for k in 0..len {
-                    let cell = shapes.nearest_cell(xa[k], ya[k]).idx[0];
+                    let cell = shapes.nearest_cell(xa(k), ya[k]).idx[0];
                     ch.cell_ahead[k] = cell;
                     let s = &mut cells[band.local(cell, nx)];
                     s[0] += 1.0;
@@ -444,7 +443,7 @@ pub fn deposit_ahead(
             } else {
                 ch.st_ahead.resize(len, Stencil4::default());
                 for k in 0..len {
-                    let sc = shapes.area_weighting(xa[k], ya[k]);
+                    let sc = shapes.area_weighting(xa(k), ya[k]);
                     ch.st_ahead[k] = sc;
                     let vk = parcels::volume(weight[k], d[k]);
                     for m in 0..4 {
