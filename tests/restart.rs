@@ -90,6 +90,31 @@ fn stopped_and_resumed_equals_uninterrupted() {
     same(&c, &b);
 }
 
+/// Checkpoints at an interval the step does not divide (1 ms in steps of 0.3 ms: 3⅓
+/// steps) are written at the first step past each multiple, and the run gets to its end
+/// with the same numbers as one without them. (The checkpoint times were once rounded
+/// to the nearest step, and the run stayed at 0.9 ms writing checkpoints for ever.)
+#[test]
+fn checkpoints_between_steps_change_nothing_and_move_on() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (a, b) = (tmp.path().join("a"), tmp.path().join("b"));
+    let dt = ["--set", "time.dt=3e-4", "--set", "time.end=0.006"];
+    assert!(run(&b, &dt).status.success());
+    let r = Command::cargo_bin("ddpm")
+        .unwrap()
+        .args(["run", "riser-ktgf"])
+        .args(common::SMALL_RISER)
+        .args(MONITORS)
+        .args(dt)
+        .args(["--set", "output.checkpoint_interval=0.001", "--out"])
+        .arg(&a)
+        .timeout(Duration::from_secs(120))
+        .output()
+        .unwrap();
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    same(&a, &b);
+}
+
 /// A run resumed at its end time (killed after its last checkpoint, before it wrote
 /// its summary) steps no further and writes no picture; it still keeps the last one of
 /// `pictures/` beside its new summary.

@@ -980,11 +980,9 @@ fn execute(
     let mut result = Ok(());
     while !sim.finished() && !STOP.load(Ordering::SeqCst) && result.is_ok() {
         // Run to the next checkpoint (or the end), then write one.
-        let chunk_end = case
+        sim.stop_at_step = case
             .checkpoint_interval
-            .map_or(case.end, |dt| ((sim.time / dt).floor() + 1.0) * dt)
-            .min(case.end);
-        sim.stop_at = Some(chunk_end);
+            .map(|interval| sim.next_checkpoint_step(interval));
         result = sim.run(&mut term);
         if result.is_ok()
             && let Err(e) = write_checkpoint(out, case, &sim, &term.fields)

@@ -93,8 +93,9 @@ pub struct Simulation<M: Model> {
     ticks: u64,
     /// The last step taken (s).
     pub last_dt: f64,
-    /// Where [`Simulation::run`] stops if before the end time (a checkpoint), s.
-    pub stop_at: Option<f64>,
+    /// The clock step (whole steps of the case's Δt) where [`Simulation::run`] stops if
+    /// before the end ([`Simulation::next_checkpoint_step`]).
+    pub stop_at_step: Option<u64>,
     /// The Δt a restored checkpoint was written with, when the case's is another (s).
     pub resumed_from_dt: Option<f64>,
 }
@@ -119,7 +120,7 @@ impl<M: Model> Simulation<M> {
             totals: RunTotals::default(),
             ticks: 0,
             last_dt: dt,
-            stop_at: None,
+            stop_at_step: None,
             resumed_from_dt: None,
         };
         sim.record();
@@ -142,6 +143,17 @@ impl<M: Model> Simulation<M> {
     /// counts; [`Simulation::step`] counts the steps taken, shortened ones too).
     pub fn clock_steps(&self) -> u64 {
         self.ticks >> MAX_HALVINGS
+    }
+
+    /// The clock step at which a run that writes a checkpoint every `interval` seconds
+    /// writes its next one: the first whole step of Δt that ends at or after the next
+    /// multiple of `interval` past the clock (a multiple met to round-off counts as met,
+    /// so that t = n Δt stops at step n), always after the clock's step, at most the
+    /// last step. Counted in steps, not in time, so that a Δt that does not divide the
+    /// interval (0.5 s in steps of 3e-4 s) still moves on from one checkpoint to the
+    /// next.
+    pub fn next_checkpoint_step(&self, interval: f64) -> u64 {
+        next_checkpoint_step(self.clock_steps(), self.dt, interval, self.total_steps())
     }
 
     /// True when the clock has reached the end time.
@@ -219,10 +231,8 @@ impl<M: Model> Simulation<M> {
         let period = self.monitor_schedule.period_steps(self.dt);
         let start = Instant::now();
         let final_ticks = total << MAX_HALVINGS;
-        // This call may stop early, at a checkpoint time.
-        let stop_steps = self.stop_at.map_or(total, |t| {
-            ((t / self.dt).round().max(0.0) as u64).min(total)
-        });
+        // This call may stop early, at a checkpoint.
+        let stop_steps = self.stop_at_step.map_or(total, |s| s.min(total));
         // Time is counted in units of the smallest step used (Δt / 2^k), so that it
         // stays exact: a run whose steps were never shortened has t = n Δt.
         let mut ticks: u64 = self.ticks;
@@ -287,6 +297,22 @@ impl<M: Model> Simulation<M> {
     }
 }
 
+/// [`Simulation::next_checkpoint_step`] of a clock at step `now` of `dt`, a run of
+/// `total` steps.
+fn next_checkpoint_step(now: u64, dt: f64, interval: f64, total: u64) -> u64 {
+    // Relative to one step or one interval, far above the round-off of n Δt and k × the
+    // interval, far below any step a case can ask for.
+    const SLACK: f64 = 1e-9;
+    let mut k = (now as f64 * dt / interval + SLACK).floor() + 1.0;
+    loop {
+        let s = (k * interval / dt - SLACK).ceil().max(0.0) as u64;
+        if s > now {
+            return s.min(total);
+        }
+        k += 1.0;
+    }
+}
+
 /// A table of monitor rows, written as CSV with a header.
 #[derive(Debug, Clone, Default)]
 pub struct MonitorTable {
@@ -347,6 +373,55 @@ impl MonitorTable {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The checkpoints of a run, from step 0 to its end, by `next_checkpoint_step`.
+    fn checkpoints(dt: f64, interval: f64, total: u64) -> Vec<u64> {
+        let (mut now, mut out) = (0, Vec::new());
+        while now < total {
+            let s = next_checkpoint_step(now, dt, interval, total);
+            assert!(s > now, "dt {dt}, interval {interval}: stuck at step {now}");
+            out.push(s);
+            now = s;
+        }
+        out
+    }
+
+    #[test]
+    fn checkpoints_move_on_when_the_step_does_not_divide_the_interval() {
+        // 0.5 s in steps of 3e-4 s: 1666.67 steps an interval. The first step at or after
+        // each multiple; the time-based count stopped for ever at step 3333 (0.9999 s).
+        assert_eq!(checkpoints(3e-4, 0.5, 6667), [1667, 3334, 5000, 6667]);
+        // A step that divides it, with the round-off of 0.5 / 1e-4: every 5000 steps.
+        assert_eq!(
+            checkpoints(1e-4, 0.5, 20_000),
+            [5000, 10_000, 15_000, 20_000]
+        );
+        // An interval shorter than the step: a checkpoint every step.
+        assert_eq!(checkpoints(1e-3, 4e-4, 5), [1, 2, 3, 4, 5]);
+        // The last checkpoint is the end.
+        assert_eq!(checkpoints(2e-4, 0.5, 3000), [2500, 3000]);
+    }
+
+    #[test]
+    fn each_checkpoint_is_the_first_step_past_a_multiple_of_the_interval() {
+        for dt in [1e-4, 2e-4, 3e-4, 7e-5, 2.5e-5, 1.0f64 / 3.0 * 1e-3] {
+            for interval in [0.5, 0.1, 0.03, 0.0123] {
+                let total = (2.0 / dt).round() as u64;
+                let cps = checkpoints(dt, interval, total);
+                for (n, &s) in cps.iter().enumerate().take(cps.len() - 1) {
+                    // The k-th multiple's step: its time reaches k × interval (to
+                    // round-off), the step before does not.
+                    let k = (n + 1) as f64;
+                    let tol = 1e-9 * dt;
+                    assert!(s as f64 * dt >= k * interval - tol, "{dt} {interval} {s}");
+                    assert!(
+                        ((s - 1) as f64) * dt < k * interval - tol,
+                        "{dt} {interval} {s}"
+                    );
+                }
+            }
+        }
+    }
 
     #[test]
     fn csv_round_trips_values_exactly() {
