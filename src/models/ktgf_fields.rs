@@ -27,6 +27,9 @@ use crate::closures::ktgf::Ktgf;
 use crate::fields::{CellField, XFaceField, YFaceField};
 use crate::grid::{Grid, wrap_once};
 
+/// Grid rows a task of the row-parallel loops takes at least (a row is little work).
+const ROWS_MIN: usize = 8;
+
 /// The DDPM variants of MODEL.md Section 2.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
 #[serde(rename_all = "kebab-case")]
@@ -147,21 +150,34 @@ impl KtgfFields {
             }
         };
         // Each row's two end cells with `nb`, its inner ones with i ∓ 1 directly (what
-        // `nb` gives them), through one body.
+        // `nb` gives them), through one body; the rows in parallel (every cell is
+        // independent, so the bits do not depend on the threads).
         let inner = 1..nx.saturating_sub(1);
-        for j in 0..ny {
-            let (js, jn, fy) = nb(j, ny, py);
-            let rows = [nx * js, nx * jn];
-            for i in (0..nx).filter(|i| !inner.contains(i)) {
-                let c = g.cell(i, j);
-                let g4 = gradient(g, alpha, us, vs, c, nb(i, nx, px), rows, i, fy);
-                (0..4).for_each(|q| self.grad[q][c] = g4[q]);
-            }
-            for i in inner.clone() {
-                let c = g.cell(i, j);
-                let g4 = gradient(g, alpha, us, vs, c, (i - 1, i + 1, 2.0), rows, i, fy);
-                (0..4).for_each(|q| self.grad[q][c] = g4[q]);
-            }
+        {
+            let [g0, g1, g2, g3] = &mut self.grad;
+            (
+                g0.par_chunks_mut(nx),
+                g1.par_chunks_mut(nx),
+                g2.par_chunks_mut(nx),
+                g3.par_chunks_mut(nx),
+            )
+                .into_par_iter()
+                .with_min_len(ROWS_MIN)
+                .enumerate()
+                .for_each(|(j, (r0, r1, r2, r3))| {
+                    let (js, jn, fy) = nb(j, ny, py);
+                    let rows = [nx * js, nx * jn];
+                    let mut put = |i: usize, x: (usize, usize, f64)| {
+                        let g4 = gradient(g, alpha, us, vs, g.cell(i, j), x, rows, i, fy);
+                        (r0[i], r1[i], r2[i], r3[i]) = (g4[0], g4[1], g4[2], g4[3]);
+                    };
+                    for i in (0..nx).filter(|i| !inner.contains(i)) {
+                        put(i, nb(i, nx, px));
+                    }
+                    for i in inner.clone() {
+                        put(i, (i - 1, i + 1, 2.0));
+                    }
+                });
         }
         // The closures cell by cell, over fixed blocks of rows in parallel (every cell
         // is independent; the counts and the maximum do not depend on the order).
@@ -234,38 +250,50 @@ impl KtgfFields {
         self.theta_clipped = theta_clipped;
         self.sound_speed_max = cmax.sqrt();
         // ∇·(k∇Θ) as inflow − coefficient × Θ_c, no flux through non-periodic sides; each
-        // row's inner cells with their x-neighbours at c ∓ 1 directly.
+        // row's inner cells with their x-neighbours at c ∓ 1 directly; the rows in
+        // parallel.
         let (th, kk) = (&self.theta.data, &self.conductivity);
-        for j in 0..ny {
-            // The y-neighbours: (exists, row offset).
-            let south = (py || j > 0, (if j > 0 { j - 1 } else { ny - 1 }) * nx);
-            let north = (py || j + 1 < ny, (if j + 1 < ny { j + 1 } else { 0 }) * nx);
-            let h = [g.dx, g.dx, g.dy, g.dy];
-            for i in (0..nx).filter(|i| !inner.contains(i)) {
-                let c = g.cell(i, j);
-                let west = (px || i > 0, if i > 0 { c - 1 } else { g.cell(nx - 1, j) });
-                let east = (
-                    px || i + 1 < nx,
-                    if i + 1 < nx { c + 1 } else { g.cell(0, j) },
-                );
-                let across = [west, east, (south.0, south.1 + i), (north.0, north.1 + i)];
-                let (a, b) = conduction(alpha, th, kk, c, across, h);
-                self.conduction_inflow.data[c] = a;
-                self.conduction_coefficient.data[c] = b;
-            }
-            for i in inner.clone() {
-                let c = g.cell(i, j);
-                let across = [
-                    (true, c - 1),
-                    (true, c + 1),
-                    (south.0, south.1 + i),
-                    (north.0, north.1 + i),
-                ];
-                let (a, b) = conduction(alpha, th, kk, c, across, h);
-                self.conduction_inflow.data[c] = a;
-                self.conduction_coefficient.data[c] = b;
-            }
-        }
+        let h = [g.dx, g.dx, g.dy, g.dy];
+        (
+            self.conduction_inflow.data.par_chunks_mut(nx),
+            self.conduction_coefficient.data.par_chunks_mut(nx),
+        )
+            .into_par_iter()
+            .with_min_len(ROWS_MIN)
+            .enumerate()
+            .for_each(|(j, (inflow, coefficient))| {
+                // The y-neighbours: (exists, row offset).
+                let south = (py || j > 0, (if j > 0 { j - 1 } else { ny - 1 }) * nx);
+                let north = (py || j + 1 < ny, (if j + 1 < ny { j + 1 } else { 0 }) * nx);
+                let mut put = |i: usize, across: [(bool, usize); 4]| {
+                    let (a, b) = conduction(alpha, th, kk, g.cell(i, j), across, h);
+                    (inflow[i], coefficient[i]) = (a, b);
+                };
+                for i in (0..nx).filter(|i| !inner.contains(i)) {
+                    let c = g.cell(i, j);
+                    let west = (px || i > 0, if i > 0 { c - 1 } else { g.cell(nx - 1, j) });
+                    let east = (
+                        px || i + 1 < nx,
+                        if i + 1 < nx { c + 1 } else { g.cell(0, j) },
+                    );
+                    put(
+                        i,
+                        [west, east, (south.0, south.1 + i), (north.0, north.1 + i)],
+                    );
+                }
+                for i in inner.clone() {
+                    let c = g.cell(i, j);
+                    put(
+                        i,
+                        [
+                            (true, c - 1),
+                            (true, c + 1),
+                            (south.0, south.1 + i),
+                            (north.0, north.1 + i),
+                        ],
+                    );
+                }
+            });
         // Face accelerations: on x-face i between cells l = i − 1 and r = i, on y-face j
         // between rows s = j − 1 and n = j (wrapped at a periodic seam); each row's inner
         // faces with their cells' neighbours at ∓ 1 directly.
@@ -287,74 +315,78 @@ impl KtgfFields {
         let dtxy_dx = |r: usize, (iw, ie, fx): (usize, usize, f64)| {
             (tau[2][r + ie] - tau[2][r + iw]) / (fx * g.dx)
         };
-        for j in 0..ny {
-            let (js, jn, fy) = nb(j, ny, py);
-            let r = nx * j;
-            // ∂τ′xy/∂y at cell (i, j).
-            let dy = |i: usize| (tau[2][nx * jn + i] - tau[2][nx * js + i]) / (fy * g.dy);
-            let face = |l: usize, rr: usize| {
-                let dtxy = if full { 0.5 * (dy(l) + dy(rr)) } else { 0.0 };
-                accel(r + l, r + rr, g.dx, &tau[0], dtxy)
-            };
-            self.accel_x
-                .set(0, j, if px { face(nx - 1, 0) } else { 0.0 });
-            for i in 1..nx {
-                self.accel_x.set(i, j, face(i - 1, i));
-            }
-            self.accel_x.set(nx, j, 0.0);
-        }
-        if px {
-            for j in 0..ny {
-                let v = self.accel_x.at(0, j);
-                self.accel_x.set(nx, j, v);
-            }
-        }
-        for j in 0..=ny {
-            let rows = if j > 0 && j < ny {
-                Some((j - 1, j))
-            } else if py && j == 0 {
-                Some((ny - 1, 0))
-            } else {
-                None
-            };
-            let Some((sj, nj)) = rows else {
-                (0..nx).for_each(|i| self.accel_y.set(i, j, 0.0));
-                continue;
-            };
-            let (rs, rn) = (nx * sj, nx * nj);
-            let face = |i: usize, x: (usize, usize, f64)| {
-                let dtxy = if full {
-                    0.5 * (dtxy_dx(rs, x) + dtxy_dx(rn, x))
-                } else {
-                    0.0
+        self.accel_x
+            .data
+            .par_chunks_mut(nx + 1)
+            .with_min_len(ROWS_MIN)
+            .enumerate()
+            .for_each(|(j, ax)| {
+                let (js, jn, fy) = nb(j, ny, py);
+                let r = nx * j;
+                // ∂τ′xy/∂y at cell (i, j).
+                let dy = |i: usize| (tau[2][nx * jn + i] - tau[2][nx * js + i]) / (fy * g.dy);
+                let face = |l: usize, rr: usize| {
+                    let dtxy = if full { 0.5 * (dy(l) + dy(rr)) } else { 0.0 };
+                    accel(r + l, r + rr, g.dx, &tau[0], dtxy)
                 };
-                accel(rs + i, rn + i, g.dy, &tau[1], dtxy)
-            };
-            for i in (0..nx).filter(|i| !inner.contains(i)) {
-                self.accel_y.set(i, j, face(i, nb(i, nx, px)));
-            }
-            for i in inner.clone() {
-                self.accel_y.set(i, j, face(i, (i - 1, i + 1, 2.0)));
-            }
-        }
-        if py {
-            for i in 0..nx {
-                let v = self.accel_y.at(i, 0);
-                self.accel_y.set(i, ny, v);
-            }
-        }
+                ax[0] = if px { face(nx - 1, 0) } else { 0.0 };
+                for i in 1..nx {
+                    ax[i] = face(i - 1, i);
+                }
+                // The periodic seam's two faces are one face.
+                ax[nx] = if px { ax[0] } else { 0.0 };
+            });
+        self.accel_y
+            .data
+            .par_chunks_mut(nx)
+            .with_min_len(ROWS_MIN)
+            .enumerate()
+            .for_each(|(j, ay)| {
+                // The periodic seam's two face rows are one row: the same sum for both.
+                let rows = if j > 0 && j < ny {
+                    Some((j - 1, j))
+                } else if py {
+                    Some((ny - 1, 0))
+                } else {
+                    None
+                };
+                let Some((sj, nj)) = rows else {
+                    ay.fill(0.0);
+                    return;
+                };
+                let (rs, rn) = (nx * sj, nx * nj);
+                let face = |i: usize, x: (usize, usize, f64)| {
+                    let dtxy = if full {
+                        0.5 * (dtxy_dx(rs, x) + dtxy_dx(rn, x))
+                    } else {
+                        0.0
+                    };
+                    accel(rs + i, rn + i, g.dy, &tau[1], dtxy)
+                };
+                for i in (0..nx).filter(|i| !inner.contains(i)) {
+                    ay[i] = face(i, nb(i, nx, px));
+                }
+                for i in inner.clone() {
+                    ay[i] = face(i, (i - 1, i + 1, 2.0));
+                }
+            });
         // Per cell, the mean of the two faces on each axis. Weighted by the cells' α_s ρ_s V
         // these give every face's force density F_f V exactly once, split between its two
         // cells in proportion to their α_s (a_f = F_f / (½(α_L + α_R) ρ_s)): summed over
         // the cells, V Σ_f F_f, which vanishes on a periodic domain (the differences
         // telescope), so the solids stress is an internal force of the solids.
-        for j in 0..ny {
-            for i in 0..nx {
-                let c = g.cell(i, j);
-                self.accel_cell[0][c] = 0.5 * (self.accel_x.at(i, j) + self.accel_x.at(i + 1, j));
-                self.accel_cell[1][c] = 0.5 * (self.accel_y.at(i, j) + self.accel_y.at(i, j + 1));
-            }
-        }
+        let (ax, ay) = (&self.accel_x, &self.accel_y);
+        let [cx, cy] = &mut self.accel_cell;
+        (cx.par_chunks_mut(nx), cy.par_chunks_mut(nx))
+            .into_par_iter()
+            .with_min_len(ROWS_MIN)
+            .enumerate()
+            .for_each(|(j, (cx, cy))| {
+                for i in 0..nx {
+                    cx[i] = 0.5 * (ax.at(i, j) + ax.at(i + 1, j));
+                    cy[i] = 0.5 * (ay.at(i, j) + ay.at(i, j + 1));
+                }
+            });
     }
 }
 
