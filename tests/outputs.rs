@@ -52,6 +52,42 @@ fn arrays(path: &Path) -> (Vec<(String, usize, usize)>, Vec<u8>, usize) {
     (found, bytes, start)
 }
 
+/// A Δt that does not divide the end time ends the run at its last step short of it
+/// (1 ms in steps of 0.3 ms: 3 steps, 0.9 ms), and that step's state is the final one
+/// written: the fields at 0, at the first step past 0.5 ms and at 0.9 ms. (The final
+/// output was once due at the end time only, and such a run ended without it.)
+#[test]
+fn the_last_step_is_written_when_the_step_does_not_divide_the_end() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("run");
+    let st = Command::cargo_bin("ddpm")
+        .unwrap()
+        .args(["run", "riser-ktgf"])
+        .args(common::SMALL_RISER)
+        .args(["--set", "time.dt=3e-4", "--set", "time.end=0.001"])
+        .args(["--set", "output.fields_interval=0.0005", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(
+        st.status.success(),
+        "{}",
+        String::from_utf8_lossy(&st.stderr)
+    );
+    let pvd = fs::read_to_string(out.join("fields.pvd")).unwrap();
+    let times: Vec<f64> = pvd
+        .split("timestep=\"")
+        .skip(1)
+        .map(|s| s[..s.find('"').unwrap()].parse().unwrap())
+        .collect();
+    assert_eq!(times.len(), 3, "{pvd}");
+    assert!(
+        (times[1] - 6e-4).abs() < 1e-12 && (times[2] - 9e-4).abs() < 1e-12,
+        "{times:?}"
+    );
+    assert_eq!(fs::read_dir(out.join("pictures")).unwrap().count(), 3);
+}
+
 #[test]
 fn short_run_writes_fields_parcels_pictures_and_series() {
     let tmp = tempfile::tempdir().unwrap();

@@ -432,8 +432,10 @@ impl Observer for Terminal {
             eprintln!("{line}");
         }
         let f = &mut self.fields;
-        let due = f.interval.is_some_and(|dt| p.time >= f.next - 1e-9 * dt)
-            || p.time >= p.end * (1.0 - 1e-12);
+        // The final state is the run's last step, which a Δt that does not divide the
+        // end time puts short of it (20 s in steps of 1.5e-4 s ends at 19.99995 s).
+        let due =
+            f.interval.is_some_and(|dt| p.time >= f.next - 1e-9 * dt) || p.step >= p.total_steps;
         if due && f.error.is_none() {
             if let Err(e) = f.write(p.time, model) {
                 f.error = Some(e.to_string());
