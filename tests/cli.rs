@@ -1,6 +1,8 @@
 //! The command line, through the binary: bad case files, overrides, built-in cases,
 //! output folders and a short run.
 
+mod common;
+
 use assert_cmd::Command;
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -433,19 +435,6 @@ fn bench_prints_text_and_json() {
     assert!(json["stages_ms"]["gas_pressure_solve"].as_f64().unwrap() >= 0.0);
 }
 
-/// A run of the built-in KTGF riser on 16 × 24 cells, its hot square of Θ = 1 m²/s² in
-/// the middle, into `dir`, with the settings `set` (each a `--set`).
-fn small_ktgf_run(dir: &Path, set: &[&str]) {
-    let mut cmd = ddpm();
-    cmd.args(["run", "riser-ktgf", "--set", "grid.lx=0.024", "--set"])
-        .args(["grid.ly=0.036", "--set"])
-        .args(["ktgf.hot_square={center=[0.012,0.018],size=0.006,theta=1.0}"]);
-    for s in set {
-        cmd.args(["--set", s]);
-    }
-    succeeds(cmd.arg("--out").arg(dir));
-}
-
 /// `ddpm report` reads each run's monitors for how often its limiters acted per step in
 /// the averaging window: for a DDPM run, the increase of each cumulative counter from
 /// the window's first monitor row to its last, over the steps between them.
@@ -453,7 +442,7 @@ fn small_ktgf_run(dir: &Path, set: &[&str]) {
 fn report_counts_the_limiters_in_the_window() {
     let tmp = tempfile::tempdir().unwrap();
     let run = tmp.path().join("r");
-    small_ktgf_run(
+    common::small_ktgf_run(
         &run,
         &[
             "time.end=0.006",
@@ -557,7 +546,7 @@ fn a_limiter_that_sets_the_flow_is_warned_of() {
 fn summarize_averages_a_run_again() {
     let tmp = tempfile::tempdir().unwrap();
     let run = tmp.path().join("r");
-    small_ktgf_run(
+    common::small_ktgf_run(
         &run,
         &[
             "time.end=0.008",

@@ -5,7 +5,6 @@
 
 mod common;
 
-use assert_cmd::Command;
 use std::fs;
 use std::path::Path;
 
@@ -60,19 +59,13 @@ fn arrays(path: &Path) -> (Vec<(String, usize, usize)>, Vec<u8>, usize) {
 fn the_last_step_is_written_when_the_step_does_not_divide_the_end() {
     let tmp = tempfile::tempdir().unwrap();
     let out = tmp.path().join("run");
-    let st = Command::cargo_bin("ddpm")
-        .unwrap()
-        .args(["run", "riser-ktgf"])
-        .args(common::SMALL_RISER)
-        .args(["--set", "time.dt=3e-4", "--set", "time.end=0.001"])
-        .args(["--set", "output.fields_interval=0.0005", "--out"])
-        .arg(&out)
-        .output()
-        .unwrap();
-    assert!(
-        st.status.success(),
-        "{}",
-        String::from_utf8_lossy(&st.stderr)
+    common::small_ktgf_run(
+        &out,
+        &[
+            "time.dt=3e-4",
+            "time.end=0.001",
+            "output.fields_interval=0.0005",
+        ],
     );
     let pvd = fs::read_to_string(out.join("fields.pvd")).unwrap();
     let times: Vec<f64> = pvd
@@ -92,26 +85,13 @@ fn the_last_step_is_written_when_the_step_does_not_divide_the_end() {
 fn short_run_writes_fields_parcels_pictures_and_series() {
     let tmp = tempfile::tempdir().unwrap();
     let out = tmp.path().join("run");
-    let st = Command::cargo_bin("ddpm")
-        .unwrap()
-        .args(["run", "riser-ktgf"])
-        .args(common::SMALL_RISER)
-        .args([
-            "--set",
+    common::small_ktgf_run(
+        &out,
+        &[
             "time.end=0.003",
-            "--set",
             "output.fields_interval=0.001",
-            "--set",
             "output.parcels_every=2",
-            "--out",
-        ])
-        .arg(&out)
-        .output()
-        .unwrap();
-    assert!(
-        st.status.success(),
-        "{}",
-        String::from_utf8_lossy(&st.stderr)
+        ],
     );
     let (nx, ny) = (16usize, 24usize);
     // Four outputs: t = 0, 1, 2, 3 ms.

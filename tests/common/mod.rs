@@ -67,3 +67,19 @@ pub const SMALL_RISER: &[&str] = &[
     "--set",
     "ktgf.hot_square={center=[0.012,0.018],size=0.006,theta=1.0}",
 ];
+
+/// A run of the built-in KTGF riser on the cells of [`SMALL_RISER`] into `dir`, with
+/// the settings `set` (each a `--set`); panics with its stderr if it fails.
+pub fn small_ktgf_run(dir: &Path, set: &[&str]) {
+    let mut cmd = assert_cmd::Command::cargo_bin("ddpm").unwrap();
+    cmd.args(["run", "riser-ktgf"]).args(SMALL_RISER);
+    for kv in set {
+        cmd.args(["--set", kv]);
+    }
+    let st = cmd.arg("--out").arg(dir).output().unwrap();
+    assert!(
+        st.status.success(),
+        "{}",
+        String::from_utf8_lossy(&st.stderr)
+    );
+}
