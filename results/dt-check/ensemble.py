@@ -1,0 +1,44 @@
+#!/usr/bin/env python3
+"""Whether the blocking standard errors of runs of one model and step cover their
+scatter: for each of the study's three measures, the runs' window means, the sample
+standard deviation of those means, the root mean square of their blocking standard
+errors, the ratio of the two, and chi² = Σ (x_i − x̄)² / σ_i² on n − 1 degrees of
+freedom (its expectation is n − 1 where the errors are right). Reads each run's
+summary.json; standard library only.
+
+    python3 ensemble.py RUN RUN [RUN ...]
+"""
+import json
+import math
+import statistics
+import sys
+from pathlib import Path
+
+MEASURES = [
+    ("solids_flux_kg_m2s", "flux"),
+    ("alpha_std", "std of α_s"),
+    ("theta_mass_avg_m2_s2", "Θ"),
+]
+
+
+def main(runs):
+    if len(runs) < 2:
+        sys.exit(__doc__)
+    summaries = [json.loads((Path(r) / "summary.json").read_text()) for r in runs]
+    n = len(runs)
+    for key, name in MEASURES:
+        means = [s[key]["mean"] for s in summaries]
+        errs = [s[key]["stderr"] for s in summaries]
+        centre = statistics.mean(means)
+        spread = statistics.stdev(means)
+        rms = math.sqrt(sum(e * e for e in errs) / n)
+        chi2 = sum((m - centre) ** 2 / e**2 for m, e in zip(means, errs))
+        print(
+            f"{name}: means {', '.join(f'{m:.6g}' for m in means)}; "
+            f"spread {spread:.3g}, rms blocking error {rms:.3g}, ratio {spread / rms:.2f}; "
+            f"chi² {chi2:.2f} on {n - 1}"
+        )
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:])
