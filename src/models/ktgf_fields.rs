@@ -26,9 +26,7 @@ use crate::boundary::Boundaries;
 use crate::closures::ktgf::Ktgf;
 use crate::fields::{CellField, XFaceField, YFaceField};
 use crate::grid::{Grid, wrap_once};
-
-/// Grid rows a task of the row-parallel loops takes at least (a row is little work).
-const ROWS_MIN: usize = 8;
+use crate::models::ROWS_MIN;
 
 /// The DDPM variants of MODEL.md Section 2.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]

@@ -43,6 +43,11 @@ impl Monitor {
     }
 }
 
+/// Grid rows a task of the models' row-parallel loops takes at least (a row is little
+/// work: one row of cells, or a few chunks' buffers of one row, as in the reductions of
+/// the parcel passes).
+pub(crate) const ROWS_MIN: usize = 8;
+
 /// The monitors that count from the start of a run (limiter actions, steps taken at a
 /// reduced Δt, solids mass removed at outlets). Their time average means nothing; what
 /// they say about a stretch of the run is how much they grew in it

@@ -49,7 +49,6 @@ pub struct Progress<'a> {
     pub step: u64,
     pub total_steps: u64,
     pub time: f64,
-    pub end: f64,
     pub latest: &'a [Monitor],
     /// The time of `latest` (the last monitor time), s.
     pub latest_time: f64,
@@ -127,7 +126,8 @@ impl<M: Model> Simulation<M> {
         sim
     }
 
-    /// Number of steps from t = 0 to the end time (the last step lands on it).
+    /// Number of steps from t = 0 to the end time: the nearest whole number, so the last
+    /// step lands on it where Δt divides it and within half a step of it otherwise.
     pub fn total_steps(&self) -> u64 {
         (self.end / self.dt).round().max(1.0) as u64
     }
@@ -280,7 +280,6 @@ impl<M: Model> Simulation<M> {
                 step: self.clock_steps(),
                 total_steps: total,
                 time: self.time,
-                end: self.end,
                 latest: &self.latest,
                 latest_time: self.monitors.rows.last().map_or(0.0, |r| r[0]),
             };

@@ -32,6 +32,7 @@ use super::theta_p;
 use crate::boundary::{Boundaries, Boundary};
 use crate::closures::drag::{ALPHA_G_MIN, DragBatch, DragLaw};
 use crate::grid::Grid;
+use crate::models::ROWS_MIN;
 use crate::parcels::shape::{Bilinear, Deposition, NearestBatch, Shapes, Stencil4, cell_row};
 use crate::parcels::{self, ParcelSlices, Parcels};
 
@@ -322,10 +323,6 @@ pub fn deposit(shapes: &Shapes, p: &Parcels, all: &mut Vec<Chunk>, out: CellSums
             }
         });
 }
-
-/// Grid rows a task of the row-parallel reductions takes at least (a row is little
-/// work: a few chunks' buffers of one row).
-const ROWS_MIN: usize = 8;
 
 fn deposit_chunk<const NEAREST: bool>(
     shapes: &Shapes,
