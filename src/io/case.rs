@@ -1420,6 +1420,10 @@ pub fn builtin() -> &'static [Builtin] {
             "riser-ktgf",
             "the improved DDPM (transported Θ, full KTGF stress) on the periodic riser of CASES.md A at 0.01"
         ),
+        builtin!(
+            "riser-0.01-long-step",
+            "CASES.md A at 0.01 (DDPM transport-full, 20 s) at its longest converged step: 3e-4 s, the gas seeing the parcels half a step ahead"
+        ),
     ];
     CASES
 }
