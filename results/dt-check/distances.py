@@ -14,6 +14,8 @@ import math
 import sys
 from pathlib import Path
 
+# The study's three measures, as summary.json keys and as printed (also used by
+# ensemble.py and groups.py).
 MEASURES = [
     ("solids_flux_kg_m2s", "flux"),
     ("alpha_std", "std of α_s"),
@@ -21,8 +23,13 @@ MEASURES = [
 ]
 
 
+def summary(run):
+    """A run folder's summary.json (also used by ensemble.py and groups.py)."""
+    return json.loads((Path(run) / "summary.json").read_text())
+
+
 def measure(run, key):
-    entry = json.loads((Path(run) / "summary.json").read_text())[key]
+    entry = summary(run)[key]
     return entry["mean"], entry["stderr"]
 
 

@@ -8,23 +8,17 @@ summary.json; standard library only.
 
     python3 ensemble.py RUN RUN [RUN ...]
 """
-import json
 import math
 import statistics
 import sys
-from pathlib import Path
 
-MEASURES = [
-    ("solids_flux_kg_m2s", "flux"),
-    ("alpha_std", "std of α_s"),
-    ("theta_mass_avg_m2_s2", "Θ"),
-]
+from distances import MEASURES, summary
 
 
 def main(runs):
     if len(runs) < 2:
         sys.exit(__doc__)
-    summaries = [json.loads((Path(r) / "summary.json").read_text()) for r in runs]
+    summaries = [summary(r) for r in runs]
     n = len(runs)
     for key, name in MEASURES:
         means = [s[key]["mean"] for s in summaries]

@@ -16,17 +16,11 @@ difference of the means, relative and as Student's t = (x̄₁ − x̄ⱼ) / (s_
     python3 groups.py A1 A2 [A3 ...] -- B1 [B2 ...] [-- C1 ...]
     python3 groups.py --check    # the t distribution against tabulated values
 """
-import json
 import math
 import statistics
 import sys
-from pathlib import Path
 
-MEASURES = [
-    ("solids_flux_kg_m2s", "flux"),
-    ("alpha_std", "std of α_s"),
-    ("theta_mass_avg_m2_s2", "Θ"),
-]
+from distances import MEASURES, summary
 
 
 def t_density(x, nu):
@@ -54,7 +48,7 @@ def t_quantile_95(nu):
 
 
 def load(runs):
-    return [json.loads((Path(r) / "summary.json").read_text()) for r in runs]
+    return [summary(r) for r in runs]
 
 
 def check():
