@@ -639,3 +639,238 @@ fn a_closed_pipe_ends_a_command_quietly() {
     use std::os::unix::process::ExitStatusExt;
     assert_eq!(out.status.signal(), Some(libc::SIGPIPE), "{:?}", out.status);
 }
+
+/// `ddpm compare --format csv` of the folders (relative to results/dt-check), as one
+/// map of column to value per row (a measure and a group).
+fn compare_csv(dirs: &[&str]) -> Vec<std::collections::HashMap<String, String>> {
+    let base = Path::new(env!("CARGO_MANIFEST_DIR")).join("results/dt-check");
+    let out = succeeds(
+        ddpm()
+            .args(["compare", "--format", "csv"])
+            .args(dirs.iter().map(|d| base.join(d))),
+    );
+    let text = String::from_utf8(out.stdout).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<String> = lines.next().unwrap().split(',').map(String::from).collect();
+    lines
+        .map(|l| {
+            header
+                .iter()
+                .cloned()
+                .zip(l.split(',').map(String::from))
+                .collect()
+        })
+        .collect()
+}
+
+fn row<'a>(
+    rows: &'a [std::collections::HashMap<String, String>],
+    measure: &str,
+    group: usize,
+) -> &'a std::collections::HashMap<String, String> {
+    rows.iter()
+        .find(|r| r["measure"] == measure && r["group"] == group.to_string())
+        .unwrap_or_else(|| panic!("no row {measure} {group}"))
+}
+
+fn num(r: &std::collections::HashMap<String, String>, col: &str) -> f64 {
+    r[col].parse().unwrap_or_else(|_| panic!("{col}: {r:?}"))
+}
+
+/// The seed ensembles of results/dt-check: `ddpm compare` groups the 15 runs into the
+/// five settings by their cases alone (two of the groups hold runs of two code versions
+/// with the same bits, under names that do not say so), and gives the statistics that
+/// `results/dt-check/groups.py`, an independent script, prints for those groups:
+///
+/// ```sh
+/// cd results/dt-check && python3 groups.py full-length-mid-step-dt1.5e-4 \
+///   full-length-mid-step-dt1.5e-4-seed2 full-length-mid-step-dt1.5e-4-seed3 \
+///   -- full-length-mid-step-dt3e-4 full-length-mid-step-dt3e-4-seed2 full-length-mid-step-dt3e-4-seed3 \
+///   -- full-length-c98fbc5-dt2e-4 full-length-dt2e-4-seed2 full-length-dt2e-4-seed3 \
+///   -- full-length-c98fbc5-dt4e-4 full-length-dt4e-4-seed2 full-length-dt4e-4-seed3 \
+///      full-length-dt4e-4-seed4 full-length-dt4e-4-seed5 -- ../ddpm-study/study-a-ddpm-0.01
+/// ```
+///
+/// The script writes group 1 against group j, this command group j against group 1, so
+/// t changes sign, and the script's interval is relative to group j's mean. The
+/// tolerances are half a unit of the script's last printed digit.
+#[test]
+fn compare_groups_seeds_as_groups_py_does() {
+    // Given out of order: the groups follow their first runs.
+    let rows = compare_csv(&[
+        "full-length-mid-step-dt1.5e-4",
+        "full-length-mid-step-dt3e-4",
+        "full-length-mid-step-dt1.5e-4-seed2",
+        "full-length-mid-step-dt1.5e-4-seed3",
+        "full-length-mid-step-dt3e-4-seed2",
+        "full-length-mid-step-dt3e-4-seed3",
+        "full-length-c98fbc5-dt2e-4",
+        "full-length-dt2e-4-seed2",
+        "full-length-dt2e-4-seed3",
+        "full-length-c98fbc5-dt4e-4",
+        "full-length-dt4e-4-seed2",
+        "full-length-dt4e-4-seed3",
+        "full-length-dt4e-4-seed4",
+        "full-length-dt4e-4-seed5",
+        "../ddpm-study/study-a-ddpm-0.01",
+    ]);
+    // (measure, the groups' means, scatter over blocking errors, (t, p) of groups 2–5
+    // as groups.py prints them, its upper interval bounds in % of group j's mean).
+    let expected = [
+        (
+            "solids_flux_kg_m2s",
+            [62.2806, 62.1954, 62.5162, 62.7913, 62.3116],
+            0.79,
+            [
+                (0.54, 0.601),
+                (-1.49, 0.166),
+                (-3.62, 0.005),
+                (-0.14, 0.892),
+            ],
+            [0.70, 0.19, -0.31, 0.75],
+        ),
+        (
+            "alpha_std",
+            [0.0139294, 0.0138963, 0.0136056, 0.0132571, 0.0138362],
+            1.05,
+            [(0.29, 0.778), (2.83, 0.018), (6.58, 0.000), (0.58, 0.577)],
+            [2.07, 4.25, 6.79, 3.27],
+        ),
+        (
+            "theta_mass_avg_m2_s2",
+            [0.00482829, 0.00490528, 0.00444374, 0.00429375, 0.00474785],
+            0.75,
+            [(-0.63, 0.540), (3.17, 0.010), (4.92, 0.001), (0.47, 0.649)],
+            [3.94, 14.74, 18.08, 9.75],
+        ),
+    ];
+    for (g, runs) in [3, 3, 3, 5, 1].into_iter().enumerate() {
+        assert_eq!(row(&rows, "alpha_std", g + 1)["runs"], runs.to_string());
+    }
+    for (key, means, ratio, tests, upper) in expected {
+        for (g, m) in means.iter().enumerate() {
+            let got = num(row(&rows, key, g + 1), "mean");
+            assert!((got - m).abs() <= 5e-6 * m, "{key} group {}: {got}", g + 1);
+        }
+        let r1 = row(&rows, key, 1);
+        assert_eq!(r1["scatter_dof"], "10");
+        let sp_ratio = num(r1, "scatter") / num(r1, "blocking_error_rms");
+        assert!((sp_ratio - ratio).abs() <= 0.005, "{key}: {sp_ratio}");
+        for (j, ((t, p), hi)) in tests.iter().zip(upper).enumerate() {
+            let r = row(&rows, key, j + 2);
+            let (stat, pj) = (num(r, "stat"), num(r, "p"));
+            assert!((stat + t).abs() <= 0.005, "{key} group {}: t {stat}", j + 2);
+            assert!((pj - p).abs() <= 0.0005, "{key} group {}: p {pj}", j + 2);
+            let low = num(r, "diff_low_95");
+            let want = -hi / 100.0 * means[j + 1];
+            assert!(
+                (low - want).abs() <= 0.00005 * means[j + 1],
+                "{key} group {}: {low} against {want}",
+                j + 2
+            );
+        }
+    }
+}
+
+/// Single runs (no replicas anywhere) are compared on their blocking errors, as
+/// `results/dt-check/distances.py` does (`python3 distances.py full-length-c98fbc5-dt4e-4
+/// full-length-c98fbc5-dt2e-4`: flux +0.60 % (+1.10), std of α_s −2.48 % (−1.86),
+/// Θ −6.44 % (−0.94)), with the normal distribution's p (z = 1.86: 0.0629 from the
+/// tables).
+#[test]
+fn compare_without_replicas_rests_on_the_blocking_errors() {
+    let rows = compare_csv(&["full-length-c98fbc5-dt2e-4", "full-length-c98fbc5-dt4e-4"]);
+    for (key, rel, z) in [
+        ("solids_flux_kg_m2s", 0.60, 1.10),
+        ("alpha_std", -2.48, -1.86),
+        ("theta_mass_avg_m2_s2", -6.44, -0.94),
+    ] {
+        let (r1, r2) = (row(&rows, key, 1), row(&rows, key, 2));
+        assert_eq!(r1["scatter"], "", "{key}");
+        let got = 100.0 * num(r2, "diff") / num(r1, "mean");
+        assert!((got - rel).abs() <= 0.005, "{key}: {got}");
+        assert!((num(r2, "stat") - z).abs() <= 0.005, "{key}: {r2:?}");
+    }
+    let p = num(row(&rows, "alpha_std", 2), "p");
+    assert!((p - 0.0629).abs() < 0.0005, "{p}");
+    let base = Path::new(env!("CARGO_MANIFEST_DIR")).join("results/dt-check");
+    let md = succeeds(
+        ddpm()
+            .arg("compare")
+            .arg(base.join("full-length-c98fbc5-dt2e-4"))
+            .arg(base.join("full-length-c98fbc5-dt4e-4")),
+    );
+    let md = String::from_utf8(md.stdout).unwrap();
+    assert!(md.contains("z on the two runs' blocking errors"), "{md}");
+    assert!(md.contains("| 2 | `time.dt = 0.0004` | 1 |"), "{md}");
+}
+
+/// Runs group by what their cases mean, not how they are written: a key set to its
+/// default joins the runs that leave it out. One run given twice, or two runs of the
+/// same case and seed, or a folder without a summary, are refused with exit status 2.
+#[test]
+fn compare_groups_by_the_case_and_refuses_what_it_cannot_group() {
+    let base = Path::new(env!("CARGO_MANIFEST_DIR")).join("results/dt-check");
+    let tmp = tempfile::tempdir().unwrap();
+    let copy = |name: &str, edit: &dyn Fn(&str) -> String| {
+        let dir = tmp.path().join(name);
+        fs::create_dir(&dir).unwrap();
+        let text = fs::read_to_string(base.join("full-length-dt2e-4-seed2/summary.json")).unwrap();
+        let mut s: serde_json::Value = serde_json::from_str(&text).unwrap();
+        let case = edit(s["case_file"].as_str().unwrap());
+        s["case_file"] = case.into();
+        fs::write(dir.join("summary.json"), s.to_string()).unwrap();
+        dir
+    };
+    let explicit = copy("explicit-default", &|c| {
+        c.replace("seed = 2", "seed = 7")
+            .replace("[solids]\n", "[solids]\ngas_alpha_at = \"start-of-step\"\n")
+    });
+    assert!(
+        fs::read_to_string(explicit.join("summary.json"))
+            .unwrap()
+            .contains("gas_alpha_at"),
+        "the edit took"
+    );
+    let out = succeeds(
+        ddpm()
+            .args(["compare", "--format", "csv"])
+            .arg(base.join("full-length-dt2e-4-seed2"))
+            .arg(&explicit)
+            .arg(base.join("full-length-dt2e-4-seed3")),
+    );
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(
+        text.contains("\nalpha_std,1,3,"),
+        "one group of three: {text}"
+    );
+
+    let same_seed = copy("same-seed", &|c| c.replace("end = 20.0", "end = 21.0"));
+    let no_case = tmp.path().join("no-case");
+    fs::create_dir(&no_case).unwrap();
+    fs::write(no_case.join("summary.json"), "{\"steps\": 1}").unwrap();
+    let seed2 = base.join("full-length-dt2e-4-seed2");
+    for (dirs, says) in [
+        (
+            vec![seed2.clone(), seed2.clone()],
+            "is given twice".to_string(),
+        ),
+        (
+            vec![seed2.clone(), same_seed],
+            "with the same seed 2".to_string(),
+        ),
+        (
+            vec![seed2.clone(), tmp.path().join("none")],
+            "none/summary.json".to_string(),
+        ),
+        (
+            vec![seed2.clone(), no_case],
+            "no-case/summary.json: no `case_file`".to_string(),
+        ),
+    ] {
+        let out = ddpm().arg("compare").args(&dirs).output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{err}");
+        assert!(err.contains(&says), "{err}");
+    }
+}

@@ -16,7 +16,7 @@ use crate::io::case::{self, Case, CaseError};
 use crate::io::checkpoint;
 use crate::io::output::{prepare_folder, write_atomic};
 use crate::io::setup;
-use crate::io::{picture, report, vtk};
+use crate::io::{compare, picture, report, vtk};
 use crate::models::Monitor;
 use crate::models::OutputField;
 use crate::simulation::statistics;
@@ -57,6 +57,18 @@ enum Command {
     /// Print the study's measures of several runs side by side.
     Report {
         /// Run output folders.
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+        /// Table format.
+        #[arg(long, value_enum, default_value = "markdown")]
+        format: ReportFormat,
+    },
+    /// Compare groups of runs on the study's measures: the runs are grouped by their
+    /// case, seeds apart (replicas of one setting), and each group is tested against
+    /// the first on the scatter of the run means (Student's t; on the blocking errors
+    /// where no setting has two runs).
+    Compare {
+        /// Run output folders; the first one's group is the reference.
         #[arg(required = true)]
         dirs: Vec<PathBuf>,
         /// Table format.
@@ -200,6 +212,23 @@ pub fn main() -> ExitCode {
                         report::csv(&rows)
                     } else {
                         report::markdown(&rows)
+                    }
+                );
+                ExitCode::SUCCESS
+            }
+            Err(e) => {
+                eprintln!("error: {e}");
+                ExitCode::from(BAD_INPUT)
+            }
+        },
+        Command::Compare { dirs, format } => match compare::compare(&dirs) {
+            Ok(c) => {
+                print!(
+                    "{}",
+                    if format == ReportFormat::Csv {
+                        c.csv()
+                    } else {
+                        c.markdown()
                     }
                 );
                 ExitCode::SUCCESS

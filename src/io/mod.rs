@@ -3,6 +3,7 @@
 
 pub mod case;
 pub mod checkpoint;
+pub mod compare;
 pub mod output;
 pub mod picture;
 pub mod report;

@@ -12,7 +12,7 @@ use crate::io::case::Case;
 use crate::simulation::{MonitorTable, statistics};
 
 /// The monitors the report shows, with their column titles.
-const COLUMNS: &[(&str, &str)] = &[
+pub(crate) const COLUMNS: &[(&str, &str)] = &[
     ("solids_flux_kg_m2s", "solids flux (kg/m²s)"),
     ("alpha_std", "std of α_s"),
     ("theta_mass_avg_m2_s2", "mass-avg Θ (m²/s²)"),
@@ -170,7 +170,8 @@ pub fn load(dirs: &[impl AsRef<Path>]) -> Result<Vec<Row>, String> {
         .collect()
 }
 
-fn mean_err(s: &Value, key: &str) -> Option<(f64, f64)> {
+/// The window mean and blocking standard error of a measure in a summary.
+pub(crate) fn mean_err(s: &Value, key: &str) -> Option<(f64, f64)> {
     let a = s.get(key)?;
     Some((
         a.get("mean")?.as_f64()?,
@@ -197,7 +198,7 @@ pub fn mixture_weight(s: &Value) -> Option<f64> {
 }
 
 /// The averaging window of a summary, s.
-fn window(s: &Value) -> Option<(f64, f64)> {
+pub(crate) fn window(s: &Value) -> Option<(f64, f64)> {
     let a = &s["solids_flux_kg_m2s"];
     let a = if a.is_object() {
         a
