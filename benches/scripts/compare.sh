@@ -7,18 +7,27 @@
 # per-round ratios first / this one (> 1: this one is faster). On a machine whose speed
 # drifts, the per-round ratio is the number to quote.
 #
+# CASE may be a run's folder instead: the steps then start from its last checkpoint
+# (`ddpm bench --from`, a developed flow). SET adds `--set` overrides (space-separated
+# KEY=VALUE), THREADS picks the thread counts (default "1 2").
+#
 #   benches/scripts/compare.sh CASE old/target/release/ddpm target/release/ddpm
 #   REPS=6 STEPS=30 benches/scripts/compare.sh …
+#   SET="time.dt=3e-4 solids.gas_alpha_at=mid-step" THREADS=2 benches/scripts/compare.sh RUN_DIR …
 set -euo pipefail
 CASE=$1
 shift
 REPS=${REPS:-3}
 STEPS=${STEPS:-60}
+SOURCE=("$CASE")
+[ -d "$CASE" ] && SOURCE=(--from "$CASE")
+OVERRIDES=()
+for kv in ${SET:-}; do OVERRIDES+=(--set "$kv"); done
 for r in $(seq "$REPS"); do
-  for t in 1 2; do
+  for t in ${THREADS:-1 2}; do
     line="round $r threads $t"
     for b in "$@"; do
-      m=$("$b" bench "$CASE" --steps "$STEPS" --warmup 10 --threads "$t" 2>&1 |
+      m=$("$b" bench "${SOURCE[@]}" "${OVERRIDES[@]}" --steps "$STEPS" --warmup 10 --threads "$t" --no-copy 2>&1 |
         grep -o '"ms_per_step_median":[0-9.]*' | cut -d: -f2)
       line="$line $m"
     done

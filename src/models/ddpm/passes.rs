@@ -74,34 +74,52 @@ struct Band {
 impl Band {
     /// The band of the parcels at heights `y`: their cell rows and one more on either
     /// side (the bilinear stencils reach the neighbouring row, the y-faces the row
-    /// above).
+    /// above). With y periodic the rows may run across the top and on from row 0: the
+    /// chunk of the highest rows holds, a step after a sort, parcels that crossed the top
+    /// into the lowest rows (and the chunk of the lowest rows parcels that crossed the
+    /// bottom), whose band is then the few rows on either side of the seam, not every
+    /// row between.
     fn of(grid: &Grid, periodic: bool, y: &[f64]) -> Band {
         let ny = grid.ny;
         // The row of a height is monotone in it, so the lowest and highest rows are
-        // those of the lowest and highest parcel: one division a chunk, not a parcel.
-        // A NaN height (row 0, as `cell_row` gives it) takes no part in the comparisons
-        // and puts row 0 in the band.
+        // those of the lowest and highest parcel: a few comparisons a parcel, one
+        // division a chunk. Both are found in the lower and in the upper half of the
+        // domain, for the band across the seam. A NaN height (row 0, as `cell_row` gives
+        // it) takes no part in the comparisons and puts row 0 in the band.
         // Four lanes, so that successive comparisons do not wait on each other; the
         // lowest and highest are exact whatever the order they are found in.
-        let (mut lo4, mut hi4, mut nan) = ([f64::INFINITY; 4], [f64::NEG_INFINITY; 4], false);
+        let half = 0.5 * grid.ly();
+        let (inf, neg) = ([f64::INFINITY; 4], [f64::NEG_INFINITY; 4]);
+        // Lowest and highest of the lower half, then of the upper half.
+        let (mut lo_l, mut hi_l, mut lo_u, mut hi_u) = (inf, neg, inf, neg);
+        let mut nan = false;
+        let mut take = |k: usize, yk: f64| {
+            let lower = yk < half;
+            lo_l[k] = if lower && yk < lo_l[k] { yk } else { lo_l[k] };
+            hi_l[k] = if lower && yk > hi_l[k] { yk } else { hi_l[k] };
+            lo_u[k] = if !lower && yk < lo_u[k] { yk } else { lo_u[k] };
+            hi_u[k] = if !lower && yk > hi_u[k] { yk } else { hi_u[k] };
+            nan |= yk.is_nan();
+        };
         let quads = y.chunks_exact(4);
         for (k, &yk) in quads.remainder().iter().enumerate() {
-            lo4[k] = if yk < lo4[k] { yk } else { lo4[k] };
-            hi4[k] = if yk > hi4[k] { yk } else { hi4[k] };
-            nan |= yk.is_nan();
+            take(k, yk);
         }
         for q in quads {
             for k in 0..4 {
-                lo4[k] = if q[k] < lo4[k] { q[k] } else { lo4[k] };
-                hi4[k] = if q[k] > hi4[k] { q[k] } else { hi4[k] };
-                nan |= q[k].is_nan();
+                take(k, q[k]);
             }
         }
-        let (mut y_lo, mut y_hi) = (f64::INFINITY, f64::NEG_INFINITY);
-        for k in 0..4 {
-            y_lo = if lo4[k] < y_lo { lo4[k] } else { y_lo };
-            y_hi = if hi4[k] > y_hi { hi4[k] } else { y_hi };
-        }
+        let lowest = |l: [f64; 4]| {
+            l.into_iter()
+                .fold(f64::INFINITY, |a, b| if b < a { b } else { a })
+        };
+        let highest = |l: [f64; 4]| {
+            l.into_iter()
+                .fold(f64::NEG_INFINITY, |a, b| if b > a { b } else { a })
+        };
+        let (lo_l, hi_l, lo_u, hi_u) = (lowest(lo_l), highest(hi_l), lowest(lo_u), highest(hi_u));
+        let (y_lo, y_hi) = (lo_l.min(lo_u), hi_u.max(hi_l));
         let (mut lo, mut hi) = (usize::MAX, 0);
         if y_lo <= y_hi {
             (lo, hi) = (cell_row(grid, y_lo), cell_row(grid, y_hi));
@@ -118,10 +136,19 @@ impl Band {
             };
         }
         let (base, rows) = if periodic {
-            if hi - lo + 3 >= ny {
-                (0, ny)
-            } else {
-                ((lo + ny - 1) % ny, hi - lo + 3)
+            // Across the seam: from the lowest row of the upper half up through the top
+            // and on to the highest row of the lower half, where that is the shorter
+            // way round (both halves hold parcels).
+            let seam = (lo_l <= hi_l && lo_u <= hi_u && !nan).then(|| {
+                let (from, to) = (cell_row(grid, lo_u), cell_row(grid, hi_l));
+                (from, to + ny - from)
+            });
+            match seam {
+                Some((from, span)) if span < hi - lo && span + 3 < ny => {
+                    ((from + ny - 1) % ny, span + 3)
+                }
+                _ if hi - lo + 3 >= ny => (0, ny),
+                _ => ((lo + ny - 1) % ny, hi - lo + 3),
             }
         } else {
             // The y-faces have ny + 1 rows; the top wall face is row ny.
@@ -1041,6 +1068,66 @@ mod tests {
         y[5] = f64::NAN;
         let b = Band::of(&g, false, &y);
         assert_eq!(b.base, 0, "a NaN height puts row 0 in the band");
+    }
+
+    /// With y periodic, a chunk of the highest rows whose parcels partly crossed the top
+    /// (and one of the lowest rows whose parcels partly crossed the bottom) gets the
+    /// rows on either side of the seam, not all of them. Any set of heights gets a band
+    /// that holds every row its stencils reach; one within less than half the height of
+    /// the domain (a chunk a few steps after a sort) gets the shortest way round its
+    /// rows plus the row on either side.
+    #[test]
+    fn periodic_band_runs_across_the_seam_the_shorter_way() {
+        let g = Grid::new(4, 40, 4.0, 40.0);
+        // Rows 36–39 and, across the top, 0–1.
+        let b = Band::of(&g, true, &[36.2, 39.9, 0.1, 1.5, 38.0]);
+        assert_eq!((b.base, b.rows), (35, 8), "{b:?}");
+        // Rows 0–2 and, across the bottom, 38.
+        let b = Band::of(&g, true, &[0.3, 2.7, 38.5]);
+        assert_eq!((b.base, b.rows), (37, 7), "{b:?}");
+        // Without periodic sides the same heights span the rows between.
+        let b = Band::of(&g, false, &[36.2, 39.9, 0.1, 1.5, 38.0]);
+        assert_eq!((b.base, b.rows), (0, 41), "{b:?}");
+        // Pseudo-random clusters of heights anywhere, wrapped into the domain.
+        let mut state = 12345_u64;
+        let mut next = || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for trial in 0..4000 {
+            let centre = 40.0 * next();
+            // Half the trials within 19 of the 40 rows, half anywhere.
+            let narrow = trial % 2 == 0;
+            let width = if narrow { 19.0 } else { 60.0 } * next();
+            let ys: Vec<f64> = (0..1 + (next() * 9.0) as usize)
+                .map(|_| (centre + width * (next() - 0.5)).rem_euclid(40.0))
+                .collect();
+            let b = Band::of(&g, true, &ys);
+            let mut rows: Vec<usize> = ys.iter().map(|&y| cell_row(&g, y)).collect();
+            rows.sort();
+            rows.dedup();
+            // The shortest arc holding every row: 40 less the widest gap between
+            // successive rows round the circle.
+            let widest_gap = (0..rows.len())
+                .map(|k| (rows[(k + 1) % rows.len()] + 40 - rows[k] - 1) % 40 + 1)
+                .max()
+                .unwrap();
+            let shortest = 40 - widest_gap;
+            if narrow {
+                assert_eq!(b.rows, shortest + 3, "{ys:?}: {b:?}");
+            }
+            for &r in &rows {
+                for dr in [39, 0, 1] {
+                    let row = (r + dr) % 40;
+                    assert!(
+                        b.local_row(row, 40).is_some(),
+                        "{ys:?}: row {row} not in {b:?}"
+                    );
+                }
+            }
+        }
     }
 
     #[test]
