@@ -806,8 +806,10 @@ fn compare_without_replicas_rests_on_the_blocking_errors() {
 }
 
 /// Runs group by what their cases mean, not how they are written: a key set to its
-/// default joins the runs that leave it out. One run given twice, or two runs of the
-/// same case and seed, or a folder without a summary, are refused with exit status 2.
+/// default joins the runs that leave it out, and a summary without its case (an older
+/// version's) is read with the run's case.toml. One run given twice, two runs of the
+/// same case and seed, a folder without a summary, or one with no case at all, are
+/// refused with exit status 2.
 #[test]
 fn compare_groups_by_the_case_and_refuses_what_it_cannot_group() {
     let base = Path::new(env!("CARGO_MANIFEST_DIR")).join("results/dt-check");
@@ -846,6 +848,31 @@ fn compare_groups_by_the_case_and_refuses_what_it_cannot_group() {
     );
 
     let same_seed = copy("same-seed", &|c| c.replace("end = 20.0", "end = 21.0"));
+    // A summary without its case (an older version's) is read with the run's case.toml.
+    let older = tmp.path().join("older");
+    fs::create_dir(&older).unwrap();
+    let mut s: serde_json::Value = serde_json::from_str(
+        &fs::read_to_string(base.join("full-length-dt2e-4-seed3/summary.json")).unwrap(),
+    )
+    .unwrap();
+    s.as_object_mut().unwrap().remove("case_file");
+    fs::write(older.join("summary.json"), s.to_string()).unwrap();
+    fs::copy(
+        base.join("full-length-dt2e-4-seed3/case.toml"),
+        older.join("case.toml"),
+    )
+    .unwrap();
+    let out = succeeds(
+        ddpm()
+            .args(["compare", "--format", "csv"])
+            .arg(base.join("full-length-dt2e-4-seed2"))
+            .arg(&older),
+    );
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(
+        text.contains("\nalpha_std,1,2,"),
+        "one group of two: {text}"
+    );
     let no_case = tmp.path().join("no-case");
     fs::create_dir(&no_case).unwrap();
     fs::write(no_case.join("summary.json"), "{\"steps\": 1}").unwrap();
@@ -865,7 +892,7 @@ fn compare_groups_by_the_case_and_refuses_what_it_cannot_group() {
         ),
         (
             vec![seed2.clone(), no_case],
-            "no-case/summary.json: no `case_file`".to_string(),
+            "no-case/summary.json: no `case_file`, and".to_string(),
         ),
     ] {
         let out = ddpm().arg("compare").args(&dirs).output().unwrap();

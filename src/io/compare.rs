@@ -159,17 +159,26 @@ fn read_run(dir: &Path) -> Result<(Run, String), String> {
     let text = std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
     let summary: Value =
         serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
-    let case_file = summary["case_file"].as_str().ok_or_else(|| {
-        format!(
-            "{}: no `case_file` (a summary of an older version: `ddpm summarize` brings it \
-             up to date)",
-            path.display()
-        )
-    })?;
-    let unreadable = |e: String| format!("{}: its `case_file` cannot be read: {e}", path.display());
-    let case =
-        Case::from_str(case_file, "summary.json", &[]).map_err(|e| unreadable(e.to_string()))?;
-    let settings = settings(case_file).map_err(unreadable)?;
+    // The case the summary recorded, or (a summary of an older version) the case file
+    // the run wrote beside it.
+    let (case_file, source) = match summary["case_file"].as_str() {
+        Some(text) => (text.to_string(), path.clone()),
+        None => {
+            let file = dir.join("case.toml");
+            let text = std::fs::read_to_string(&file).map_err(|e| {
+                format!(
+                    "{}: no `case_file`, and {}: {e}",
+                    path.display(),
+                    file.display()
+                )
+            })?;
+            (text, file)
+        }
+    };
+    let unreadable = |e: String| format!("{}: the case cannot be read: {e}", source.display());
+    let case = Case::from_str(&case_file, &source.display().to_string(), &[])
+        .map_err(|e| unreadable(e.to_string()))?;
+    let settings = settings(&case_file).map_err(unreadable)?;
     let name = dir.file_name().map_or_else(
         || dir.display().to_string(),
         |n| n.to_string_lossy().to_string(),
