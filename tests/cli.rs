@@ -873,6 +873,25 @@ fn compare_groups_by_the_case_and_refuses_what_it_cannot_group() {
         text.contains("\nalpha_std,1,2,"),
         "one group of two: {text}"
     );
+    // Without replicas a measure with no blocking error cannot be tested, and is left
+    // out, the others kept.
+    let no_error = tmp.path().join("no-error");
+    fs::create_dir(&no_error).unwrap();
+    let mut s: serde_json::Value = serde_json::from_str(
+        &fs::read_to_string(base.join("full-length-dt2e-4-seed2/summary.json")).unwrap(),
+    )
+    .unwrap();
+    s["alpha_std"].as_object_mut().unwrap().remove("stderr");
+    fs::write(no_error.join("summary.json"), s.to_string()).unwrap();
+    let out = succeeds(
+        ddpm()
+            .args(["compare", "--format", "csv"])
+            .arg(&no_error)
+            .arg(base.join("full-length-c98fbc5-dt4e-4")),
+    );
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(!text.contains("\nalpha_std,"), "{text}");
+    assert!(text.contains("\nsolids_flux_kg_m2s,2,1,"), "{text}");
     let no_case = tmp.path().join("no-case");
     fs::create_dir(&no_case).unwrap();
     fs::write(no_case.join("summary.json"), "{\"steps\": 1}").unwrap();

@@ -93,7 +93,7 @@ pub struct Measure {
     pub means: Vec<f64>,
     /// A run's pooled scatter about its group's mean (None without replicas).
     pub scatter: Option<f64>,
-    /// The root mean square of the runs' blocking errors.
+    /// The root mean square of the runs' blocking errors (NaN where a run has none).
     pub blocking: f64,
     /// Each group after the first against the first.
     pub against_first: Vec<Difference>,
@@ -287,8 +287,10 @@ pub fn compare(dirs: &[PathBuf]) -> Result<Comparison, String> {
         for g in &members {
             let mut v = Vec::new();
             for r in g {
+                // Without replicas the test rests on the blocking errors, which must
+                // then be there too.
                 match mean_err(&r.summary, key) {
-                    Some(me) if me.0.is_finite() => v.push(me),
+                    Some(me) if me.0.is_finite() && (dof > 0 || me.1.is_finite()) => v.push(me),
                     _ => continue 'measures,
                 }
             }
@@ -416,7 +418,10 @@ impl Comparison {
                 s.push_str(&format!(" {x:.5e} |"));
             }
             match m.scatter {
-                Some(sp) => s.push_str(&format!(" {sp:.2e} | {:.2} |\n", sp / m.blocking)),
+                Some(sp) if m.blocking.is_finite() => {
+                    s.push_str(&format!(" {sp:.2e} | {:.2} |\n", sp / m.blocking));
+                }
+                Some(sp) => s.push_str(&format!(" {sp:.2e} | — |\n")),
                 None => s.push_str(" — | — |\n"),
             }
         }
