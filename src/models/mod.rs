@@ -87,9 +87,11 @@ pub struct StepReport {
 /// Wall time (s) of the solids stages of one step.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct SolidsTimings {
-    /// Parcels → cell fields.
+    /// Parcels → raw cell fields (with `mid-step`, also the count and volume of the
+    /// parcels half a step ahead).
     pub deposit: f64,
-    /// The minimum-parcel smoothing, the cap, and the parcels' pressure gradient.
+    /// The minimum-parcel smoothing and the cap of the deposited fields (of both
+    /// deposits with `mid-step`), and the pressure gradient the parcels feel at tⁿ.
     pub smoothing: f64,
     /// The KTGF fields (stress, force, Θ terms).
     pub ktgf: f64,

@@ -289,11 +289,13 @@ impl Ddpm {
         // few grid rows.
         s.parcels.sort_by_cell(&g, &mut s.sort_scratch);
         s.deposit();
+        s.smooth();
         s.gas.reset_alpha(&s.alpha_g);
         s
     }
 
-    /// Deposits the parcels onto the grid and smooths: α_s, u_s, Θ, α_g.
+    /// Deposits the parcels onto the grid: the raw α_s, u_s and Θ of each cell
+    /// ([`Ddpm::smooth`] then gives the fields the step uses).
     fn deposit(&mut self) {
         let g = self.gas.grid.clone();
         let [mx, my] = &mut self.mom;
@@ -326,6 +328,11 @@ impl Ddpm {
                 0.0
             };
         }
+    }
+
+    /// The deposited fields smoothed (the minimum-parcel smoothing) and capped: α_s,
+    /// u_s, Θ and the α_g the gas sees.
+    fn smooth(&mut self) {
         if let Some(sm) = smoother(&self.neighbours, &self.solids) {
             sm.weights(&self.count, &mut self.smooth_w);
             // The four fields are smoothed independently of each other, two by two side
@@ -368,9 +375,8 @@ impl Ddpm {
     }
 
     /// The deposit of the parcels moved half a step ahead (`GasAlphaAt::MidStep`):
-    /// count and volume, α_s smoothed (with weights of its own counts) and capped as
-    /// [`Ddpm::deposit`] does it, and the α_g the gas then sees. Cells capped are counted
-    /// with the start of the step's.
+    /// count and volume per cell ([`Ddpm::smooth_ahead`] then gives the α_g the gas
+    /// sees).
     fn deposit_ahead(&mut self, dt: f64) {
         let a = &mut self.ahead;
         passes::deposit_ahead(
@@ -382,6 +388,13 @@ impl Ddpm {
             &mut a.count,
             &mut a.volume,
         );
+    }
+
+    /// The deposit half a step ahead as α_s, smoothed (with weights of its own counts)
+    /// and capped as [`Ddpm::smooth`] does it, and the α_g the gas then sees. Cells
+    /// capped are counted with the start of the step's.
+    fn smooth_ahead(&mut self) {
+        let a = &mut self.ahead;
         let vol = self.gas.grid.cell_volume();
         for (r, v) in a.alpha_raw.iter_mut().zip(&a.volume) {
             *r = v / vol;
@@ -654,6 +667,7 @@ impl Model for Ddpm {
         // 1. Parcels → grid, and the pressure gradient the solids feel at tⁿ.
         self.deposit();
         lap(&mut t.deposit);
+        self.smooth();
         self.parcel_pressure_gradient(false);
         lap(&mut t.smoothing);
         if let Some(set) = &self.ktgf {
@@ -739,6 +753,8 @@ impl Model for Ddpm {
         if mid {
             self.deposit_ahead(dt);
             lap(&mut t.deposit);
+            self.smooth_ahead();
+            lap(&mut t.smoothing);
         }
 
         // 3. The gas (it times itself), and beside its serial pressure solve Θ_p, which
