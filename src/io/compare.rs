@@ -47,6 +47,8 @@ struct Run {
     /// The case file flattened to `table.key = value` lines (without [`NOT_SETTINGS`]
     /// and `output.*`).
     settings: BTreeMap<String, String>,
+    /// [`flow_of`] its case: the runs of one group share it.
+    flow: String,
 }
 
 /// Runs of one setting.
@@ -154,7 +156,7 @@ fn flow_of(case: &Case) -> String {
     format!("{c:?}")
 }
 
-fn read_run(dir: &Path) -> Result<(Run, String), String> {
+fn read_run(dir: &Path) -> Result<Run, String> {
     let path = dir.join("summary.json");
     let text = std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
     let summary: Value =
@@ -183,16 +185,13 @@ fn read_run(dir: &Path) -> Result<(Run, String), String> {
         || dir.display().to_string(),
         |n| n.to_string_lossy().to_string(),
     );
-    let flow = flow_of(&case);
-    Ok((
-        Run {
-            name,
-            summary,
-            seed: case.seed,
-            settings,
-        },
-        flow,
-    ))
+    Ok(Run {
+        name,
+        summary,
+        seed: case.seed,
+        settings,
+        flow: flow_of(&case),
+    })
 }
 
 /// Two-sided p of a statistic and the 95 % point of its distribution: Student's t on
@@ -218,16 +217,12 @@ pub fn compare(dirs: &[PathBuf]) -> Result<Comparison, String> {
             return Err(format!("{} is given twice", d.display()));
         }
     }
-    let mut flows: Vec<String> = Vec::new();
     let mut members: Vec<Vec<Run>> = Vec::new();
     for d in dirs {
-        let (run, flow) = read_run(d)?;
-        match flows.iter().position(|f| *f == flow) {
-            Some(g) => members[g].push(run),
-            None => {
-                flows.push(flow);
-                members.push(vec![run]);
-            }
+        let run = read_run(d)?;
+        match members.iter_mut().find(|g| g[0].flow == run.flow) {
+            Some(g) => g.push(run),
+            None => members.push(vec![run]),
         }
     }
     if members.is_empty() {
