@@ -1,7 +1,9 @@
 #!/bin/bash
 # Compares `ddpm` binaries (say, two commits built into two target folders) on one case,
 # on 1 and 2 threads: REPS rounds (default 3), every binary and thread count once a
-# round, so that a change in the machine's speed touches all alike. Prints each round's
+# round, in an order rotated from round to round, so that a change in the machine's
+# speed, or a place in the round, touches all alike (use a multiple of the number of
+# binaries for REPS). Prints each round's
 # median ms a step per binary (in round order), then per thread count the median over
 # the rounds of each binary and, for every binary after the first, the median of the
 # per-round ratios first / this one (> 1: this one is faster). On a machine whose speed
@@ -23,15 +25,21 @@ SOURCE=("$CASE")
 [ -d "$CASE" ] && SOURCE=(--from "$CASE")
 OVERRIDES=()
 for kv in ${SET:-}; do OVERRIDES+=(--set "$kv"); done
+BINS=("$@")
+K=${#BINS[@]}
 for r in $(seq "$REPS"); do
   for t in ${THREADS:-1 2}; do
-    line="round $r threads $t"
-    for b in "$@"; do
-      m=$("$b" bench "${SOURCE[@]}" "${OVERRIDES[@]}" --steps "$STEPS" --warmup 10 --threads "$t" --no-copy 2>&1 |
+    # The binaries run in an order rotated by one each round (A B C, B C A, …): a run
+    # can be faster or slower for its place in the round alone (two copies of one
+    # binary have differed by 7 % in the median per-round ratio), which the rotation
+    # spreads over all of them alike. The line keeps the order given.
+    vals=()
+    for i in $(seq 0 $((K - 1))); do
+      j=$(((i + r - 1) % K))
+      vals[j]=$("${BINS[j]}" bench "${SOURCE[@]}" "${OVERRIDES[@]}" --steps "$STEPS" --warmup 10 --threads "$t" --no-copy 2>&1 |
         grep -o '"ms_per_step_median":[0-9.]*' | cut -d: -f2)
-      line="$line $m"
     done
-    echo "$line"
+    echo "round $r threads $t ${vals[*]}"
   done
 done | awk -v bins="$*" '
   function median(a, n,   i, j, t) {

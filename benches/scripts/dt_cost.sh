@@ -1,7 +1,8 @@
 #!/bin/bash
 # The cost of a step at several time steps, timed from a run's last checkpoint (a
-# developed flow): REPS rounds (default 3), every Δt and thread count once a round,
-# alternated so that a change in the machine's speed touches all alike. Prints for each
+# developed flow): REPS rounds (default 3), every Δt and thread count once a round, the
+# Δts in an order rotated from round to round, so that a change in the machine's speed,
+# or a place in the round, touches all alike. Prints for each
 # the median over the rounds of `ddpm bench`'s median ms a step, and the stages that
 # change with Δt (the momentum and pressure solves).
 #
@@ -18,8 +19,13 @@ THREADS=${THREADS:-1 2}
 BIN=${BIN:-target/release/ddpm}
 EXTRA=()
 [ -n "${SET:-}" ] && EXTRA=(--set "$SET")
+ARGS=("$@")
+K=${#ARGS[@]}
 for r in $(seq "$REPS"); do
-  for arg in "$@"; do
+  # The order rotated by one each round (as in compare.sh: a place in the round can
+  # make a run faster or slower by itself).
+  for i in $(seq 0 $((K - 1))); do
+    arg=${ARGS[$(((i + r - 1) % K))]}
     # "Δt" or "Δt,key=value": the second form adds that --set for this Δt alone.
     dt=${arg%%,*}
     OWN=()

@@ -1,9 +1,9 @@
 #!/bin/bash
 # Compares `ddpm` binaries stage by stage on one case: REPS rounds (default 5), every
-# binary once a round, alternated so that a change in the machine's speed touches all
-# alike. Prints per stage of `ddpm bench` (and the whole step) the median over the
-# rounds for each binary, and the median of the per-round ratios first / last
-# (> 1: the last is faster).
+# binary once a round, in an order rotated from round to round so that a change in the
+# machine's speed, or a place in the round, touches all alike. Prints per stage of
+# `ddpm bench` (and the whole step) the median over the rounds for each binary, and the
+# median of the per-round ratios first / last (> 1: the last is faster).
 #
 # CASE may be a run's output folder: the steps are then timed from its last checkpoint
 # (a developed flow, `ddpm bench --from`). EXTRA holds further `ddpm bench` arguments,
@@ -21,8 +21,13 @@ THREADS=${THREADS:-1}
 START=("$CASE")
 [ -d "$CASE" ] && START=(--from "$CASE")
 read -r -a MORE <<< "${EXTRA:-}"
+BINS=("$@")
+K=${#BINS[@]}
 for r in $(seq "$REPS"); do
-  for b in "$@"; do
+  # The order rotated by one each round (as in compare.sh: a place in the round can
+  # make a run faster or slower by itself).
+  for i in $(seq 0 $((K - 1))); do
+    b=${BINS[$(((i + r - 1) % K))]}
     echo "$b $("$b" bench "${START[@]}" "${MORE[@]}" --steps "$STEPS" --warmup 10 --threads "$THREADS" --no-copy 2>&1 | grep '^{')"
   done
 done | python3 -c '

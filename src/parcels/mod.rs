@@ -258,6 +258,55 @@ pub struct SortScratch {
 mod tests {
     use super::*;
 
+    /// Over 10,000 parcels in 143 cells the sort gives the order of a stable sort by
+    /// cell (the standard library's, as reference), with every array moved alike; and
+    /// sorting again changes nothing.
+    #[test]
+    fn sort_by_cell_is_the_stable_order() {
+        let grid = Grid::new(13, 11, 1.3, 1.1);
+        let mut p = Parcels::default();
+        let mut s = 12345u64;
+        let mut next = || {
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (s >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for k in 0..10_000u64 {
+            p.push(NewParcel {
+                x: 1.3 * next(),
+                y: 1.1 * next(),
+                u: k as f64,
+                v: -(k as f64),
+                d: 1e-4 * (1.0 + next()),
+                rho: 1500.0 + next(),
+                weight: 1.0 + next(),
+                theta: next(),
+                tag: (k % 7) as u32,
+                id: k,
+            });
+        }
+        let mut expected: Vec<usize> = (0..p.len()).collect();
+        expected.sort_by_key(|&k| shape::cell_of(&grid, p.x[k], p.y[k]));
+        let mut q = p.clone();
+        let mut scratch = SortScratch::default();
+        q.sort_by_cell(&grid, &mut scratch);
+        for (k, &j) in expected.iter().enumerate() {
+            assert_eq!(q.id[k], j as u64);
+            assert_eq!(
+                (q.x[k], q.y[k], q.u[k], q.v[k], q.d[k]),
+                (p.x[j], p.y[j], p.u[j], p.v[j], p.d[j])
+            );
+            assert_eq!(
+                (q.rho[k], q.weight[k], q.theta[k], q.tag[k]),
+                (p.rho[j], p.weight[j], p.theta[j], p.tag[j])
+            );
+        }
+        let sorted = q.clone();
+        q.sort_by_cell(&grid, &mut scratch);
+        assert_eq!(q, sorted);
+    }
+
     #[test]
     fn sort_by_cell_orders_and_keeps_every_parcel() {
         let grid = Grid::new(4, 3, 4.0, 3.0);
