@@ -142,10 +142,25 @@ fn bench(c: &mut Criterion) {
     group.bench_function("ktgf_fields_67x133_cells", |bch| {
         bch.iter(|| {
             fields.update(
-                &g, &bc, &set, &m.alpha_s, &m.us[0], &m.us[1], &m.theta, &k_gs,
+                &g, &bc, &set, &m.alpha_s, &m.us[0], &m.us[1], &m.theta, &k_gs, case.dt,
             )
         })
     });
+    // The same with the viscous stress implicit, over a step of 6e-4 s.
+    let implicit = ddpm::models::ktgf_fields::KtgfSettings {
+        viscous_stress: ddpm::models::ktgf_fields::ViscousStress::Implicit,
+        ..set
+    };
+    group.bench_function(
+        "ktgf_fields_67x133_cells_viscous_stress_implicit_dt6e-4",
+        |bch| {
+            bch.iter(|| {
+                fields.update(
+                    &g, &bc, &implicit, &m.alpha_s, &m.us[0], &m.us[1], &m.theta, &k_gs, 6e-4,
+                )
+            })
+        },
+    );
 
     let neighbours = Neighbours::new(&g, &bc);
     let sm = Smoother {

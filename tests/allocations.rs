@@ -34,21 +34,28 @@ static GLOBAL: Counting = Counting;
 #[test]
 fn a_ddpm_step_allocates_nothing() {
     // Both instants the gas may see the solids at (the second deposits the parcels half
-    // a step ahead as well).
-    for at in ["start-of-step", "mid-step"] {
-        steps_allocate_nothing(at);
+    // a step ahead as well), and the viscous stress implicit (its solves keep their
+    // vectors).
+    for (at, viscous) in [
+        ("start-of-step", "explicit"),
+        ("mid-step", "explicit"),
+        ("mid-step", "implicit"),
+    ] {
+        steps_allocate_nothing(at, viscous);
     }
 }
 
-fn steps_allocate_nothing(at: &str) {
+fn steps_allocate_nothing(at: &str, viscous: &str) {
     // The study's full-physics case on a 24 × 48 section (11,520 parcels: six chunks).
     let b = find_builtin("study-a-ddpm-0.01").unwrap();
     let at = format!("solids.gas_alpha_at={at}");
+    let viscous = format!("ktgf.viscous_stress={viscous}");
     let overrides: Vec<String> = [
         "grid.lx=0.036",
         "grid.ly=0.072",
         "ktgf.hot_square={center=[0.018,0.036],size=0.009,theta=1.0}",
         &at,
+        &viscous,
     ]
     .iter()
     .map(|s| s.to_string())
@@ -70,6 +77,9 @@ fn steps_allocate_nothing(at: &str) {
             m.step(case.dt).unwrap();
         }
         let allocated = ALLOCATIONS.load(Ordering::Relaxed) - before;
-        assert_eq!(allocated, 0, "{at}: {allocated} allocations in 25 steps");
+        assert_eq!(
+            allocated, 0,
+            "{at}, {viscous}: {allocated} allocations in 25 steps"
+        );
     });
 }

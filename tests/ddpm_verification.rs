@@ -138,24 +138,53 @@ fn riser_conserves_parcels_mass_and_mixture_momentum() {
 /// must not change the mixture momentum either. A hot square in the riser's centre
 /// (Θ_p = 1 m²/s² against 1e-4 around) gives steep granular-pressure gradients, and
 /// the suspension's fluctuations of α_s give the viscous stresses; in every variant
-/// and with either deposition the forces the parcels feel sum to zero to round-off.
+/// and with either deposition the forces the parcels feel sum to zero to round-off,
+/// with the viscous stress explicit or implicit (`ktgf.viscous_stress`).
 /// (A force interpolated from face accelerations F_f / (α_f ρ_s), whose α_f is not the
 /// mass the face's shape function gathers from the parcels, leaves a net force: in
 /// the full riser at 0.01 about −4 Pa/m, 3 % of the mixture weight, which the mean
 /// pressure gradient then carried.)
 #[test]
 fn riser_with_ktgf_conserves_mixture_momentum() {
-    for (variant, deposition, at) in [
-        ("transport-full", "nearest-cell", "start-of-step"),
-        ("transport-full", "area-weighting", "start-of-step"),
-        ("transport-pressure", "nearest-cell", "start-of-step"),
-        ("algebraic-pressure", "nearest-cell", "start-of-step"),
-        ("transport-full", "nearest-cell", "mid-step"),
-        ("transport-full", "area-weighting", "mid-step"),
+    for (variant, deposition, at, viscous) in [
+        (
+            "transport-full",
+            "nearest-cell",
+            "start-of-step",
+            "explicit",
+        ),
+        (
+            "transport-full",
+            "area-weighting",
+            "start-of-step",
+            "explicit",
+        ),
+        (
+            "transport-pressure",
+            "nearest-cell",
+            "start-of-step",
+            "explicit",
+        ),
+        (
+            "algebraic-pressure",
+            "nearest-cell",
+            "start-of-step",
+            "explicit",
+        ),
+        ("transport-full", "nearest-cell", "mid-step", "explicit"),
+        ("transport-full", "area-weighting", "mid-step", "explicit"),
+        ("transport-full", "nearest-cell", "mid-step", "implicit"),
+        (
+            "transport-full",
+            "area-weighting",
+            "start-of-step",
+            "implicit",
+        ),
     ] {
         let ktgf = format!(
             "[ktgf]\nvariant = \"{variant}\"\ninitial_theta = 1e-4\n\
-             hot_square = {{ center = [0.012, 0.024], size = 0.006, theta = 1.0 }}\n"
+             hot_square = {{ center = [0.012, 0.024], size = 0.006, theta = 1.0 }}\n\
+             viscous_stress = \"{viscous}\"\n"
         );
         conservation(deposition, at, &ktgf);
     }
@@ -163,10 +192,15 @@ fn riser_with_ktgf_conserves_mixture_momentum() {
 
 fn conservation(deposition: &str, at: &str, extra: &str) {
     let case = riser_case(16, 32, extra);
-    let label = format!(
-        "{deposition}, {at}, {}",
-        extra.lines().nth(1).unwrap_or("no KTGF")
-    );
+    let keys: Vec<&str> = extra
+        .lines()
+        .filter(|l| l.starts_with("variant") || l.starts_with("viscous_stress"))
+        .collect();
+    let label = if keys.is_empty() {
+        format!("{deposition}, {at}, no KTGF")
+    } else {
+        format!("{deposition}, {at}, {}", keys.join(", "))
+    };
     let overrides = [
         "time.scheme=first-order".to_string(),
         format!("solids.deposition={deposition}"),
@@ -519,12 +553,16 @@ fn monitor(m: &Ddpm, name: &str) -> f64 {
 /// parcels: four chunks of the parcel passes, shared unevenly by 3 threads).
 #[test]
 fn results_do_not_depend_on_the_thread_count() {
-    for at in ["start-of-step", "mid-step"] {
-        same_on_any_thread_count(at);
+    for (at, viscous) in [
+        ("start-of-step", "explicit"),
+        ("mid-step", "explicit"),
+        ("mid-step", "implicit"),
+    ] {
+        same_on_any_thread_count(at, viscous);
     }
 }
 
-fn same_on_any_thread_count(at: &str) {
+fn same_on_any_thread_count(at: &str, viscous: &str) {
     let run = |threads: usize| {
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
@@ -536,7 +574,8 @@ fn same_on_any_thread_count(at: &str) {
                 40,
                 &format!(
                     "gas_alpha_at = \"{at}\"\n[ktgf]\n\
-                     hot_square = {{ center = [0.015, 0.03], size = 0.009, theta = 1.0 }}\n"
+                     hot_square = {{ center = [0.015, 0.03], size = 0.009, theta = 1.0 }}\n\
+                     viscous_stress = \"{viscous}\"\n"
                 ),
             );
             let mut m = build(&c, None);
@@ -568,7 +607,7 @@ fn same_on_any_thread_count(at: &str) {
         let differ = one.iter().zip(&other).filter(|(a, b)| a != b).count();
         assert_eq!(
             differ, 0,
-            "{at}: {differ} values differ between 1 and {threads} threads"
+            "{at}, {viscous} viscous stress: {differ} values differ between 1 and {threads} threads"
         );
     }
 }

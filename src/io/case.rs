@@ -17,7 +17,7 @@ use crate::closures::ktgf::{Conductivity, Ktgf, RadialDistribution, Viscosity};
 use crate::grid::Grid;
 use crate::models::ddpm::{GasAlphaAt, InjectionPatch, SolidsSettings};
 use crate::models::gas::{GasSettings, MeanPressureGradient, TimeScheme};
-use crate::models::ktgf_fields::{KtgfSettings, KtgfVariant};
+use crate::models::ktgf_fields::{KtgfSettings, KtgfVariant, ViscousStress};
 use crate::operators::Convection;
 use crate::parcels::shape::Deposition;
 
@@ -108,6 +108,9 @@ pub struct KtgfSpec {
     /// Keep −3K_gsΘ in the algebraic Θ (as the commercial code does).
     #[serde(default = "default_true")]
     pub algebraic_damping: bool,
+    /// How the viscous part of the solids stress acts in the step (full stress only).
+    #[serde(default, deserialize_with = "default_choice")]
+    pub viscous_stress: ViscousStress,
     /// Limiter: Θ is clipped to this, m²/s².
     #[serde(default = "default_theta_max")]
     pub theta_max: f64,
@@ -953,6 +956,14 @@ fn validate_ktgf(k: &KtgfSpec, s: &Solids, grid: &Grid) -> Result<KtgfCase, Inva
             format!("must lie in (0, 1], got {}", k.restitution),
         );
     }
+    if k.viscous_stress == ViscousStress::Implicit && !k.variant.full_stress() {
+        return bad(
+            "ktgf.viscous_stress",
+            "\"implicit\" needs the full solids stress of variant \"transport-full\": the \
+             pressure-only variants have no viscous stress"
+                .to_string(),
+        );
+    }
     if !(k.theta_max.is_finite() && k.theta_max > 0.0) {
         return bad(
             "ktgf.theta_max",
@@ -1024,6 +1035,7 @@ fn validate_ktgf(k: &KtgfSpec, s: &Solids, grid: &Grid) -> Result<KtgfCase, Inva
             closures,
             algebraic_damping: k.algebraic_damping,
             theta_max: k.theta_max,
+            viscous_stress: k.viscous_stress,
         },
         initial_theta: k.initial_theta,
         granular_cfl: k.granular_cfl,

@@ -27,6 +27,7 @@ use crate::closures::ktgf::Ktgf;
 use crate::fields::{CellField, XFaceField, YFaceField};
 use crate::grid::{Grid, wrap_once};
 use crate::models::ROWS_MIN;
+use crate::solvers::poisson::PoissonSolver;
 
 /// The DDPM variants of MODEL.md Section 2.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
@@ -50,6 +51,25 @@ impl KtgfVariant {
     }
 }
 
+/// How the viscous part of the solids stress acts on the solids in a step.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ViscousStress {
+    /// The whole stress of the start of the step (the study's).
+    #[default]
+    Explicit,
+    /// The cell accelerations a (the explicit stress's) replaced by a′ solving
+    /// (α_c ρ_s − Δt L) a′ = α_c ρ_s a, L the compact five-point form of the viscous
+    /// operator ∇·(ν∇·), ν = α_s(2μ_s + λ_s): its stiff part taken on the change of
+    /// velocity Δt a′ at the end of the step (backward Euler). The same a where
+    /// Δt ν/(α_s ρ_s h²) is small; bounded where it is not (the dilute cells), so
+    /// that the step is not limited by the viscous diffusion
+    /// ([`KtgfFields::update`]). Stable half a step ahead at 6e-4 s on the study's
+    /// riser, where the explicit stress runs away from 3.5e-4 s on, but not converged
+    /// there (`results/dt-check/README.md`, "The viscous stress implicit").
+    Implicit,
+}
+
 /// The KTGF settings of a case.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct KtgfSettings {
@@ -60,6 +80,7 @@ pub struct KtgfSettings {
     pub algebraic_damping: bool,
     /// Granular temperatures are clipped to this (m²/s²; a named limiter).
     pub theta_max: f64,
+    pub viscous_stress: ViscousStress,
 }
 
 /// The KTGF fields of one step.
@@ -91,9 +112,15 @@ pub struct KtgfFields {
     pub g0_capped: u64,
     /// Cells whose algebraic Θ was clipped at θ_max.
     pub theta_clipped: u64,
+    /// CG iterations of the implicit viscous stress in this evaluation, both components
+    /// ([`ViscousStress::Implicit`]; 0 otherwise).
+    pub viscous_iterations: usize,
     grad: [Vec<f64>; 4],
     tau: [Vec<f64>; 3],
     conductivity: Vec<f64>,
+    /// ν = α_s(2μ_s + λ_s) per cell (Pa·s), the implicit viscous operator's coefficient.
+    visc: Vec<f64>,
+    implicit: ImplicitViscous,
 }
 
 impl KtgfFields {
@@ -112,14 +139,18 @@ impl KtgfFields {
             sound_speed_max: 0.0,
             g0_capped: 0,
             theta_clipped: 0,
+            viscous_iterations: 0,
             grad: std::array::from_fn(|_| vec![0.0; n]),
             tau: std::array::from_fn(|_| vec![0.0; n]),
             conductivity: vec![0.0; n],
+            visc: vec![0.0; n],
+            implicit: ImplicitViscous::default(),
         }
     }
 
     /// Evaluates the fields from α_s, u_s = (us, vs) and — for the transported variants —
-    /// the grid Θ; `k_gs` per cell enters the algebraic Θ's damping.
+    /// the grid Θ; `k_gs` per cell enters the algebraic Θ's damping. `dt` is the step
+    /// the accelerations act over ([`ViscousStress::Implicit`] alone reads it).
     #[allow(clippy::too_many_arguments)]
     pub fn update(
         &mut self,
@@ -131,6 +162,7 @@ impl KtgfFields {
         vs: &CellField,
         theta: &CellField,
         k_gs: &[f64],
+        dt: f64,
     ) {
         let k = &set.closures;
         let (nx, ny) = (g.nx, g.ny);
@@ -192,11 +224,12 @@ impl KtgfFields {
             self.production.data.par_chunks_mut(block),
             self.dissipation_coefficient.data.par_chunks_mut(block),
             self.conductivity.par_chunks_mut(block),
+            self.visc.par_chunks_mut(block),
         )
             .into_par_iter()
             .enumerate()
             .map(
-                |(blk, (th_o, txx_o, tyy_o, txy_o, ps_o, prod_o, diss_o, cond_o))| {
+                |(blk, (th_o, txx_o, tyy_o, txy_o, ps_o, prod_o, diss_o, cond_o, visc_o))| {
                     let (mut g0c, mut clipped, mut cmax) = (0u64, 0u64, 0.0f64);
                     for l in 0..th_o.len() {
                         let c = blk * block + l;
@@ -236,6 +269,7 @@ impl KtgfFields {
                         prod_o[l] = -ps * div + txx * ux + tyy * vy + txy * (uy + vx);
                         diss_o[l] = at.dissipation_coefficient();
                         cond_o[l] = at.conductivity(th);
+                        visc_o[l] = a * (2.0 * mu + lam);
                         if a > 0.0 {
                             cmax = cmax.max(at.sound_speed_squared(th));
                         }
@@ -385,7 +419,140 @@ impl KtgfFields {
                     cy[i] = 0.5 * (ay.at(i, j) + ay.at(i, j + 1));
                 }
             });
+        self.viscous_iterations = 0;
+        if full && set.viscous_stress == ViscousStress::Implicit {
+            let op = &mut self.implicit;
+            op.set(g, bc, &alpha.data, &self.visc, rho, dt);
+            self.viscous_iterations = op.solve(&mut self.accel_cell);
+        }
     }
+}
+
+/// The implicit viscous stress ([`ViscousStress::Implicit`]): one multigrid-
+/// preconditioned CG solver per velocity component (the pressure equation's), each
+/// with the operator A = D − Δt L, and their vectors, kept from step to step.
+#[derive(Debug, Clone, Default)]
+struct ImplicitViscous {
+    solvers: Vec<PoissonSolver>,
+    b: [Vec<f64>; 2],
+    x: [Vec<f64>; 2],
+    ax: [Vec<f64>; 2],
+}
+
+/// CG tolerance of the implicit viscous solves, relative to ‖b‖ = ‖α ρ_s a‖ (the
+/// force on the solids is kept to round-off whatever it is, see [`solve_one`]).
+const VISCOUS_TOLERANCE: f64 = 1e-8;
+
+impl ImplicitViscous {
+    /// A = D − Δt L in the pressure solver's form Σ_f c_f (x_c − x_nb) + d_c x_c:
+    /// d_c = α_c ρ_s, c_f = Δt ½(ν_c + ν_nb)/h² on the faces between two cells with
+    /// solids (0 across a wall and towards a cell without solids, as for the
+    /// conduction of Θ). Symmetric, positive definite on the cells with solids (a cell
+    /// without has an empty row, and b = 0 there).
+    fn set(&mut self, g: &Grid, bc: &Boundaries, alpha: &[f64], visc: &[f64], rho: f64, dt: f64) {
+        let (nx, ny) = (g.nx, g.ny);
+        if self.solvers.is_empty() {
+            let s = PoissonSolver::new(nx, ny, VISCOUS_TOLERANCE, 200);
+            self.solvers = vec![s.clone(), s];
+        }
+        let (px, py) = (bc.periodic_x(), bc.periodic_y());
+        let coefficient = |a: usize, b: usize, h: f64| {
+            if alpha[a] > 0.0 && alpha[b] > 0.0 {
+                dt * 0.5 * (visc[a] + visc[b]) / (h * h)
+            } else {
+                0.0
+            }
+        };
+        let op = self.solvers[0].operator_mut();
+        for j in 0..ny {
+            let row = nx * j;
+            for i in 0..=nx {
+                op.cx[i + (nx + 1) * j] = if i > 0 && i < nx {
+                    coefficient(row + i - 1, row + i, g.dx)
+                } else if px {
+                    coefficient(row + nx - 1, row, g.dx)
+                } else {
+                    0.0
+                };
+            }
+        }
+        for j in 0..=ny {
+            for i in 0..nx {
+                op.cy[i + nx * j] = if j > 0 && j < ny {
+                    coefficient(i + nx * (j - 1), i + nx * j, g.dy)
+                } else if py {
+                    coefficient(i + nx * (ny - 1), i, g.dy)
+                } else {
+                    0.0
+                };
+            }
+        }
+        for (d, &a) in op.d.iter_mut().zip(alpha) {
+            *d = if a > 0.0 { a * rho } else { 0.0 };
+        }
+        let (first, rest) = self.solvers.split_at_mut(1);
+        let (from, to) = (first[0].operator(), rest[0].operator_mut());
+        to.cx.copy_from_slice(&from.cx);
+        to.cy.copy_from_slice(&from.cy);
+        to.d.copy_from_slice(&from.d);
+        for s in &mut self.solvers {
+            s.set_operator();
+        }
+    }
+
+    /// The accelerations of both components replaced, side by side (see
+    /// [`ImplicitViscous::solve_one`]); returns the CG iterations of the two.
+    fn solve(&mut self, accel: &mut [Vec<f64>; 2]) -> usize {
+        let [sx, sy] = &mut self.solvers[..] else {
+            unreachable!("two solvers")
+        };
+        let ([bx, by], [xx, xy], [ax, ay]) = (&mut self.b, &mut self.x, &mut self.ax);
+        let [cx, cy] = accel;
+        let (i, j) = rayon::join(
+            || solve_one(sx, bx, xx, ax, cx),
+            || solve_one(sy, by, xy, ay, cy),
+        );
+        i + j
+    }
+}
+
+/// Replaces the accelerations `a` by a + (Δt L x)/d in the cells with solids, x the
+/// solution of A x = d a (from x = a): Σ_c d_c a_c, the force the solids feel, is kept
+/// to round-off for any x, since Δt L x = d x − A x is a sum of face differences
+/// between cells with solids; at the solution a + (Δt L x)/d = x. Returns the CG
+/// iterations.
+fn solve_one(
+    s: &mut PoissonSolver,
+    b: &mut Vec<f64>,
+    x: &mut Vec<f64>,
+    ax: &mut Vec<f64>,
+    a: &mut [f64],
+) -> usize {
+    let n = a.len();
+    b.resize(n, 0.0);
+    x.resize(n, 0.0);
+    ax.resize(n, 0.0);
+    let d = &s.operator().d;
+    for c in 0..n {
+        (b[c], x[c]) = if d[c] > 0.0 {
+            (d[c] * a[c], a[c])
+        } else {
+            (0.0, 0.0)
+        };
+    }
+    if b.iter().all(|&v| v == 0.0) {
+        return 0;
+    }
+    let stats = s.solve(b, x, None);
+    let op = s.operator();
+    op.apply(x, ax);
+    for c in 0..n {
+        let dc = op.d[c];
+        if dc > 0.0 {
+            a[c] += (dc * x[c] - ax[c]) / dc;
+        }
+    }
+    stats.iterations
 }
 
 /// ∇u_s at cell c (row offsets `rows` of its south and north neighbours, column i):
@@ -443,4 +610,194 @@ fn conduction(
         }
     }
     (inflow, coefficient)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::closures::ktgf::{Conductivity, RadialDistribution, Viscosity};
+    use std::f64::consts::PI;
+
+    fn settings(viscous_stress: ViscousStress) -> KtgfSettings {
+        KtgfSettings {
+            variant: KtgfVariant::TransportFull,
+            closures: Ktgf {
+                restitution: 0.9,
+                alpha_max: 0.63,
+                g0_alpha_cap: 0.99 * 0.63,
+                radial: RadialDistribution::LunEtAl,
+                viscosity: Viscosity::Gidaspow,
+                conductivity: Conductivity::Gidaspow,
+                rho: 1500.0,
+                d: 100e-6,
+            },
+            algebraic_damping: true,
+            theta_max: 1.0,
+            viscous_stress,
+        }
+    }
+
+    /// A shear wave u_s = U sin(k y) in uniform α_s and Θ on a periodic grid: the
+    /// explicit stress gives the cells accelerations a ∝ sin(k y), and the implicit
+    /// form must scale them by the symbol of its operator, a′ = a α ρ / (α ρ + 4 ν Δt
+    /// sin²(k h/2)/h²), ν = α(2μ + λ): a discrete Fourier mode of (α ρ − Δt L) a′ = α ρ a.
+    /// Checked in every cell to 1e-7 of the largest a (the CG stops at 1e-8 of ‖b‖), at a
+    /// step where the factor is below 0.3 and at one where it is above 1 − 1e-4; and the
+    /// v-component, zero, stays zero.
+    #[test]
+    fn implicit_viscous_stress_scales_a_shear_wave_by_its_symbol() {
+        let (nx, ny, h) = (8, 32, 1.5e-3);
+        let g = Grid::new(nx, ny, nx as f64 * h, ny as f64 * h);
+        let bc = Boundaries::periodic();
+        let (alpha, theta, u0) = (0.05, 1.0, 0.3);
+        let kw = 2.0 * PI * 12.0 / g.ly();
+        let a_f = CellField::new(&g, alpha);
+        let th = CellField::new(&g, theta);
+        let mut us = CellField::new(&g, 0.0);
+        for j in 0..ny {
+            for i in 0..nx {
+                us.set(i, j, u0 * (kw * (j as f64 + 0.5) * h).sin());
+            }
+        }
+        let vs = CellField::new(&g, 0.0);
+        let k_gs = vec![0.0; g.n_cells()];
+        let run = |set: &KtgfSettings, dt: f64| {
+            let mut f = KtgfFields::new(&g);
+            f.update(&g, &bc, set, &a_f, &us, &vs, &th, &k_gs, dt);
+            f
+        };
+        let explicit = run(&settings(ViscousStress::Explicit), 1e-3);
+        let k = settings(ViscousStress::Explicit).closures;
+        let nu = alpha * (2.0 * k.mu(alpha, theta) + k.lambda(alpha, theta));
+        let amax = explicit.accel_cell[0]
+            .iter()
+            .fold(0.0f64, |m, a| m.max(a.abs()));
+        assert!(amax > 0.0);
+        for dt in [1e-2, 1e-8] {
+            let implicit = run(&settings(ViscousStress::Implicit), dt);
+            let r = 4.0 * nu * dt * (0.5 * kw * h).sin().powi(2) / (h * h);
+            let factor = alpha * 1500.0 / (alpha * 1500.0 + r);
+            println!(
+                "dt {dt:e}: factor {factor:.6}, {} CG iterations",
+                implicit.viscous_iterations
+            );
+            assert!(if dt > 1e-6 {
+                factor < 0.3
+            } else {
+                factor > 0.9999
+            });
+            for c in 0..g.n_cells() {
+                let want = factor * explicit.accel_cell[0][c];
+                let got = implicit.accel_cell[0][c];
+                assert!(
+                    (got - want).abs() <= 1e-7 * amax,
+                    "dt {dt:e}, cell {c}: a′ {got:e}, want {want:e}"
+                );
+                assert_eq!(implicit.accel_cell[1][c], 0.0);
+            }
+        }
+    }
+
+    /// In a field of clusters and empty cells (α_s from 0 to 0.4, random velocities and
+    /// Θ), on a grid with walls on two sides, the implicit form keeps Σ α_c ρ a_c, the
+    /// force the solids feel, to round-off; it does not add energy: Σ α_c (Δt a′_c)² ≤
+    /// Σ α_c (Δt a_c)² (A = D − Δt L with L symmetric and negative semidefinite makes
+    /// D^{-1}A's inverse a contraction in the norm of D = α ρ); and at a long step it
+    /// takes the dilute cells' accelerations down by more than ten times.
+    #[test]
+    fn implicit_viscous_stress_keeps_the_force_and_bounds_the_dilute_cells() {
+        let (nx, ny, h) = (20, 30, 1.5e-3);
+        let g = Grid::new(nx, ny, nx as f64 * h, ny as f64 * h);
+        let bc = Boundaries {
+            left: crate::boundary::Boundary::NoSlipWall,
+            right: crate::boundary::Boundary::NoSlipWall,
+            ..Boundaries::periodic()
+        };
+        let mut s = 7u64;
+        let mut rnd = || {
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (s >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let (mut a_f, mut us, mut vs, mut th) = (
+            CellField::new(&g, 0.0),
+            CellField::new(&g, 0.0),
+            CellField::new(&g, 0.0),
+            CellField::new(&g, 0.0),
+        );
+        for c in 0..g.n_cells() {
+            let x = rnd();
+            a_f.data[c] = if x < 0.2 {
+                0.0
+            } else if x < 0.5 {
+                1e-4 * rnd()
+            } else {
+                0.4 * rnd()
+            };
+            us.data[c] = rnd() - 0.5;
+            vs.data[c] = rnd() - 0.5;
+            th.data[c] = 0.05 * rnd();
+        }
+        let k_gs = vec![0.0; g.n_cells()];
+        let rho = 1500.0;
+        let dt = 1e-3;
+        let mut ex = KtgfFields::new(&g);
+        ex.update(
+            &g,
+            &bc,
+            &settings(ViscousStress::Explicit),
+            &a_f,
+            &us,
+            &vs,
+            &th,
+            &k_gs,
+            dt,
+        );
+        let mut im = KtgfFields::new(&g);
+        im.update(
+            &g,
+            &bc,
+            &settings(ViscousStress::Implicit),
+            &a_f,
+            &us,
+            &vs,
+            &th,
+            &k_gs,
+            dt,
+        );
+        assert!(im.viscous_iterations > 0);
+        for d in 0..2 {
+            let force = |a: &[f64]| -> (f64, f64) {
+                let terms = (0..g.n_cells()).map(|c| a_f.data[c] * rho * a[c]);
+                (terms.clone().sum(), terms.map(f64::abs).sum())
+            };
+            let ((fe, scale), (fi, _)) = (force(&ex.accel_cell[d]), force(&im.accel_cell[d]));
+            assert!(
+                (fi - fe).abs() <= 1e-12 * scale,
+                "component {d}: {fi:e} against {fe:e}"
+            );
+            let energy = |a: &[f64]| -> f64 {
+                (0..g.n_cells())
+                    .map(|c| a_f.data[c] * (dt * a[c]).powi(2))
+                    .sum()
+            };
+            assert!(energy(&im.accel_cell[d]) <= energy(&ex.accel_cell[d]));
+        }
+        // What it takes off: the dilute cells' accelerations (α_s ≤ 1e-4, between
+        // cells of any kind) are where the explicit stress is large.
+        let dilute_max = |a: &[f64]| {
+            (0..g.n_cells())
+                .filter(|&c| a_f.data[c] > 0.0 && a_f.data[c] <= 1e-4)
+                .map(|c| a[c].abs())
+                .fold(0.0f64, f64::max)
+        };
+        println!(
+            "largest |a| of a dilute cell: explicit {:.3e}, implicit {:.3e} m/s²; {} CG iterations",
+            dilute_max(&ex.accel_cell[0]),
+            dilute_max(&im.accel_cell[0]),
+            im.viscous_iterations
+        );
+        assert!(dilute_max(&im.accel_cell[0]) < 0.1 * dilute_max(&ex.accel_cell[0]));
+    }
 }

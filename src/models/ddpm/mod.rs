@@ -681,6 +681,7 @@ impl Model for Ddpm {
                 &self.us[1],
                 &self.theta,
                 &self.k_cell,
+                dt,
             );
             self.counters.g0_cap += f.g0_capped;
             self.counters.theta_clip += f.theta_clipped;
