@@ -64,9 +64,9 @@ pub enum ViscousStress {
     /// velocity Δt a′ at the end of the step (backward Euler). The same a where
     /// Δt ν/(α_s ρ_s h²) is small; bounded where it is not (the dilute cells), so
     /// that the step is not limited by the viscous diffusion
-    /// ([`KtgfFields::update`]). Stable half a step ahead at 6e-4 s on the study's
-    /// riser, where the explicit stress runs away from 3.5e-4 s on, but not converged
-    /// there (`results/dt-check/README.md`, "The viscous stress implicit").
+    /// ([`KtgfFields::update`]). Stable half a step ahead at 4e-4 and 6e-4 s on the
+    /// study's riser, where the explicit stress runs away from 3.5e-4 s on, but not
+    /// converged there (`results/dt-check/README.md`, "The viscous stress implicit").
     Implicit,
 }
 
