@@ -67,6 +67,9 @@ pub enum ViscousStress {
     /// ([`KtgfFields::update`]). Stable half a step ahead at 4e-4 and 6e-4 s on the
     /// study's riser, where the explicit stress runs away from 3.5e-4 s on, but not
     /// converged there (`results/dt-check/README.md`, "The viscous stress implicit").
+    /// An addition to MODEL.md, which takes the stress explicitly: the production of Θ
+    /// stays τ_s:∇u_s of the start of the step (the viscous work of the implicit part is
+    /// not given to Θ; first order in Δt).
     Implicit,
 }
 
@@ -430,10 +433,11 @@ impl KtgfFields {
 
 /// The implicit viscous stress ([`ViscousStress::Implicit`]): one multigrid-
 /// preconditioned CG solver per velocity component (the pressure equation's), each
-/// with the operator A = D − Δt L, and their vectors, kept from step to step.
+/// with the operator A = D − Δt L and its own coarse levels and vectors, so that the
+/// two solves run side by side; made at the first step and kept.
 #[derive(Debug, Clone, Default)]
 struct ImplicitViscous {
-    solvers: Vec<PoissonSolver>,
+    solvers: Option<[PoissonSolver; 2]>,
     b: [Vec<f64>; 2],
     x: [Vec<f64>; 2],
     ax: [Vec<f64>; 2],
@@ -451,10 +455,10 @@ impl ImplicitViscous {
     /// without has an empty row, and b = 0 there).
     fn set(&mut self, g: &Grid, bc: &Boundaries, alpha: &[f64], visc: &[f64], rho: f64, dt: f64) {
         let (nx, ny) = (g.nx, g.ny);
-        if self.solvers.is_empty() {
+        let [s0, s1] = self.solvers.get_or_insert_with(|| {
             let s = PoissonSolver::new(nx, ny, VISCOUS_TOLERANCE, 200);
-            self.solvers = vec![s.clone(), s];
-        }
+            [s.clone(), s]
+        });
         let (px, py) = (bc.periodic_x(), bc.periodic_y());
         let coefficient = |a: usize, b: usize, h: f64| {
             if alpha[a] > 0.0 && alpha[b] > 0.0 {
@@ -463,7 +467,7 @@ impl ImplicitViscous {
                 0.0
             }
         };
-        let op = self.solvers[0].operator_mut();
+        let op = s0.operator_mut();
         for j in 0..ny {
             let row = nx * j;
             for i in 0..=nx {
@@ -490,22 +494,22 @@ impl ImplicitViscous {
         for (d, &a) in op.d.iter_mut().zip(alpha) {
             *d = if a > 0.0 { a * rho } else { 0.0 };
         }
-        let (first, rest) = self.solvers.split_at_mut(1);
-        let (from, to) = (first[0].operator(), rest[0].operator_mut());
+        let (from, to) = (s0.operator(), s1.operator_mut());
         to.cx.copy_from_slice(&from.cx);
         to.cy.copy_from_slice(&from.cy);
         to.d.copy_from_slice(&from.d);
-        for s in &mut self.solvers {
-            s.set_operator();
-        }
+        s0.set_operator();
+        s1.set_operator();
     }
 
     /// The accelerations of both components replaced, side by side (see
-    /// [`ImplicitViscous::solve_one`]); returns the CG iterations of the two.
+    /// [`solve_one`]), after [`ImplicitViscous::set`]; returns the CG iterations of the
+    /// two.
     fn solve(&mut self, accel: &mut [Vec<f64>; 2]) -> usize {
-        let [sx, sy] = &mut self.solvers[..] else {
-            unreachable!("two solvers")
-        };
+        let [sx, sy] = self
+            .solvers
+            .as_mut()
+            .expect("the operators are set before the solves");
         let ([bx, by], [xx, xy], [ax, ay]) = (&mut self.b, &mut self.x, &mut self.ax);
         let [cx, cy] = accel;
         let (i, j) = rayon::join(
@@ -616,6 +620,7 @@ fn conduction(
 mod tests {
     use super::*;
     use crate::closures::ktgf::{Conductivity, RadialDistribution, Viscosity};
+    use crate::parcels::random::{Purpose, Stream};
     use std::f64::consts::PI;
 
     fn settings(viscous_stress: ViscousStress) -> KtgfSettings {
@@ -713,13 +718,8 @@ mod tests {
             right: crate::boundary::Boundary::NoSlipWall,
             ..Boundaries::periodic()
         };
-        let mut s = 7u64;
-        let mut rnd = || {
-            s = s
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (s >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut rng = Stream::new(7, Purpose::InitialPositions, 0);
+        let mut rnd = || rng.uniform();
         let (mut a_f, mut us, mut vs, mut th) = (
             CellField::new(&g, 0.0),
             CellField::new(&g, 0.0),
@@ -742,30 +742,12 @@ mod tests {
         let k_gs = vec![0.0; g.n_cells()];
         let rho = 1500.0;
         let dt = 1e-3;
-        let mut ex = KtgfFields::new(&g);
-        ex.update(
-            &g,
-            &bc,
-            &settings(ViscousStress::Explicit),
-            &a_f,
-            &us,
-            &vs,
-            &th,
-            &k_gs,
-            dt,
-        );
-        let mut im = KtgfFields::new(&g);
-        im.update(
-            &g,
-            &bc,
-            &settings(ViscousStress::Implicit),
-            &a_f,
-            &us,
-            &vs,
-            &th,
-            &k_gs,
-            dt,
-        );
+        let run = |viscous: ViscousStress| {
+            let mut f = KtgfFields::new(&g);
+            f.update(&g, &bc, &settings(viscous), &a_f, &us, &vs, &th, &k_gs, dt);
+            f
+        };
+        let (ex, im) = (run(ViscousStress::Explicit), run(ViscousStress::Implicit));
         assert!(im.viscous_iterations > 0);
         for d in 0..2 {
             let force = |a: &[f64]| -> (f64, f64) {

@@ -265,13 +265,8 @@ mod tests {
     fn sort_by_cell_is_the_stable_order() {
         let grid = Grid::new(13, 11, 1.3, 1.1);
         let mut p = Parcels::default();
-        let mut s = 12345u64;
-        let mut next = || {
-            s = s
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (s >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut rng = random::Stream::new(12345, random::Purpose::InitialPositions, 0);
+        let mut next = || rng.uniform();
         for k in 0..10_000u64 {
             p.push(NewParcel {
                 x: 1.3 * next(),
