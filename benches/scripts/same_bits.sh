@@ -2,7 +2,7 @@
 # Checks that two `ddpm` binaries compute the same bits: short runs of the study's riser
 # (transport-full, and the algebraic-pressure and transport-pressure variants; at the
 # long step with the gas seeing the parcels half a step ahead), the KTGF riser with
-# walls on the sides (and half a step ahead with area weighting), a closed box with
+# walls on the sides (and half a step ahead, with the nearest cell and with area weighting), a closed box with
 # walls on every side, a walled Poiseuille flow and an inlet–outlet channel, each on
 # one thread with either binary;
 # the monitors and every VTK file must be identical byte for byte. Prints one line a
@@ -24,6 +24,7 @@ runs=(
   "transport-pressure|study-a-ddpm-0.01-transport-pressure|--set time.end=0.01"
   "mid-step|riser-0.01-long-step|--set time.end=0.03"
   "walled-riser|riser-ktgf|--set time.end=0.01 WALLS_X"
+  "walled-mid-step|riser-ktgf|--set time.end=0.01 --set solids.gas_alpha_at=\"mid-step\" WALLS_X"
   "walled-mid-step-area|riser-ktgf|--set time.end=0.01 --set solids.gas_alpha_at=\"mid-step\" --set solids.deposition=\"area-weighting\" WALLS_X"
   "box|$R/box.toml|--set time.end=0.01 WALLS_X WALLS_Y"
   "poiseuille|poiseuille|--set time.end=0.05"

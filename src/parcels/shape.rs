@@ -343,7 +343,7 @@ impl Shapes {
 /// mantissa bits are the number (a float addition and a move of bits, which AVX2 does
 /// four wide, unlike a conversion to a 64-bit integer).
 #[inline(always)]
-fn small_u32(v: f64) -> u32 {
+pub(crate) fn small_u32(v: f64) -> u32 {
     (v + 4_503_599_627_370_496.0).to_bits() as u32
 }
 

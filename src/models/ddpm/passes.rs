@@ -444,11 +444,27 @@ pub fn deposit_ahead(
                 ..
             } = p.slices(range);
             first_n!(len; x, y, u, v, d, weight);
-            // The heights first, for the band; x ahead where the cells are found.
-            ch.y_ahead.clear();
-            for k in 0..len {
-                ch.y_ahead
-                    .push(ahead(y[k], v[k], half_dt, ly, bc.bottom, bc.top));
+            // The heights first, for the band (with the nearest cell, the cells with
+            // them); x ahead where the cells are found.
+            if nearest {
+                // Every entry is written.
+                ch.y_ahead.resize(len, 0.0);
+                ch.cell_ahead.resize(len, 0);
+                let pos = [x, y, u, v];
+                nearest_ahead(
+                    shapes,
+                    bc,
+                    half_dt,
+                    pos,
+                    &mut ch.y_ahead,
+                    &mut ch.cell_ahead,
+                );
+            } else {
+                ch.y_ahead.clear();
+                for k in 0..len {
+                    ch.y_ahead
+                        .push(ahead(y[k], v[k], half_dt, ly, bc.bottom, bc.top));
+                }
             }
             ch.band_ahead = Band::of(g, shapes.periodic_y(), &ch.y_ahead);
             zeroed(&mut ch.cells_ahead, ch.band_ahead.rows * nx, [0.0; 2]);
@@ -456,10 +472,7 @@ pub fn deposit_ahead(
             let xa = |k: usize| ahead(x[k], u[k], half_dt, lx, bc.left, bc.right);
             let (band, cells) = (ch.band_ahead, &mut ch.cells_ahead);
             if nearest {
-                ch.cell_ahead.resize(len, 0);
-                for k in 0..len {
-                    let cell = shapes.nearest_cell(xa(k), ya[k]).idx[0];
-                    ch.cell_ahead[k] = cell;
+                for (k, &cell) in ch.cell_ahead[..len].iter().enumerate() {
                     let s = &mut cells[band.local(cell, nx)];
                     s[0] += 1.0;
                     s[1] += parcels::volume(weight[k], d[k]);
@@ -495,6 +508,86 @@ pub fn deposit_ahead(
                 }
             }
         });
+}
+
+/// The heights `ya` and nearest cells `cell` half a step ahead of the parcels at
+/// `[x, y, u, v]`, as [`ahead`] and [`Shapes::nearest_cell`] give them, bit for bit.
+/// Where the processor has AVX2 the parcels go four at a time.
+fn nearest_ahead(
+    shapes: &Shapes,
+    bc: &Boundaries,
+    half_dt: f64,
+    pos: [&[f64]; 4],
+    ya: &mut [f64],
+    cell: &mut [u32],
+) {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the processor supports AVX2, checked just above.
+        unsafe { nearest_ahead_avx2(shapes, bc, half_dt, pos, ya, cell) };
+        return;
+    }
+    nearest_ahead_plain(shapes, bc, half_dt, pos, ya, cell);
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn nearest_ahead_avx2(
+    shapes: &Shapes,
+    bc: &Boundaries,
+    half_dt: f64,
+    pos: [&[f64]; 4],
+    ya: &mut [f64],
+    cell: &mut [u32],
+) {
+    nearest_ahead_plain(shapes, bc, half_dt, pos, ya, cell);
+}
+
+/// [`nearest_ahead`] in batches: a batch whose positions all stay inside the domain
+/// (all but the few at a side) takes them without branches, as [`ahead`] leaves them,
+/// and its cells with the floors as whole f64 (exact, as in
+/// [`Shapes::nearest_batch`]): ⌊s/Δx⌋ for s ≥ 0 is the truncation `nearest_cell` takes,
+/// and the bound n − 1 its clamp. Any other batch takes [`ahead`] parcel by parcel.
+#[inline(always)]
+fn nearest_ahead_plain(
+    shapes: &Shapes,
+    bc: &Boundaries,
+    half_dt: f64,
+    [x, y, u, v]: [&[f64]; 4],
+    ya: &mut [f64],
+    cell: &mut [u32],
+) {
+    use crate::parcels::shape::{BATCH, small_u32};
+    let g = shapes.grid();
+    let n = ya.len();
+    first_n!(n; x, y, u, v);
+    let cell = &mut cell[..n];
+    let (lx, ly) = (g.lx(), g.ly());
+    let (nx, ny) = (g.nx as f64, g.ny as f64);
+    let mut xa = [0.0; BATCH];
+    for start in (0..n).step_by(BATCH) {
+        let end = (start + BATCH).min(n);
+        let mut inside = true;
+        for k in start..end {
+            let (sx, sy) = (x[k] + half_dt * u[k], y[k] + half_dt * v[k]);
+            xa[k - start] = sx;
+            ya[k] = sy;
+            inside &= sx >= 0.0 && sx < lx && sy >= 0.0 && sy < ly;
+        }
+        if inside {
+            for k in start..end {
+                let i = (xa[k - start] / g.dx).floor().min(nx - 1.0);
+                let j = (ya[k] / g.dy).floor().min(ny - 1.0);
+                cell[k] = small_u32(i + nx * j);
+            }
+        } else {
+            for k in start..end {
+                let sx = ahead(x[k], u[k], half_dt, lx, bc.left, bc.right);
+                ya[k] = ahead(y[k], v[k], half_dt, ly, bc.bottom, bc.top);
+                cell[k] = shapes.nearest_cell(sx, ya[k]).idx[0];
+            }
+        }
+    }
 }
 
 /// The position half a step ahead along one axis, pos + ½Δt vel, brought back into
@@ -1042,6 +1135,67 @@ fn side(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The batched heights and cells half a step ahead are those of [`ahead`] and
+    /// `nearest_cell` parcel by parcel, bit for bit: batches that stay inside (the
+    /// branch-free path), batches with parcels across a periodic side, a wall or an
+    /// outlet, a NaN velocity, and a length that is not a whole number of batches.
+    #[test]
+    fn nearest_ahead_is_ahead_and_nearest_cell_one_by_one() {
+        use crate::parcels::random::{Purpose, Stream};
+        let g = Grid::new(67, 133, 0.1005, 0.1995);
+        let periodic = Boundaries::periodic();
+        let walled = Boundaries {
+            left: Boundary::NoSlipWall,
+            right: Boundary::FreeSlipWall,
+            bottom: Boundary::VelocityInlet {
+                velocity: [0.0, 1.0],
+            },
+            top: Boundary::PressureOutlet { pressure: 0.0 },
+        };
+        let mut rng = Stream::new(3, Purpose::InitialPositions, 0);
+        let n = 5 * crate::parcels::shape::BATCH + 17;
+        for bc in [periodic, walled] {
+            let sh = Shapes::new(&g, &bc, Deposition::NearestCell);
+            for corner in [false, true] {
+                let mut p: [Vec<f64>; 4] = Default::default();
+                for k in 0..n {
+                    // Inside by more than a step's travel (2 mm and at most 0.3 mm),
+                    // and with `corner` the parcels of the second batch at a corner,
+                    // with speeds that take them across both sides.
+                    let side = corner && (64..128).contains(&k);
+                    let (fx, fy) = (rng.uniform(), rng.uniform());
+                    let (fx, fy) = if side {
+                        (1e-4 * fx, 1.0 - 1e-4 * fy)
+                    } else {
+                        (0.02 + 0.96 * fx, 0.02 + 0.96 * fy)
+                    };
+                    p[0].push(g.lx() * fx);
+                    p[1].push(g.ly() * fy);
+                    p[2].push(if side {
+                        -5.0
+                    } else {
+                        4.0 * rng.uniform() - 2.0
+                    });
+                    p[3].push(if side { 5.0 } else { 4.0 * rng.uniform() - 2.0 });
+                }
+                if corner {
+                    p[2][200] = f64::NAN;
+                }
+                let half_dt = 1.5e-4;
+                let (mut ya, mut cell) = (vec![0.0; n], vec![0u32; n]);
+                let pos = [&p[0][..], &p[1][..], &p[2][..], &p[3][..]];
+                nearest_ahead(&sh, &bc, half_dt, pos, &mut ya, &mut cell);
+                for k in 0..n {
+                    let (lx, ly) = (g.lx(), g.ly());
+                    let xa = ahead(p[0][k], p[2][k], half_dt, lx, bc.left, bc.right);
+                    let y = ahead(p[1][k], p[3][k], half_dt, ly, bc.bottom, bc.top);
+                    assert_eq!(ya[k].to_bits(), y.to_bits(), "height of parcel {k}");
+                    assert_eq!(cell[k], sh.nearest_cell(xa, y).idx[0], "cell of parcel {k}");
+                }
+            }
+        }
+    }
 
     /// The band's rows come from the lowest and highest height, found in four lanes:
     /// the same band as the rows of every parcel give one by one, for any length (the
