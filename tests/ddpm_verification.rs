@@ -563,7 +563,8 @@ fn results_do_not_depend_on_the_thread_count() {
 }
 
 fn same_on_any_thread_count(at: &str, viscous: &str) {
-    let run = |threads: usize| {
+    // `awake`: the steps as the runs take them, with a second thread kept awake.
+    let run = |threads: usize, awake: bool| {
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
             .build()
@@ -580,7 +581,11 @@ fn same_on_any_thread_count(at: &str, viscous: &str) {
             );
             let mut m = build(&c, None);
             for _ in 0..100 {
-                m.step(1e-4).unwrap();
+                if awake {
+                    ddpm::simulation::step_awake(&mut m, 1e-4).unwrap();
+                } else {
+                    m.step(1e-4).unwrap();
+                }
             }
             let p = &m.parcels;
             let mut all: Vec<u64> = Vec::new();
@@ -600,14 +605,14 @@ fn same_on_any_thread_count(at: &str, viscous: &str) {
             all
         })
     };
-    let one = run(1);
-    for threads in [2, 3] {
-        let other = run(threads);
+    let one = run(1, false);
+    for (threads, awake) in [(2, false), (2, true), (3, true)] {
+        let other = run(threads, awake);
         assert_eq!(one.len(), other.len());
         let differ = one.iter().zip(&other).filter(|(a, b)| a != b).count();
         assert_eq!(
             differ, 0,
-            "{at}, {viscous} viscous stress: {differ} values differ between 1 and {threads} threads"
+            "{at}, {viscous} viscous stress: {differ} values differ between 1 and {threads} threads (awake {awake})"
         );
     }
 }

@@ -14,7 +14,7 @@ use crate::io::{checkpoint, setup};
 use crate::models::SolidsTimings;
 use crate::models::ddpm::PARCEL_BYTES_PER_STEP;
 use crate::models::gas::GasTimings;
-use crate::simulation::{Schedule, Simulation};
+use crate::simulation::{Schedule, Simulation, step_awake};
 
 /// Where the timed steps start.
 pub enum Start {
@@ -99,7 +99,7 @@ fn time_steps(
         model = sim.model;
     }
     for _ in 0..warmup {
-        if let Err(e) = model.step(case.dt) {
+        if let Err(e) = step_awake(&mut model, case.dt) {
             eprintln!("error: warm-up step failed: {e}");
             return ExitCode::FAILURE;
         }
@@ -109,7 +109,7 @@ fn time_steps(
     let mut per_step = Vec::with_capacity(steps as usize);
     for _ in 0..steps {
         let t0 = Instant::now();
-        match model.step(case.dt) {
+        match step_awake(&mut model, case.dt) {
             Ok(r) => {
                 per_step.push(t0.elapsed().as_secs_f64());
                 gas.add(&r.gas_timings);

@@ -130,7 +130,7 @@ pub enum ModelError {
 }
 
 /// A model a [`crate::simulation::Simulation`] can run.
-pub trait Model {
+pub trait Model: Send {
     /// Advances by `dt` seconds.
     fn step(&mut self, dt: f64) -> Result<StepReport, ModelError>;
     /// The monitors of the current state (always the same names, in the same order).
