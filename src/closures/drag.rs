@@ -173,15 +173,24 @@ impl DragLaw {
     /// F_D of a batch of parcels in one gas, into `out` (of the batch's length): bit for
     /// bit [`DragLaw::f_d_hindered`] (with the batch's hindrance) or [`DragLaw::f_d`]
     /// (without) of each. The loop has no branch for the Wen–Yu laws with the hindrance
-    /// given, so that it runs four parcels wide on a processor with AVX2 (detected when
-    /// the program runs; the same operations, so the same bits, as the plain loop).
+    /// given, so that it runs four parcels wide on a processor with AVX2 and eight with
+    /// AVX-512 (detected when the program runs, [`crate::simd`]; the same operations, so
+    /// the same bits, as the plain loop).
     pub fn f_d_batch(self, b: &DragBatch, out: &mut [f64]) {
         #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: the processor supports AVX2, checked just above.
-            unsafe { self.f_d_batch_avx2(b, out) };
-            return;
+        match crate::simd::width() {
+            // SAFETY: `width` gives the widths the processor supports.
+            crate::simd::Width::Avx512 => return unsafe { self.f_d_batch_avx512(b, out) },
+            crate::simd::Width::Avx2 => return unsafe { self.f_d_batch_avx2(b, out) },
+            crate::simd::Width::Plain => {}
         }
+        self.f_d_batch_plain(b, out);
+    }
+
+    /// [`DragLaw::f_d_batch`] compiled for AVX-512, eight parcels wide.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f,avx512dq,avx512vl")]
+    pub(crate) fn f_d_batch_avx512(self, b: &DragBatch, out: &mut [f64]) {
         self.f_d_batch_plain(b, out);
     }
 
@@ -373,6 +382,17 @@ mod tests {
                         .zip(&plain)
                         .all(|(a, c)| a.to_bits() == c.to_bits());
                     assert!(same, "{law:?}: the AVX2 loop differs from the plain one");
+                }
+                #[cfg(target_arch = "x86_64")]
+                if crate::simd::width() == crate::simd::Width::Avx512 {
+                    let mut wide = vec![f64::NAN; n];
+                    // SAFETY: AVX-512 is present (checked).
+                    unsafe { law.f_d_batch_avx512(&b, &mut wide) };
+                    let same = wide
+                        .iter()
+                        .zip(&plain)
+                        .all(|(a, c)| a.to_bits() == c.to_bits());
+                    assert!(same, "{law:?}: the AVX-512 loop differs from the plain one");
                 }
             }
         }

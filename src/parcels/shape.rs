@@ -278,11 +278,18 @@ impl Shapes {
     /// four at a time.
     pub fn nearest_batch(&self, x: &[f64], y: &[f64], out: &mut NearestBatch) {
         #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: the processor supports AVX2, checked just above.
-            unsafe { self.nearest_batch_avx2(x, y, out) };
-            return;
+        match crate::simd::width() {
+            // SAFETY: `width` gives the widths the processor supports.
+            crate::simd::Width::Avx512 => return unsafe { self.nearest_batch_avx512(x, y, out) },
+            crate::simd::Width::Avx2 => return unsafe { self.nearest_batch_avx2(x, y, out) },
+            crate::simd::Width::Plain => {}
         }
+        self.nearest_batch_plain(x, y, out);
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f,avx512dq,avx512vl")]
+    fn nearest_batch_avx512(&self, x: &[f64], y: &[f64], out: &mut NearestBatch) {
         self.nearest_batch_plain(x, y, out);
     }
 
@@ -627,9 +634,27 @@ mod tests {
                     sh.nearest_batch(&x, &y, &mut out);
                     let mut plain = NearestBatch::default();
                     sh.nearest_batch_plain(&x, &y, &mut plain);
+                    // Every width this processor has, not only the one dispatched.
+                    let mut wide = vec![];
+                    #[cfg(target_arch = "x86_64")]
+                    for w in [crate::simd::Width::Avx2, crate::simd::Width::Avx512] {
+                        if crate::simd::supports(w) {
+                            let mut o = NearestBatch::default();
+                            // SAFETY: the processor supports the width (checked).
+                            unsafe {
+                                match w {
+                                    crate::simd::Width::Avx2 => {
+                                        sh.nearest_batch_avx2(&x, &y, &mut o)
+                                    }
+                                    _ => sh.nearest_batch_avx512(&x, &y, &mut o),
+                                }
+                            };
+                            wide.push(o);
+                        }
+                    }
                     for (k, &(px, py)) in pts.iter().enumerate() {
                         let (faces, cell) = sh.all_parts::<true>(px, py);
-                        for o in [&out, &plain] {
+                        for o in [&out, &plain].into_iter().chain(&wide) {
                             let got = o.faces(k);
                             for d in 0..2 {
                                 assert_eq!(got[d].idx, faces[d].idx, "({px}, {py}) {bc:?}");

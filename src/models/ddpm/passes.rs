@@ -512,7 +512,7 @@ pub fn deposit_ahead(
 
 /// The heights `ya` and nearest cells `cell` half a step ahead of the parcels at
 /// `[x, y, u, v]`, as [`ahead`] and [`Shapes::nearest_cell`] give them, bit for bit.
-/// Where the processor has AVX2 the parcels go four at a time.
+/// Where the processor has AVX2 the parcels go four at a time, with AVX-512 eight.
 fn nearest_ahead(
     shapes: &Shapes,
     bc: &Boundaries,
@@ -522,11 +522,29 @@ fn nearest_ahead(
     cell: &mut [u32],
 ) {
     #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx2") {
-        // SAFETY: the processor supports AVX2, checked just above.
-        unsafe { nearest_ahead_avx2(shapes, bc, half_dt, pos, ya, cell) };
-        return;
+    match crate::simd::width() {
+        // SAFETY: `width` gives the widths the processor supports.
+        crate::simd::Width::Avx512 => {
+            return unsafe { nearest_ahead_avx512(shapes, bc, half_dt, pos, ya, cell) };
+        }
+        crate::simd::Width::Avx2 => {
+            return unsafe { nearest_ahead_avx2(shapes, bc, half_dt, pos, ya, cell) };
+        }
+        crate::simd::Width::Plain => {}
     }
+    nearest_ahead_plain(shapes, bc, half_dt, pos, ya, cell);
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512dq,avx512vl")]
+fn nearest_ahead_avx512(
+    shapes: &Shapes,
+    bc: &Boundaries,
+    half_dt: f64,
+    pos: [&[f64]; 4],
+    ya: &mut [f64],
+    cell: &mut [u32],
+) {
     nearest_ahead_plain(shapes, bc, half_dt, pos, ya, cell);
 }
 
@@ -1186,6 +1204,37 @@ mod tests {
                 let (mut ya, mut cell) = (vec![0.0; n], vec![0u32; n]);
                 let pos = [&p[0][..], &p[1][..], &p[2][..], &p[3][..]];
                 nearest_ahead(&sh, &bc, half_dt, pos, &mut ya, &mut cell);
+                // Every width this processor has gives the same, bit for bit.
+                #[cfg(target_arch = "x86_64")]
+                for w in [crate::simd::Width::Avx2, crate::simd::Width::Avx512] {
+                    if crate::simd::supports(w) {
+                        let (mut ya_w, mut cell_w) = (vec![0.0; n], vec![0u32; n]);
+                        // SAFETY: the processor supports the width (checked).
+                        unsafe {
+                            match w {
+                                crate::simd::Width::Avx2 => nearest_ahead_avx2(
+                                    &sh,
+                                    &bc,
+                                    half_dt,
+                                    pos,
+                                    &mut ya_w,
+                                    &mut cell_w,
+                                ),
+                                _ => nearest_ahead_avx512(
+                                    &sh,
+                                    &bc,
+                                    half_dt,
+                                    pos,
+                                    &mut ya_w,
+                                    &mut cell_w,
+                                ),
+                            }
+                        };
+                        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                        assert_eq!(bits(&ya_w), bits(&ya), "{w:?}");
+                        assert_eq!(cell_w, cell, "{w:?}");
+                    }
+                }
                 for k in 0..n {
                     let (lx, ly) = (g.lx(), g.ly());
                     let xa = ahead(p[0][k], p[2][k], half_dt, lx, bc.left, bc.right);

@@ -37,10 +37,19 @@ pub struct ThetaBatch<'a> {
 /// Advances the batch's Θ_p by one step; returns how many reached Θ_max (clipped).
 pub fn advance(b: &ThetaBatch, theta: &mut [f64]) -> u64 {
     #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx2") {
-        // SAFETY: the processor supports AVX2, checked just above.
-        return unsafe { advance_avx2(b, theta) };
+    match crate::simd::width() {
+        // SAFETY: `width` gives the widths the processor supports.
+        crate::simd::Width::Avx512 => return unsafe { advance_avx512(b, theta) },
+        crate::simd::Width::Avx2 => return unsafe { advance_avx2(b, theta) },
+        crate::simd::Width::Plain => {}
     }
+    advance_plain(b, theta)
+}
+
+/// [`advance`] compiled for AVX-512.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512dq,avx512vl")]
+fn advance_avx512(b: &ThetaBatch, theta: &mut [f64]) -> u64 {
     advance_plain(b, theta)
 }
 
@@ -165,6 +174,24 @@ mod tests {
         for k in 0..n {
             assert_eq!(plain[k].to_bits(), want[k].to_bits(), "parcel {k}");
             assert_eq!(dispatched[k].to_bits(), want[k].to_bits(), "parcel {k}");
+        }
+        // Every width this processor has, not only the one `advance` takes.
+        #[cfg(target_arch = "x86_64")]
+        for (w, wide) in [
+            (
+                crate::simd::Width::Avx2,
+                advance_avx2 as unsafe fn(&ThetaBatch, &mut [f64]) -> u64,
+            ),
+            (crate::simd::Width::Avx512, advance_avx512),
+        ] {
+            if crate::simd::supports(w) {
+                let mut theta = theta0.clone();
+                // SAFETY: the processor supports the width (checked).
+                assert_eq!(unsafe { wide(&b, &mut theta) }, want_clips, "{w:?}");
+                for k in 0..n {
+                    assert_eq!(theta[k].to_bits(), want[k].to_bits(), "{w:?}, parcel {k}");
+                }
+            }
         }
     }
 
