@@ -714,60 +714,6 @@ impl GasSolver {
                 (a0 * alpha_next.data[k] + a1 * self.alpha.data[k] + a2 * self.alpha_prev.data[k])
                     / dt;
         }
-        {
-            let op = w.poisson.operator_mut();
-            op.d.iter_mut().for_each(|v| *v = 0.0);
-            for j in 0..g.ny {
-                for i in 0..=g.nx {
-                    let f = g.xface(i, j);
-                    let boundary = !bc.periodic_x() && (i == 0 || i == g.nx);
-                    let c = w.ax[0].data[f] * w.beta_x.data[f] / (g.dx * g.dx);
-                    op.cx[f] = if boundary { 0.0 } else { c };
-                    if boundary && is_outlet(if i == 0 { &bc.left } else { &bc.right }) {
-                        let cell = g.cell(if i == 0 { 0 } else { g.nx - 1 }, j);
-                        op.d[cell] += 2.0 * c;
-                    }
-                }
-            }
-            for j in 0..=g.ny {
-                for i in 0..g.nx {
-                    let f = g.yface(i, j);
-                    let boundary = !bc.periodic_y() && (j == 0 || j == g.ny);
-                    let c = w.ay[0].data[f] * w.beta_y.data[f] / (g.dy * g.dy);
-                    op.cy[f] = if boundary { 0.0 } else { c };
-                    if boundary && is_outlet(if j == 0 { &bc.bottom } else { &bc.top }) {
-                        let cell = g.cell(i, if j == 0 { 0 } else { g.ny - 1 });
-                        op.d[cell] += 2.0 * c;
-                    }
-                }
-            }
-        }
-        w.poisson.set_operator();
-        // Right-hand side, and the scale of the terms it is made of: the pressure
-        // tolerance is relative to ‖Σ_f |αu*|/Δx + |D_t α|‖ over the cells, so that an
-        // already nearly divergence-free predictor is not driven to a tighter absolute
-        // error than a strongly compressed one (nor a resting gas to round-off noise).
-        let mut flux_scale = 0.0;
-        for j in 0..g.ny {
-            for i in 0..g.nx {
-                let (fe, fw) = (
-                    w.ax[0].at(i + 1, j) * w.u_star.at(i + 1, j),
-                    w.ax[0].at(i, j) * w.u_star.at(i, j),
-                );
-                let (fnn, fs) = (
-                    w.ay[0].at(i, j + 1) * w.v_star.at(i, j + 1),
-                    w.ay[0].at(i, j) * w.v_star.at(i, j),
-                );
-                let div = (fe - fw) / g.dx + (fnn - fs) / g.dy;
-                let mag = (fe.abs() + fw.abs()) / g.dx
-                    + (fnn.abs() + fs.abs()) / g.dy
-                    + w.dt_alpha[g.cell(i, j)].abs();
-                flux_scale += mag * mag;
-                w.rhs[g.cell(i, j)] = -(div + w.dt_alpha[g.cell(i, j)]);
-            }
-        }
-        let flux_scale = Some(flux_scale.sqrt()).filter(|s| *s > 0.0);
-        lap(&mut timings.pressure_setup);
         let target = match self.settings.mean_pressure_gradient {
             MeanPressureGradient::SuperficialVelocity(t) if bc.periodic_y() => Some(t),
             _ => None,
@@ -776,17 +722,79 @@ impl GasSolver {
             MeanPressureGradient::Fixed(gm) if bc.periodic_y() => gm - self.g_mean,
             _ => 0.0,
         };
-        // The response of the continuity equation to δG: c = −∂_y(αβ) per cell.
-        if target.is_some() || dg != 0.0 {
-            for j in 0..g.ny {
-                for i in 0..g.nx {
-                    let d = (w.ay[0].at(i, j + 1) * w.beta_y.at(i, j + 1)
-                        - w.ay[0].at(i, j) * w.beta_y.at(i, j))
-                        / g.dy;
-                    w.border[g.cell(i, j)] = -d;
+        // The operator and its coarse levels on one side, the right-hand side and the
+        // border column on the other: independent, each on its own arrays.
+        let bordered = target.is_some() || dg != 0.0;
+        let ((), flux_scale) = rayon::join(
+            || {
+                {
+                    let op = w.poisson.operator_mut();
+                    op.d.iter_mut().for_each(|v| *v = 0.0);
+                    for j in 0..g.ny {
+                        for i in 0..=g.nx {
+                            let f = g.xface(i, j);
+                            let boundary = !bc.periodic_x() && (i == 0 || i == g.nx);
+                            let c = w.ax[0].data[f] * w.beta_x.data[f] / (g.dx * g.dx);
+                            op.cx[f] = if boundary { 0.0 } else { c };
+                            if boundary && is_outlet(if i == 0 { &bc.left } else { &bc.right }) {
+                                let cell = g.cell(if i == 0 { 0 } else { g.nx - 1 }, j);
+                                op.d[cell] += 2.0 * c;
+                            }
+                        }
+                    }
+                    for j in 0..=g.ny {
+                        for i in 0..g.nx {
+                            let f = g.yface(i, j);
+                            let boundary = !bc.periodic_y() && (j == 0 || j == g.ny);
+                            let c = w.ay[0].data[f] * w.beta_y.data[f] / (g.dy * g.dy);
+                            op.cy[f] = if boundary { 0.0 } else { c };
+                            if boundary && is_outlet(if j == 0 { &bc.bottom } else { &bc.top }) {
+                                let cell = g.cell(i, if j == 0 { 0 } else { g.ny - 1 });
+                                op.d[cell] += 2.0 * c;
+                            }
+                        }
+                    }
                 }
-            }
-        }
+                w.poisson.set_operator();
+            },
+            || {
+                // The response of the continuity equation to δG: c = −∂_y(αβ) per cell.
+                if bordered {
+                    for j in 0..g.ny {
+                        for i in 0..g.nx {
+                            let d = (w.ay[0].at(i, j + 1) * w.beta_y.at(i, j + 1)
+                                - w.ay[0].at(i, j) * w.beta_y.at(i, j))
+                                / g.dy;
+                            w.border[g.cell(i, j)] = -d;
+                        }
+                    }
+                }
+                // Right-hand side, and the scale of the terms it is made of: the pressure
+                // tolerance is relative to ‖Σ_f |αu*|/Δx + |D_t α|‖ over the cells, so that an
+                // already nearly divergence-free predictor is not driven to a tighter absolute
+                // error than a strongly compressed one (nor a resting gas to round-off noise).
+                let mut flux_scale = 0.0;
+                for j in 0..g.ny {
+                    for i in 0..g.nx {
+                        let (fe, fw) = (
+                            w.ax[0].at(i + 1, j) * w.u_star.at(i + 1, j),
+                            w.ax[0].at(i, j) * w.u_star.at(i, j),
+                        );
+                        let (fnn, fs) = (
+                            w.ay[0].at(i, j + 1) * w.v_star.at(i, j + 1),
+                            w.ay[0].at(i, j) * w.v_star.at(i, j),
+                        );
+                        let div = (fe - fw) / g.dx + (fnn - fs) / g.dy;
+                        let mag = (fe.abs() + fw.abs()) / g.dx
+                            + (fnn.abs() + fs.abs()) / g.dy
+                            + w.dt_alpha[g.cell(i, j)].abs();
+                        flux_scale += mag * mag;
+                        w.rhs[g.cell(i, j)] = -(div + w.dt_alpha[g.cell(i, j)]);
+                    }
+                }
+                Some(flux_scale.sqrt()).filter(|s| *s > 0.0)
+            },
+        );
         lap(&mut timings.pressure_setup);
         let solve = || {
             let start = Instant::now();
@@ -832,43 +840,55 @@ impl GasSolver {
         let (p_iters, p_res) = (stats.iterations, stats.relative_residual);
         let phi = &w.phi;
 
-        // Correction.
-        for j in 0..g.ny {
-            for i in 0..=g.nx {
-                let f = g.xface(i, j);
-                let val = if bc.periodic_x() || (i > 0 && i < g.nx) {
-                    let (ie, iw) = (wrap_once(i, g.nx), if i == 0 { g.nx - 1 } else { i - 1 });
-                    w.u_star.data[f]
-                        - w.beta_x.data[f] * (phi[g.cell(ie, j)] - phi[g.cell(iw, j)]) / g.dx
-                } else if i == 0 && is_outlet(&bc.left) {
-                    w.u_star.data[f] - w.beta_x.data[f] * 2.0 * phi[g.cell(0, j)] / g.dx
-                } else if i == g.nx && is_outlet(&bc.right) {
-                    w.u_star.data[f] + w.beta_x.data[f] * 2.0 * phi[g.cell(g.nx - 1, j)] / g.dx
-                } else {
-                    w.u_star.data[f]
-                };
-                self.u_prev.data[f] = self.u.data[f];
-                self.u.data[f] = val;
-            }
-        }
-        for j in 0..=g.ny {
-            for i in 0..g.nx {
-                let f = g.yface(i, j);
-                let val = if bc.periodic_y() || (j > 0 && j < g.ny) {
-                    let (jn, js) = (wrap_once(j, g.ny), if j == 0 { g.ny - 1 } else { j - 1 });
-                    w.v_star.data[f]
-                        + w.beta_y.data[f] * (dg - (phi[g.cell(i, jn)] - phi[g.cell(i, js)]) / g.dy)
-                } else if j == 0 && is_outlet(&bc.bottom) {
-                    w.v_star.data[f] - w.beta_y.data[f] * 2.0 * phi[g.cell(i, 0)] / g.dy
-                } else if j == g.ny && is_outlet(&bc.top) {
-                    w.v_star.data[f] + w.beta_y.data[f] * 2.0 * phi[g.cell(i, g.ny - 1)] / g.dy
-                } else {
-                    w.v_star.data[f]
-                };
-                self.v_prev.data[f] = self.v.data[f];
-                self.v.data[f] = val;
-            }
-        }
+        // Correction: the two components side by side (each on its own arrays).
+        rayon::join(
+            || {
+                for j in 0..g.ny {
+                    for i in 0..=g.nx {
+                        let f = g.xface(i, j);
+                        let val = if bc.periodic_x() || (i > 0 && i < g.nx) {
+                            let (ie, iw) =
+                                (wrap_once(i, g.nx), if i == 0 { g.nx - 1 } else { i - 1 });
+                            w.u_star.data[f]
+                                - w.beta_x.data[f] * (phi[g.cell(ie, j)] - phi[g.cell(iw, j)])
+                                    / g.dx
+                        } else if i == 0 && is_outlet(&bc.left) {
+                            w.u_star.data[f] - w.beta_x.data[f] * 2.0 * phi[g.cell(0, j)] / g.dx
+                        } else if i == g.nx && is_outlet(&bc.right) {
+                            w.u_star.data[f]
+                                + w.beta_x.data[f] * 2.0 * phi[g.cell(g.nx - 1, j)] / g.dx
+                        } else {
+                            w.u_star.data[f]
+                        };
+                        self.u_prev.data[f] = self.u.data[f];
+                        self.u.data[f] = val;
+                    }
+                }
+            },
+            || {
+                for j in 0..=g.ny {
+                    for i in 0..g.nx {
+                        let f = g.yface(i, j);
+                        let val = if bc.periodic_y() || (j > 0 && j < g.ny) {
+                            let (jn, js) =
+                                (wrap_once(j, g.ny), if j == 0 { g.ny - 1 } else { j - 1 });
+                            w.v_star.data[f]
+                                + w.beta_y.data[f]
+                                    * (dg - (phi[g.cell(i, jn)] - phi[g.cell(i, js)]) / g.dy)
+                        } else if j == 0 && is_outlet(&bc.bottom) {
+                            w.v_star.data[f] - w.beta_y.data[f] * 2.0 * phi[g.cell(i, 0)] / g.dy
+                        } else if j == g.ny && is_outlet(&bc.top) {
+                            w.v_star.data[f]
+                                + w.beta_y.data[f] * 2.0 * phi[g.cell(i, g.ny - 1)] / g.dy
+                        } else {
+                            w.v_star.data[f]
+                        };
+                        self.v_prev.data[f] = self.v.data[f];
+                        self.v.data[f] = val;
+                    }
+                }
+            },
+        );
         for k in 0..g.n_cells() {
             self.p.data[k] += phi[k];
         }
