@@ -372,27 +372,24 @@ mod tests {
                     assert_eq!(out[k].to_bits(), want.to_bits(), "{law:?} parcel {k}");
                     assert_eq!(plain[k].to_bits(), want.to_bits(), "{law:?} parcel {k}");
                 }
+                // Every width this processor has, not only the one dispatched.
                 #[cfg(target_arch = "x86_64")]
-                if std::arch::is_x86_feature_detected!("avx2") {
-                    let mut wide = vec![f64::NAN; n];
-                    // SAFETY: AVX2 is present (checked).
-                    unsafe { law.f_d_batch_avx2(&b, &mut wide) };
-                    let same = wide
-                        .iter()
-                        .zip(&plain)
-                        .all(|(a, c)| a.to_bits() == c.to_bits());
-                    assert!(same, "{law:?}: the AVX2 loop differs from the plain one");
-                }
+                type Wide = unsafe fn(DragLaw, &DragBatch, &mut [f64]);
                 #[cfg(target_arch = "x86_64")]
-                if crate::simd::width() == crate::simd::Width::Avx512 {
-                    let mut wide = vec![f64::NAN; n];
-                    // SAFETY: AVX-512 is present (checked).
-                    unsafe { law.f_d_batch_avx512(&b, &mut wide) };
-                    let same = wide
-                        .iter()
-                        .zip(&plain)
-                        .all(|(a, c)| a.to_bits() == c.to_bits());
-                    assert!(same, "{law:?}: the AVX-512 loop differs from the plain one");
+                for (w, wide) in [
+                    (crate::simd::Width::Avx2, DragLaw::f_d_batch_avx2 as Wide),
+                    (crate::simd::Width::Avx512, DragLaw::f_d_batch_avx512),
+                ] {
+                    if crate::simd::supports(w) {
+                        let mut out = vec![f64::NAN; n];
+                        // SAFETY: the processor supports the width (checked).
+                        unsafe { wide(law, &b, &mut out) };
+                        let same = out
+                            .iter()
+                            .zip(&plain)
+                            .all(|(a, c)| a.to_bits() == c.to_bits());
+                        assert!(same, "{law:?}: the {w:?} loop differs from the plain one");
+                    }
                 }
             }
         }

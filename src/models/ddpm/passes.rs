@@ -450,15 +450,13 @@ pub fn deposit_ahead(
                 // Every entry is written.
                 ch.y_ahead.resize(len, 0.0);
                 ch.cell_ahead.resize(len, 0);
-                let pos = [x, y, u, v];
-                nearest_ahead(
+                let a = Ahead {
                     shapes,
                     bc,
                     half_dt,
-                    pos,
-                    &mut ch.y_ahead,
-                    &mut ch.cell_ahead,
-                );
+                    pos: [x, y, u, v],
+                };
+                nearest_ahead(&a, &mut ch.y_ahead, &mut ch.cell_ahead);
             } else {
                 ch.y_ahead.clear();
                 for k in 0..len {
@@ -510,55 +508,40 @@ pub fn deposit_ahead(
         });
 }
 
-/// The heights `ya` and nearest cells `cell` half a step ahead of the parcels at
-/// `[x, y, u, v]`, as [`ahead`] and [`Shapes::nearest_cell`] give them, bit for bit.
-/// Where the processor has AVX2 the parcels go four at a time, with AVX-512 eight.
-fn nearest_ahead(
-    shapes: &Shapes,
-    bc: &Boundaries,
+/// What [`nearest_ahead`] reads: the parcels at `pos = [x, y, u, v]` moved by
+/// `half_dt`, the sides as `bc` takes them.
+#[derive(Clone, Copy)]
+struct Ahead<'a> {
+    shapes: &'a Shapes,
+    bc: &'a Boundaries,
     half_dt: f64,
-    pos: [&[f64]; 4],
-    ya: &mut [f64],
-    cell: &mut [u32],
-) {
+    pos: [&'a [f64]; 4],
+}
+
+/// The heights `ya` and nearest cells `cell` half a step ahead of the parcels of `a`, as
+/// [`ahead`] and [`Shapes::nearest_cell`] give them, bit for bit. Where the processor
+/// has AVX2 the parcels go four at a time, with AVX-512 eight.
+fn nearest_ahead(a: &Ahead, ya: &mut [f64], cell: &mut [u32]) {
     #[cfg(target_arch = "x86_64")]
     match crate::simd::width() {
         // SAFETY: `width` gives the widths the processor supports.
-        crate::simd::Width::Avx512 => {
-            return unsafe { nearest_ahead_avx512(shapes, bc, half_dt, pos, ya, cell) };
-        }
-        crate::simd::Width::Avx2 => {
-            return unsafe { nearest_ahead_avx2(shapes, bc, half_dt, pos, ya, cell) };
-        }
+        crate::simd::Width::Avx512 => return unsafe { nearest_ahead_avx512(a, ya, cell) },
+        crate::simd::Width::Avx2 => return unsafe { nearest_ahead_avx2(a, ya, cell) },
         crate::simd::Width::Plain => {}
     }
-    nearest_ahead_plain(shapes, bc, half_dt, pos, ya, cell);
+    nearest_ahead_plain(a, ya, cell);
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,avx512dq,avx512vl")]
-fn nearest_ahead_avx512(
-    shapes: &Shapes,
-    bc: &Boundaries,
-    half_dt: f64,
-    pos: [&[f64]; 4],
-    ya: &mut [f64],
-    cell: &mut [u32],
-) {
-    nearest_ahead_plain(shapes, bc, half_dt, pos, ya, cell);
+fn nearest_ahead_avx512(a: &Ahead, ya: &mut [f64], cell: &mut [u32]) {
+    nearest_ahead_plain(a, ya, cell);
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-fn nearest_ahead_avx2(
-    shapes: &Shapes,
-    bc: &Boundaries,
-    half_dt: f64,
-    pos: [&[f64]; 4],
-    ya: &mut [f64],
-    cell: &mut [u32],
-) {
-    nearest_ahead_plain(shapes, bc, half_dt, pos, ya, cell);
+fn nearest_ahead_avx2(a: &Ahead, ya: &mut [f64], cell: &mut [u32]) {
+    nearest_ahead_plain(a, ya, cell);
 }
 
 /// [`nearest_ahead`] in batches: a batch whose positions all stay inside the domain
@@ -567,14 +550,13 @@ fn nearest_ahead_avx2(
 /// [`Shapes::nearest_batch`]): ⌊s/Δx⌋ for s ≥ 0 is the truncation `nearest_cell` takes,
 /// and the bound n − 1 its clamp. Any other batch takes [`ahead`] parcel by parcel.
 #[inline(always)]
-fn nearest_ahead_plain(
-    shapes: &Shapes,
-    bc: &Boundaries,
-    half_dt: f64,
-    [x, y, u, v]: [&[f64]; 4],
-    ya: &mut [f64],
-    cell: &mut [u32],
-) {
+fn nearest_ahead_plain(a: &Ahead, ya: &mut [f64], cell: &mut [u32]) {
+    let Ahead {
+        shapes,
+        bc,
+        half_dt,
+        pos: [x, y, u, v],
+    } = *a;
     use crate::parcels::shape::{BATCH, small_u32};
     let g = shapes.grid();
     let n = ya.len();
@@ -1202,34 +1184,25 @@ mod tests {
                 }
                 let half_dt = 1.5e-4;
                 let (mut ya, mut cell) = (vec![0.0; n], vec![0u32; n]);
-                let pos = [&p[0][..], &p[1][..], &p[2][..], &p[3][..]];
-                nearest_ahead(&sh, &bc, half_dt, pos, &mut ya, &mut cell);
+                let a = Ahead {
+                    shapes: &sh,
+                    bc: &bc,
+                    half_dt,
+                    pos: [&p[0][..], &p[1][..], &p[2][..], &p[3][..]],
+                };
+                nearest_ahead(&a, &mut ya, &mut cell);
                 // Every width this processor has gives the same, bit for bit.
                 #[cfg(target_arch = "x86_64")]
-                for w in [crate::simd::Width::Avx2, crate::simd::Width::Avx512] {
+                type Wide = unsafe fn(&Ahead, &mut [f64], &mut [u32]);
+                #[cfg(target_arch = "x86_64")]
+                for (w, wide) in [
+                    (crate::simd::Width::Avx2, nearest_ahead_avx2 as Wide),
+                    (crate::simd::Width::Avx512, nearest_ahead_avx512),
+                ] {
                     if crate::simd::supports(w) {
                         let (mut ya_w, mut cell_w) = (vec![0.0; n], vec![0u32; n]);
                         // SAFETY: the processor supports the width (checked).
-                        unsafe {
-                            match w {
-                                crate::simd::Width::Avx2 => nearest_ahead_avx2(
-                                    &sh,
-                                    &bc,
-                                    half_dt,
-                                    pos,
-                                    &mut ya_w,
-                                    &mut cell_w,
-                                ),
-                                _ => nearest_ahead_avx512(
-                                    &sh,
-                                    &bc,
-                                    half_dt,
-                                    pos,
-                                    &mut ya_w,
-                                    &mut cell_w,
-                                ),
-                            }
-                        };
+                        unsafe { wide(&a, &mut ya_w, &mut cell_w) };
                         let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
                         assert_eq!(bits(&ya_w), bits(&ya), "{w:?}");
                         assert_eq!(cell_w, cell, "{w:?}");
