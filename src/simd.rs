@@ -35,11 +35,15 @@ pub fn supports(w: Width) -> bool {
     }
 }
 
-/// The widest [`Width`] this processor supports.
+/// The widest [`Width`] this processor supports, found once (the loops ask for it a
+/// batch of parcels at a time).
 #[inline]
 pub fn width() -> Width {
-    [Width::Avx512, Width::Avx2]
-        .into_iter()
-        .find(|&w| supports(w))
-        .unwrap_or(Width::Plain)
+    static WIDTH: std::sync::OnceLock<Width> = std::sync::OnceLock::new();
+    *WIDTH.get_or_init(|| {
+        [Width::Avx512, Width::Avx2]
+            .into_iter()
+            .find(|&w| supports(w))
+            .unwrap_or(Width::Plain)
+    })
 }

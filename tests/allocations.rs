@@ -6,9 +6,11 @@
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
+mod common;
+
 use ddpm::io::case::{Case, find_builtin};
 use ddpm::io::setup;
-use ddpm::models::Model;
+use ddpm::simulation::step_awake;
 
 struct Counting;
 
@@ -36,11 +38,7 @@ fn a_ddpm_step_allocates_nothing() {
     // Both instants the gas may see the solids at (the second deposits the parcels half
     // a step ahead as well), and the viscous stress implicit (its solves keep their
     // vectors).
-    for (at, viscous) in [
-        ("start-of-step", "explicit"),
-        ("mid-step", "explicit"),
-        ("mid-step", "implicit"),
-    ] {
+    for (at, viscous) in common::STEP_VARIANTS {
         steps_allocate_nothing(at, viscous);
     }
 }
@@ -68,13 +66,14 @@ fn steps_allocate_nothing(at: &str, viscous: &str) {
     pool.install(|| {
         let mut m = setup::ddpm(&case, None);
         // Grow every buffer: the first steps, and the first re-sort (every 20 steps).
+        // Stepped as the runs step (`step_awake`, the second thread kept awake).
         for _ in 0..25 {
-            m.step(case.dt).unwrap();
+            step_awake(&mut m, case.dt).unwrap();
         }
         let before = ALLOCATIONS.load(Ordering::Relaxed);
         // 25 more steps, with the re-sort at step 40.
         for _ in 0..25 {
-            m.step(case.dt).unwrap();
+            step_awake(&mut m, case.dt).unwrap();
         }
         let allocated = ALLOCATIONS.load(Ordering::Relaxed) - before;
         assert_eq!(

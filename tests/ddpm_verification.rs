@@ -553,11 +553,7 @@ fn monitor(m: &Ddpm, name: &str) -> f64 {
 /// parcels: four chunks of the parcel passes, shared unevenly by 3 threads).
 #[test]
 fn results_do_not_depend_on_the_thread_count() {
-    for (at, viscous) in [
-        ("start-of-step", "explicit"),
-        ("mid-step", "explicit"),
-        ("mid-step", "implicit"),
-    ] {
+    for (at, viscous) in common::STEP_VARIANTS {
         same_on_any_thread_count(at, viscous);
     }
 }

@@ -346,11 +346,23 @@ impl Shapes {
     }
 }
 
+/// [`Shapes::nearest_cell`] of a position inside the grid (0 ≤ x < l_x, 0 ≤ y < l_y),
+/// bit for bit, without a branch or a conversion to a 64-bit integer (AVX2 has none):
+/// ⌊s⌋ of s = x/Δx ≥ 0 is the truncation `cell_of` takes, the bound n − 1 its clamp
+/// (s may round up to n), and the index, a whole number held in an f64, is exact.
+#[inline(always)]
+pub(crate) fn nearest_cell_inside(g: &Grid, x: f64, y: f64) -> u32 {
+    let (nx, ny) = (g.nx as f64, g.ny as f64);
+    let i = (x / g.dx).floor().min(nx - 1.0);
+    let j = (y / g.dy).floor().min(ny - 1.0);
+    small_u32(i + nx * j)
+}
+
 /// A whole number in [0, 2³²) held in an f64, as u32: added to 2⁵², its low 32
 /// mantissa bits are the number (a float addition and a move of bits, which AVX2 does
 /// four wide, unlike a conversion to a 64-bit integer).
 #[inline(always)]
-pub(crate) fn small_u32(v: f64) -> u32 {
+fn small_u32(v: f64) -> u32 {
     (v + 4_503_599_627_370_496.0).to_bits() as u32
 }
 

@@ -3,6 +3,14 @@
 #![allow(dead_code)] // each test crate uses some of these
 
 use ddpm::io::case::Case;
+
+/// The forms of a DDPM step the step-wide tests run: the instant the gas sees the
+/// solids at (`solids.gas_alpha_at`) and the viscous stress (`ktgf.viscous_stress`).
+pub const STEP_VARIANTS: [(&str, &str); 3] = [
+    ("start-of-step", "explicit"),
+    ("mid-step", "explicit"),
+    ("mid-step", "implicit"),
+];
 use std::fs;
 use std::path::Path;
 

@@ -546,9 +546,8 @@ fn nearest_ahead_avx2(a: &Ahead, ya: &mut [f64], cell: &mut [u32]) {
 
 /// [`nearest_ahead`] in batches: a batch whose positions all stay inside the domain
 /// (all but the few at a side) takes them without branches, as [`ahead`] leaves them,
-/// and its cells with the floors as whole f64 (exact, as in
-/// [`Shapes::nearest_batch`]): ⌊s/Δx⌋ for s ≥ 0 is the truncation `nearest_cell` takes,
-/// and the bound n − 1 its clamp. Any other batch takes [`ahead`] parcel by parcel.
+/// and its cells by `shape::nearest_cell_inside`. Any other batch takes [`ahead`]
+/// parcel by parcel.
 #[inline(always)]
 fn nearest_ahead_plain(a: &Ahead, ya: &mut [f64], cell: &mut [u32]) {
     let Ahead {
@@ -557,13 +556,12 @@ fn nearest_ahead_plain(a: &Ahead, ya: &mut [f64], cell: &mut [u32]) {
         half_dt,
         pos: [x, y, u, v],
     } = *a;
-    use crate::parcels::shape::{BATCH, small_u32};
+    use crate::parcels::shape::{BATCH, nearest_cell_inside};
     let g = shapes.grid();
     let n = ya.len();
     first_n!(n; x, y, u, v);
     let cell = &mut cell[..n];
     let (lx, ly) = (g.lx(), g.ly());
-    let (nx, ny) = (g.nx as f64, g.ny as f64);
     let mut xa = [0.0; BATCH];
     for start in (0..n).step_by(BATCH) {
         let end = (start + BATCH).min(n);
@@ -576,9 +574,7 @@ fn nearest_ahead_plain(a: &Ahead, ya: &mut [f64], cell: &mut [u32]) {
         }
         if inside {
             for k in start..end {
-                let i = (xa[k - start] / g.dx).floor().min(nx - 1.0);
-                let j = (ya[k] / g.dy).floor().min(ny - 1.0);
-                cell[k] = small_u32(i + nx * j);
+                cell[k] = nearest_cell_inside(g, xa[k - start], ya[k]);
             }
         } else {
             for k in start..end {
