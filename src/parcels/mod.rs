@@ -34,6 +34,12 @@ pub struct Parcels {
     pub tag: Vec<u32>,
     /// Unique id, for random streams and tracing.
     pub id: Vec<u64>,
+    /// The volume of each parcel's particles, [`volume`]`(weight, d)`: fixed for a
+    /// parcel's life, and kept so that the passes of a step read it instead of
+    /// computing it (a division a parcel and pass). Every method that adds, removes or
+    /// reorders parcels keeps it; code that writes `weight` or `d` itself calls
+    /// [`Parcels::refresh_volumes`].
+    vol: Vec<f64>,
 }
 
 /// Volume of the particles of a parcel of `weight` particles of diameter `d` (per metre
@@ -54,6 +60,8 @@ pub struct ParcelSlices<'a> {
     pub rho: &'a [f64],
     pub weight: &'a [f64],
     pub theta: &'a [f64],
+    /// The volume of each parcel's particles ([`volume`]).
+    pub vol: &'a [f64],
 }
 
 /// One chunk of consecutive parcels: what a pass that moves them may change, and what
@@ -103,6 +111,16 @@ impl Parcels {
         self.theta.push(p.theta);
         self.tag.push(p.tag);
         self.id.push(p.id);
+        self.vol.push(volume(p.weight, p.d));
+    }
+
+    /// Recomputes every parcel's volume from `weight` and `d`, after they were written
+    /// other than through [`Parcels::push`] (a checkpoint read into the arrays).
+    pub fn refresh_volumes(&mut self) {
+        self.vol.clear();
+        let (w, d) = (&self.weight, &self.d);
+        self.vol
+            .extend(w.iter().zip(d).map(|(&w, &d)| volume(w, d)));
     }
 
     /// The parcels `range`, every array sliced over it.
@@ -115,7 +133,8 @@ impl Parcels {
             d: &self.d[range.clone()],
             rho: &self.rho[range.clone()],
             weight: &self.weight[range.clone()],
-            theta: &self.theta[range],
+            theta: &self.theta[range.clone()],
+            vol: &self.vol[range],
         }
     }
 
@@ -158,12 +177,13 @@ impl Parcels {
         self.theta.swap_remove(k);
         self.tag.swap_remove(k);
         self.id.swap_remove(k);
+        self.vol.swap_remove(k);
     }
 
     /// Volume of the particles of parcel k (per metre of depth), m³.
     #[inline(always)]
     pub fn volume(&self, k: usize) -> f64 {
-        volume(self.weight[k], self.d[k])
+        self.vol[k]
     }
 
     #[inline(always)]
@@ -230,6 +250,7 @@ impl Parcels {
             &mut self.rho,
             &mut self.weight,
             &mut self.theta,
+            &mut self.vol,
         ] {
             permute(v, perm, &mut f);
         }
@@ -338,5 +359,50 @@ mod tests {
                 (before.x[j], before.u[j], before.tag[j])
             );
         }
+    }
+
+    /// The volume each parcel keeps is `volume(weight, d)` bit for bit, whatever moved
+    /// the parcels: adding, removing from the middle, re-sorting, and weights written
+    /// directly and then refreshed (as a checkpoint is read).
+    #[test]
+    fn volumes_follow_the_parcels() {
+        let grid = Grid::new(7, 5, 0.7, 0.5);
+        let mut p = Parcels::default();
+        let mut rng = random::Stream::new(7, random::Purpose::InitialPositions, 0);
+        let mut next = || rng.uniform();
+        for k in 0..2_000u64 {
+            p.push(NewParcel {
+                x: 0.7 * next(),
+                y: 0.5 * next(),
+                u: 0.0,
+                v: 0.0,
+                d: 1e-4 * (1.0 + next()),
+                rho: 1500.0,
+                weight: 1e6 * (1.0 + next()),
+                theta: 0.0,
+                tag: 0,
+                id: k,
+            });
+        }
+        let check = |p: &Parcels, what: &str| {
+            assert_eq!(p.slices(0..p.len()).vol.len(), p.len(), "{what}");
+            for k in 0..p.len() {
+                let v = volume(p.weight[k], p.d[k]);
+                assert_eq!(p.volume(k).to_bits(), v.to_bits(), "{what}: parcel {k}");
+            }
+        };
+        check(&p, "pushed");
+        for k in [0, 17, 999, 500] {
+            p.swap_remove(k);
+        }
+        check(&p, "removed");
+        p.sort_by_cell(&grid, &mut SortScratch::default());
+        check(&p, "sorted");
+        for w in p.weight.iter_mut() {
+            *w *= 3.0;
+        }
+        p.refresh_volumes();
+        check(&p, "refreshed");
+        assert!(p.total_volume() > 0.0);
     }
 }

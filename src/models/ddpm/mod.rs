@@ -993,6 +993,7 @@ impl Model for Ddpm {
         {
             return Err(StateError("the parcel arrays differ in length".into()));
         }
+        p.refresh_volumes();
         let np = self.patch_carry.len();
         r.f64s(&mut self.patch_carry, Some(np), "injection patches")?;
         let nc = self.k_cell.len();

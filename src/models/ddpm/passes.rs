@@ -34,19 +34,19 @@ use crate::closures::drag::{ALPHA_G_MIN, DragBatch, DragLaw};
 use crate::grid::Grid;
 use crate::models::ROWS_MIN;
 use crate::parcels::shape::{Bilinear, Deposition, NearestBatch, Shapes, Stencil4, cell_row};
-use crate::parcels::{self, ParcelSlices, Parcels};
+use crate::parcels::{ParcelSlices, Parcels};
 
 /// Bytes of the parcel arrays one DDPM step with the KTGF reads or writes per parcel
 /// (the grid fields, a few hundred kB, stay in cache and are not counted), with the
-/// nearest-cell deposition of the study: the deposit reads x, y, u, v, d, ρ, weight, Θ
-/// (64) and writes the two face stencils (64, compact) and the cell (4); the drag reads
-/// u, v, d, ρ, weight (40) and the stencils and cell (68), and writes B, F_D, ũ_old,
+/// nearest-cell deposition of the study: the deposit reads x, y, u, v, ρ, Θ and the
+/// volume (56) and writes the two face stencils (64, compact) and the cell (4); the drag
+/// reads u, v, d, ρ and the volume (40) and the stencils and cell (68), and writes B, F_D, ũ_old,
 /// ṽ_old (32) and the KTGF acceleration (16); the Θ_p update reads ρ, Θ (16),
 /// the cell and F_D (12) and writes Θ (8); the push reads x, y, u, v, ρ (40) and what
 /// the drag wrote for it (108: the stencils, the cell, the KTGF acceleration, B, ũ_old,
 /// ṽ_old) and writes x, y, u, v (32). The re-sort every few steps is not counted.
 pub const PARCEL_BYTES_PER_STEP: usize =
-    (64 + 68) + (40 + 68 + 32 + 16) + (16 + 12 + 8) + (40 + 108 + 32);
+    (56 + 68) + (40 + 68 + 32 + 16) + (16 + 12 + 8) + (40 + 108 + 32);
 
 /// Parcels per chunk: small enough that two threads share the work evenly, large
 /// enough that a chunk's band (its rows plus one on either side) is mostly its own.
@@ -364,14 +364,14 @@ fn deposit_chunk<const NEAREST: bool>(
         y,
         u,
         v,
-        d,
         rho,
-        weight,
         theta,
+        vol,
+        ..
     } = p.slices(range);
-    first_n!(n; x, y, u, v, d, rho, weight, theta);
+    first_n!(n; x, y, u, v, rho, theta, vol);
     let sums = |k: usize| {
-        let vk = parcels::volume(weight[k], d[k]);
+        let vk = vol[k];
         let mk = rho[k] * vk;
         [1.0, vk, mk, mk * u[k], mk * v[k], mk * theta[k]]
     };
@@ -435,15 +435,9 @@ pub fn deposit_ahead(
             let range = c * CHUNK..((c + 1) * CHUNK).min(n);
             let len = range.len();
             let ParcelSlices {
-                x,
-                y,
-                u,
-                v,
-                d,
-                weight,
-                ..
+                x, y, u, v, vol, ..
             } = p.slices(range);
-            first_n!(len; x, y, u, v, d, weight);
+            first_n!(len; x, y, u, v, vol);
             // The heights first, for the band (with the nearest cell, the cells with
             // them); x ahead where the cells are found.
             if nearest {
@@ -473,14 +467,14 @@ pub fn deposit_ahead(
                 for (k, &cell) in ch.cell_ahead[..len].iter().enumerate() {
                     let s = &mut cells[band.local(cell, nx)];
                     s[0] += 1.0;
-                    s[1] += parcels::volume(weight[k], d[k]);
+                    s[1] += vol[k];
                 }
             } else {
                 ch.st_ahead.resize(len, Stencil4::default());
                 for k in 0..len {
                     let sc = shapes.area_weighting(xa(k), ya[k]);
                     ch.st_ahead[k] = sc;
-                    let vk = parcels::volume(weight[k], d[k]);
+                    let vk = vol[k];
                     for m in 0..4 {
                         let s = &mut cells[band.local(sc.idx[m], nx)];
                         s[0] += sc.w[m];
@@ -811,10 +805,10 @@ fn drag_chunk<const NEAREST: bool>(
         v,
         d,
         rho,
-        weight,
+        vol,
         ..
     } = p.slices(range);
-    first_n!(n; x, y, u, v, d, rho, weight);
+    first_n!(n; x, y, u, v, d, rho, vol);
     let (b, fd, u_old, v_old) = (
         &mut ch.b[..n],
         &mut ch.f_d[..n],
@@ -881,7 +875,7 @@ fn drag_chunk<const NEAREST: bool>(
             let f_d = fd[l];
             let (sx, sy) = (&faces[l][0].expand(), &faces[l][1].expand());
             let sc = &cell_stencil_of::<NEAREST>(cell_idx, cell_st, l);
-            let mk = rho[l] * parcels::volume(weight[l], d[l]);
+            let mk = rho[l] * vol[l];
             let beta = mk * f_d / (1.0 + dt * f_d);
             let (uo, vo) = (u_old[l], v_old[l]);
             b[l] = dt * f_d / (1.0 + dt * f_d);
