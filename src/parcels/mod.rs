@@ -282,16 +282,16 @@ mod tests {
     /// Over 10,000 parcels in 143 cells the sort gives the order of a stable sort by
     /// cell (the standard library's, as reference), with every array moved alike; and
     /// sorting again changes nothing.
-    #[test]
-    fn sort_by_cell_is_the_stable_order() {
-        let grid = Grid::new(13, 11, 1.3, 1.1);
+    /// `n` parcels placed at random over `lx × ly`, every property varied (diameter,
+    /// density, weight and Θ at random; velocity and tag from the index).
+    fn random_parcels(n: u64, lx: f64, ly: f64, seed: u64) -> Parcels {
         let mut p = Parcels::default();
-        let mut rng = random::Stream::new(12345, random::Purpose::InitialPositions, 0);
+        let mut rng = random::Stream::new(seed, random::Purpose::InitialPositions, 0);
         let mut next = || rng.uniform();
-        for k in 0..10_000u64 {
+        for k in 0..n {
             p.push(NewParcel {
-                x: 1.3 * next(),
-                y: 1.1 * next(),
+                x: lx * next(),
+                y: ly * next(),
                 u: k as f64,
                 v: -(k as f64),
                 d: 1e-4 * (1.0 + next()),
@@ -302,6 +302,13 @@ mod tests {
                 id: k,
             });
         }
+        p
+    }
+
+    #[test]
+    fn sort_by_cell_is_the_stable_order() {
+        let grid = Grid::new(13, 11, 1.3, 1.1);
+        let p = random_parcels(10_000, 1.3, 1.1, 12345);
         let mut expected: Vec<usize> = (0..p.len()).collect();
         expected.sort_by_key(|&k| shape::cell_of(&grid, p.x[k], p.y[k]));
         let mut q = p.clone();
@@ -367,23 +374,7 @@ mod tests {
     #[test]
     fn volumes_follow_the_parcels() {
         let grid = Grid::new(7, 5, 0.7, 0.5);
-        let mut p = Parcels::default();
-        let mut rng = random::Stream::new(7, random::Purpose::InitialPositions, 0);
-        let mut next = || rng.uniform();
-        for k in 0..2_000u64 {
-            p.push(NewParcel {
-                x: 0.7 * next(),
-                y: 0.5 * next(),
-                u: 0.0,
-                v: 0.0,
-                d: 1e-4 * (1.0 + next()),
-                rho: 1500.0,
-                weight: 1e6 * (1.0 + next()),
-                theta: 0.0,
-                tag: 0,
-                id: k,
-            });
-        }
+        let mut p = random_parcels(2_000, 0.7, 0.5, 7);
         let check = |p: &Parcels, what: &str| {
             assert_eq!(p.slices(0..p.len()).vol.len(), p.len(), "{what}");
             for k in 0..p.len() {

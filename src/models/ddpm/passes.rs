@@ -40,8 +40,8 @@ use crate::parcels::{ParcelSlices, Parcels};
 /// (the grid fields, a few hundred kB, stay in cache and are not counted), with the
 /// nearest-cell deposition of the study: the deposit reads x, y, u, v, ρ, Θ and the
 /// volume (56) and writes the two face stencils (64, compact) and the cell (4); the drag
-/// reads u, v, d, ρ and the volume (40) and the stencils and cell (68), and writes B, F_D, ũ_old,
-/// ṽ_old (32) and the KTGF acceleration (16); the Θ_p update reads ρ, Θ (16),
+/// reads u, v, d, ρ and the volume (40) and the stencils and cell (68), and writes B,
+/// F_D, ũ_old, ṽ_old (32) and the KTGF acceleration (16); the Θ_p update reads ρ, Θ (16),
 /// the cell and F_D (12) and writes Θ (8); the push reads x, y, u, v, ρ (40) and what
 /// the drag wrote for it (108: the stencils, the cell, the KTGF acceleration, B, ũ_old,
 /// ṽ_old) and writes x, y, u, v (32). The re-sort every few steps is not counted.
