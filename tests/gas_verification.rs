@@ -218,8 +218,16 @@ fn plane_poiseuille_profile_and_pressure_gradient() {
         for j in 0..ny {
             worst = worst.max((gas.v.at(i, j) - exact).abs());
         }
-        // No cross flow.
-        assert!(gas.u.at(i, 3).abs() < 1e-10);
+        // No cross flow, to the momentum solve's tolerance (1e-7 of its right-hand
+        // side): the Gauss–Seidel sweeps of its preconditioner run from one wall to the
+        // other, so its residual is not mirror-symmetric and leaves a cross flow of a
+        // few 1e-9 m/s, 2e-8 of the peak.
+        let peak = 1.5 * u_mean;
+        assert!(
+            gas.u.at(i, 3).abs() < 1e-7 * peak,
+            "cross flow {} at {i}",
+            gas.u.at(i, 3)
+        );
     }
     // The wall treatment is second order: the error is O((Δx/W)²) ≈ 1e-3 of the peak.
     let peak = 1.5 * u_mean;
