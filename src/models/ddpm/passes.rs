@@ -71,6 +71,55 @@ struct Band {
     periodic: bool,
 }
 
+/// The lowest and highest of the heights `y` that are not NaN (∞ and −∞ if none), and
+/// whether any is NaN. Eight lanes of plain minima and maxima, so that successive
+/// comparisons do not wait on each other and the loop vectorises; the lowest and
+/// highest are exact whatever the order they are found in.
+fn extremes(y: &[f64]) -> (f64, f64, bool) {
+    const L: usize = 8;
+    let (mut lo, mut hi) = ([f64::INFINITY; L], [f64::NEG_INFINITY; L]);
+    // 1 in a lane that met a NaN (a float, so that the lanes stay vector lanes).
+    let mut nan = [0.0f64; L];
+    let mut take = |k: usize, yk: f64| {
+        // A NaN compares false and leaves the lane as it was.
+        lo[k] = if yk < lo[k] { yk } else { lo[k] };
+        hi[k] = if yk > hi[k] { yk } else { hi[k] };
+        nan[k] = if yk.is_nan() { 1.0 } else { nan[k] };
+    };
+    let blocks = y.chunks_exact(L);
+    for (k, &yk) in blocks.remainder().iter().enumerate() {
+        take(k, yk);
+    }
+    for q in blocks {
+        for k in 0..L {
+            take(k, q[k]);
+        }
+    }
+    let lowest = lo
+        .into_iter()
+        .fold(f64::INFINITY, |a, b| if b < a { b } else { a });
+    let highest = hi
+        .into_iter()
+        .fold(f64::NEG_INFINITY, |a, b| if b > a { b } else { a });
+    (lowest, highest, nan.contains(&1.0))
+}
+
+/// The lowest height of the upper half of the domain (at or above `half`) and the
+/// highest of the lower half, where both halves hold heights of `y` (NaN heights in
+/// neither).
+fn halves(y: &[f64], half: f64) -> Option<(f64, f64)> {
+    let (mut lo_u, mut hi_l) = (None::<f64>, None::<f64>);
+    for &yk in y {
+        if yk >= half && lo_u.is_none_or(|v| yk < v) {
+            lo_u = Some(yk);
+        }
+        if yk < half && hi_l.is_none_or(|v| yk > v) {
+            hi_l = Some(yk);
+        }
+    }
+    lo_u.zip(hi_l)
+}
+
 impl Band {
     /// The band of the parcels at heights `y`: their cell rows and one more on either
     /// side (the bilinear stencils reach the neighbouring row, the y-faces the row
@@ -81,52 +130,6 @@ impl Band {
     /// row between.
     fn of(grid: &Grid, periodic: bool, y: &[f64]) -> Band {
         let ny = grid.ny;
-        // The row of a height is monotone in it, so the lowest and highest rows are
-        // those of the lowest and highest parcel: a few comparisons a parcel, one
-        // division a chunk. Both are found in the lower and in the upper half of the
-        // domain, for the band across the seam. A NaN height (row 0, as `cell_row` gives
-        // it) takes no part in the comparisons and puts row 0 in the band.
-        // Four lanes, so that successive comparisons do not wait on each other; the
-        // lowest and highest are exact whatever the order they are found in.
-        let half = 0.5 * grid.ly();
-        let (inf, neg) = ([f64::INFINITY; 4], [f64::NEG_INFINITY; 4]);
-        // Lowest and highest of the lower half, then of the upper half.
-        let (mut lo_l, mut hi_l, mut lo_u, mut hi_u) = (inf, neg, inf, neg);
-        let mut nan = false;
-        let mut take = |k: usize, yk: f64| {
-            let lower = yk < half;
-            lo_l[k] = if lower && yk < lo_l[k] { yk } else { lo_l[k] };
-            hi_l[k] = if lower && yk > hi_l[k] { yk } else { hi_l[k] };
-            lo_u[k] = if !lower && yk < lo_u[k] { yk } else { lo_u[k] };
-            hi_u[k] = if !lower && yk > hi_u[k] { yk } else { hi_u[k] };
-            nan |= yk.is_nan();
-        };
-        let quads = y.chunks_exact(4);
-        for (k, &yk) in quads.remainder().iter().enumerate() {
-            take(k, yk);
-        }
-        for q in quads {
-            for k in 0..4 {
-                take(k, q[k]);
-            }
-        }
-        let lowest = |l: [f64; 4]| {
-            l.into_iter()
-                .fold(f64::INFINITY, |a, b| if b < a { b } else { a })
-        };
-        let highest = |l: [f64; 4]| {
-            l.into_iter()
-                .fold(f64::NEG_INFINITY, |a, b| if b > a { b } else { a })
-        };
-        let (lo_l, hi_l, lo_u, hi_u) = (lowest(lo_l), highest(hi_l), lowest(lo_u), highest(hi_u));
-        let (y_lo, y_hi) = (lo_l.min(lo_u), hi_u.max(hi_l));
-        let (mut lo, mut hi) = (usize::MAX, 0);
-        if y_lo <= y_hi {
-            (lo, hi) = (cell_row(grid, y_lo), cell_row(grid, y_hi));
-        }
-        if nan {
-            lo = 0;
-        }
         if y.is_empty() {
             return Band {
                 base: 0,
@@ -135,14 +138,32 @@ impl Band {
                 periodic,
             };
         }
+        // The row of a height is monotone in it, so the lowest and highest rows are
+        // those of the lowest and highest parcel: two comparisons a parcel, one
+        // division a chunk. A NaN height (row 0, as `cell_row` gives it) takes no part
+        // in the comparisons and puts row 0 in the band.
+        let (y_lo, y_hi, nan) = extremes(y);
+        let (mut lo, mut hi) = (usize::MAX, 0);
+        if y_lo <= y_hi {
+            (lo, hi) = (cell_row(grid, y_lo), cell_row(grid, y_hi));
+        }
+        if nan {
+            lo = 0;
+        }
         let (base, rows) = if periodic {
             // Across the seam: from the lowest row of the upper half up through the top
             // and on to the highest row of the lower half, where that is the shorter
-            // way round (both halves hold parcels).
-            let seam = (lo_l <= hi_l && lo_u <= hi_u && !nan).then(|| {
-                let (from, to) = (cell_row(grid, lo_u), cell_row(grid, hi_l));
-                (from, to + ny - from)
-            });
+            // way round (both halves hold parcels). It is never shorter where the rows
+            // between the lowest and the highest parcel are at most half the domain (it
+            // holds the rows outside them), so the halves are looked at only where they
+            // are more: in the chunks that hold parcels on either side of the seam.
+            let seam = (!nan && hi - lo > ny / 2)
+                .then(|| halves(y, 0.5 * grid.ly()))
+                .flatten()
+                .map(|(lo_u, hi_l)| {
+                    let (from, to) = (cell_row(grid, lo_u), cell_row(grid, hi_l));
+                    (from, to + ny - from)
+                });
             match seam {
                 Some((from, span)) if span < hi - lo && span + 3 < ny => {
                     ((from + ny - 1) % ny, span + 3)
