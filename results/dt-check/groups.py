@@ -47,6 +47,18 @@ def t_quantile_95(nu):
     return 0.5 * (lo + hi)
 
 
+def difference(d, se, ref, nu, q=None):
+    """A difference d of means with standard error se, relative to ref: the percentage,
+    its 95 % interval, Student's t on nu degrees of freedom and the two-sided p (q, the
+    95 % point, where the caller has it)."""
+    q = t_quantile_95(nu) if q is None else q
+    t = d / se
+    return (
+        f"{100 * d / ref:+.2f} % (95 % interval {100 * (d - q * se) / ref:+.2f} to "
+        f"{100 * (d + q * se) / ref:+.2f} %), t {t:+.2f}, p {1 - t_central(t, nu):.3f}"
+    )
+
+
 def load(runs):
     return [summary(r) for r in runs]
 
@@ -96,13 +108,7 @@ def main(args):
         for j in range(1, len(means)):
             nj, mj = len(means[j]), centres[j]
             se = sp * math.sqrt(1 / n1 + 1 / nj)
-            t = (m1 - mj) / se
-            p = 1 - t_central(t, nu)
-            print(
-                f"  1 against {j + 1}: {100 * (m1 - mj) / mj:+.2f} % "
-                f"(95 % interval {100 * (m1 - mj - q * se) / mj:+.2f} to "
-                f"{100 * (m1 - mj + q * se) / mj:+.2f} %), t {t:+.2f}, p {p:.3f}"
-            )
+            print(f"  1 against {j + 1}: {difference(m1 - mj, se, mj, nu, q)}")
 
 
 if __name__ == "__main__":

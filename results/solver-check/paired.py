@@ -15,7 +15,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "dt-check"))
 from distances import MEASURES, summary  # noqa: E402
-from groups import t_central, t_quantile_95  # noqa: E402
+from groups import difference  # noqa: E402
 
 
 def main(args):
@@ -28,16 +28,9 @@ def main(args):
         a = [p[0][key]["mean"] for p in pairs]
         d = [p[1][key]["mean"] - p[0][key]["mean"] for p in pairs]
         mean, se = statistics.mean(d), statistics.stdev(d) / math.sqrt(n)
-        t = mean / se
-        p = 1 - t_central(t, n - 1)
-        half = t_quantile_95(n - 1) * se
         ref = statistics.mean(a)
         signs = "".join("+" if v > 0 else "-" for v in d)
-        print(
-            f"{label}: A {ref:.6g}, B − A {100 * mean / ref:+.2f} % "
-            f"(95 % interval {100 * (mean - half) / ref:+.2f} to {100 * (mean + half) / ref:+.2f} %), "
-            f"t {t:+.2f}, p {p:.3f}; signs {signs}"
-        )
+        print(f"{label}: A {ref:.6g}, B − A {difference(mean, se, ref, n - 1)}; signs {signs}")
 
 
 if __name__ == "__main__":
