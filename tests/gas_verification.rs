@@ -211,6 +211,7 @@ fn plane_poiseuille_profile_and_pressure_gradient() {
         let r = gas.step(dt, &alpha, &coupling).unwrap();
         assert!((r.superficial_velocity - u_mean).abs() < 1e-12 * u_mean);
     }
+    let peak = 1.5 * u_mean;
     let mut worst = 0.0f64;
     for i in 0..nx {
         let xi = (i as f64 + 0.5) / nx as f64;
@@ -222,7 +223,6 @@ fn plane_poiseuille_profile_and_pressure_gradient() {
         // side): the Gauss–Seidel sweeps of its preconditioner run from one wall to the
         // other, so its residual is not mirror-symmetric and leaves a cross flow of a
         // few 1e-9 m/s, 2e-8 of the peak.
-        let peak = 1.5 * u_mean;
         assert!(
             gas.u.at(i, 3).abs() < 1e-7 * peak,
             "cross flow {} at {i}",
@@ -230,7 +230,6 @@ fn plane_poiseuille_profile_and_pressure_gradient() {
         );
     }
     // The wall treatment is second order: the error is O((Δx/W)²) ≈ 1e-3 of the peak.
-    let peak = 1.5 * u_mean;
     println!("max profile error {:.3e} of the peak", worst / peak);
     assert!(worst < 2e-3 * peak, "profile error {worst}");
     let g_exact = 12.0 * mu * u_mean / (w * w) + rho * g;

@@ -351,26 +351,19 @@ pub struct BiCgStab {
     inv_ap: Vec<f64>,
 }
 
-/// Which vector [`BiCgStab::precondition`] takes: p into y, or s into z.
-#[derive(Clone, Copy)]
-enum Vector {
-    P,
-    S,
-}
-
 impl BiCgStab {
-    /// y = M⁻¹ p or z = M⁻¹ s.
-    fn precondition(&mut self, a: &Stencil5, which: Vector) {
-        let (from, to) = match which {
-            Vector::P => (&self.p, &mut self.y),
-            Vector::S => (&self.s, &mut self.z),
-        };
-        match self.preconditioner {
-            StencilPreconditioner::SymmetricGaussSeidel => {
-                a.symmetric_gauss_seidel(from, to, &self.inv_ap)
-            }
+    /// to = M⁻¹ from, M the preconditioner `kind` of `a` (1/a_P in `inv`).
+    fn precondition(
+        kind: StencilPreconditioner,
+        a: &Stencil5,
+        from: &[f64],
+        to: &mut [f64],
+        inv: &[f64],
+    ) {
+        match kind {
+            StencilPreconditioner::SymmetricGaussSeidel => a.symmetric_gauss_seidel(from, to, inv),
             StencilPreconditioner::Jacobi => {
-                for ((t, f), i) in to.iter_mut().zip(from).zip(&self.inv_ap) {
+                for ((t, f), i) in to.iter_mut().zip(from).zip(inv) {
                     *t = f * i;
                 }
             }
@@ -438,7 +431,7 @@ impl BiCgStab {
             for k in 0..n {
                 self.p[k] = self.r[k] + beta * (self.p[k] - omega * self.v[k]);
             }
-            self.precondition(a, Vector::P);
+            Self::precondition(self.preconditioner, a, &self.p, &mut self.y, &self.inv_ap);
             a.apply(&self.y, &mut self.v);
             alpha = rho / dot(&self.r0, &self.v);
             let (r, v, sv) = (&self.r[..n], &self.v[..n], &mut self.s[..n]);
@@ -458,7 +451,7 @@ impl BiCgStab {
                     converged: true,
                 };
             }
-            self.precondition(a, Vector::S);
+            Self::precondition(self.preconditioner, a, &self.s, &mut self.z, &self.inv_ap);
             a.apply(&self.z, &mut self.t);
             let (t, sv) = (&self.t[..n], &self.s[..n]);
             let [ts, tt] = lane_sums(n, |k| [t[k] * sv[k], t[k] * t[k]]);
@@ -526,36 +519,14 @@ mod tests {
     }
 
     /// The row-structured product gives the bits of the indexed one: on a periodic
-    /// ring of rows, on rows with walls (identity rows, missing neighbours with zero
-    /// coefficients at any index) and on a numbering with no structure at all.
+    /// ring of rows, on a wall row (identity, missing neighbours with zero coefficients
+    /// at the unknown itself), on an irregular row (`ring`) and on a numbering with no
+    /// structure at all.
     #[test]
     fn row_structured_apply_is_the_indexed_one() {
         let (len, nrows) = (7, 5);
         let n = len * nrows;
-        let mut a = Stencil5::new(n);
-        for r in 0..nrows {
-            for i in 0..len {
-                let p = i + len * r;
-                a.ap[p] = 10.0 + (p % 3) as f64;
-                a.nb[W][p] = ((i + len - 1) % len + len * r) as u32;
-                a.nb[E][p] = ((i + 1) % len + len * r) as u32;
-                a.nb[S][p] = (i + len * ((r + nrows - 1) % nrows)) as u32;
-                a.nb[N][p] = (i + len * ((r + 1) % nrows)) as u32;
-                for d in 0..4 {
-                    a.anb[d][p] = 0.5 + ((p * 7 + d * 3) % 5) as f64 * 0.25;
-                }
-            }
-        }
-        // Row 0 a wall row: identity, neighbours at the unknown itself with 0.
-        for i in 0..len {
-            a.ap[i] = 1.0;
-            for d in 0..4 {
-                a.anb[d][i] = 0.0;
-                a.nb[d][i] = i as u32;
-            }
-        }
-        // Row 3 couples one inner unknown to a far one: not regular.
-        a.nb[N][2 + len * 3] = 0;
+        let mut a = ring(len, nrows);
         let x: Vec<f64> = (0..n).map(|k| ((k * 13 % 17) as f64).sin()).collect();
         let (mut y1, mut y2) = (vec![0.0; n], vec![0.0; n]);
         a.apply(&x, &mut y1);
@@ -676,9 +647,9 @@ mod tests {
         }
     }
 
-    /// On the 1D ring and on the 2D ring, BiCGSTAB with symmetric Gauss–Seidel reaches
-    /// the tolerance in fewer iterations than with the inverse diagonal, both to the
-    /// residual asked for (checked with the operator itself).
+    /// On the ring of rows, BiCGSTAB with symmetric Gauss–Seidel reaches the tolerance
+    /// in fewer iterations than with the inverse diagonal, both to the residual asked
+    /// for (checked with the operator itself).
     #[test]
     fn gauss_seidel_needs_fewer_iterations_than_jacobi() {
         let mut a = ring(9, 8);
