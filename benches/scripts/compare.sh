@@ -6,8 +6,9 @@
 # binaries for REPS). Prints each round's
 # median ms a step per binary (in round order), then per thread count the median over
 # the rounds of each binary and, for every binary after the first, the median of the
-# per-round ratios first / this one (> 1: this one is faster). On a machine whose speed
-# drifts, the per-round ratio is the number to quote.
+# per-round ratios first / this one (> 1: this one is faster), with its distribution-free
+# 95 % interval (from 6 rounds on). On a machine whose speed drifts, the per-round ratio
+# is the number to quote, and a difference inside its interval is not resolved.
 #
 # CASE may be a run's folder instead: the steps then start from its last checkpoint
 # (`ddpm bench --from`, a developed flow). SET adds `--set` overrides (space-separated
@@ -56,8 +57,18 @@ done | awk -v bins="$*" '
       for (b = 1; b <= nb; b++) {
         for (k = 1; k <= n[t]; k++) { x[k] = v[t, b, k]; q[k] = v[t, 1, k] / v[t, b, k] }
         m = median(x, n[t])
-        if (b == 1) printf "threads %d  %s  median %.2f ms\n", t, name[b], m
-        else printf "threads %d  %s  median %.2f ms  per-round ratio %.3f\n", t, name[b], m, median(q, n[t])
+        if (b == 1) { printf "threads %d  %s  median %.2f ms\n", t, name[b], m; continue }
+        printf "threads %d  %s  median %.2f ms  per-round ratio %.3f", t, name[b], m, median(q, n[t])
+        # The distribution-free 95 % interval of a median: the order statistics k and
+        # n + 1 − k of the sorted ratios (median() sorted q), k the largest with
+        # 2 P(X < k) ≤ 0.05 for X ~ Binomial(n, 1/2).
+        k = 0; pj = 0.5 ^ n[t]; cdf = 0
+        for (j = 0; j < n[t]; j++) {
+          cdf += pj; if (2 * cdf > 0.05) break
+          k = j + 1; pj *= (n[t] - j) / (j + 1)
+        }
+        if (k >= 1) printf " (95 %%: %.3f–%.3f)", q[k], q[n[t] + 1 - k]
+        printf "\n"
       }
     }
   }'
