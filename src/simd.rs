@@ -9,7 +9,8 @@
 /// A vector width the processor supports.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Width {
-    /// The build's baseline target (`x86-64-v2`): two f64 a register.
+    /// The build's own target: the processor it was built on by default, two f64 a
+    /// register for a portable build (`x86-64-v2`, `.cargo/config.toml`).
     Plain,
     /// Four f64 a register.
     Avx2,

@@ -202,7 +202,7 @@ impl DragLaw {
         self.f_d_batch_plain(b, out);
     }
 
-    /// [`DragLaw::f_d_batch`] compiled for the build's baseline target only (what
+    /// [`DragLaw::f_d_batch`] compiled for the build's own target only (what
     /// runs where the processor lacks AVX2; public for the benchmarks).
     #[inline(always)]
     pub fn f_d_batch_plain(self, b: &DragBatch, out: &mut [f64]) {
