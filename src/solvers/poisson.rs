@@ -128,10 +128,12 @@ impl Poisson5 {
     ///
     /// x_i ← (b_i + c_s x_s + c_n x_n + c_w x_{i−1} + c_e x_{i+1}) / D_i is split into
     /// what does not depend on the neighbour updated just before, gathered first over
-    /// the whole row (vectorisable), and a recurrence of one fused multiply-add a cell:
-    /// forward x_i ← (c_w/D)_i x_{i−1} + t_i, backward x_i ← (c_e/D)_i x_{i+1} + t_i. The
-    /// dependency chain along the row, which sets the speed of this loop, is then one
-    /// FMA long instead of a multiply, two adds and a multiply.
+    /// the whole row (vectorisable), and a recurrence of one multiply and one add a
+    /// cell: forward x_i ← (c_w/D)_i x_{i−1} + t_i, backward x_i ← (c_e/D)_i x_{i+1} +
+    /// t_i. The dependency chain along the row, which sets the speed of this loop, is
+    /// then a multiply and an add long instead of a multiply, two adds and a multiply
+    /// (not fused: Rust contracts no multiply and add by itself, and a fused one would
+    /// round differently).
     fn relax_row(&self, x: &mut [f64], b: &[f64], s: &mut [f64], j: usize, forward: bool) {
         let (nx, ny) = (self.nx, self.ny);
         let jm = if j == 0 { ny - 1 } else { j - 1 };
