@@ -1,3 +1,7 @@
 fn main() -> std::process::ExitCode {
+    // First, before the code compiled for this build's processor features runs.
+    if !ddpm::simd::check_processor(&mut std::io::stderr()) {
+        return std::process::ExitCode::FAILURE;
+    }
     ddpm::cli::main()
 }

@@ -48,3 +48,226 @@ pub fn width() -> Width {
             .unwrap_or(Width::Plain)
     })
 }
+
+/// An instruction-set extension this build may have been compiled to use beyond
+/// x86-64's baseline: its `target_feature` name, whether the build uses it, whether the
+/// processor running the program has it.
+#[derive(Debug, Clone, Copy)]
+pub struct BuildFeature {
+    pub name: &'static str,
+    pub built: bool,
+    pub present: bool,
+}
+
+/// The extensions the default build can be compiled to use (it is compiled for the
+/// processor it is built on, `.cargo/config.toml`), each with whether the build uses it
+/// and whether this processor has it. A binary taken to a processor without one of
+/// them would die of an illegal instruction at its first use.
+///
+/// Read from `cpuid` (and, for the AVX registers, whether the operating system saves
+/// them, `xgetbv`) rather than with `is_x86_feature_detected!`, which a build with the
+/// feature answers at compile time.
+#[cfg(target_arch = "x86_64")]
+pub fn build_features() -> [BuildFeature; 18] {
+    use std::arch::x86_64::{__cpuid, __cpuid_count};
+    let bit = |reg: u32, b: u32| reg >> b & 1 == 1;
+    let l1 = __cpuid(1);
+    let l7 = if __cpuid(0).eax >= 7 {
+        __cpuid_count(7, 0).ebx
+    } else {
+        0
+    };
+    let ext = if __cpuid(0x8000_0000).eax >= 0x8000_0001 {
+        __cpuid(0x8000_0001).ecx
+    } else {
+        0
+    };
+    // The registers the operating system saves: SSE and AVX state (bits 1, 2), and the
+    // AVX-512 state (bits 5–7).
+    let xcr0 = if bit(l1.ecx, 27) {
+        // SAFETY: `xgetbv` exists where cpuid's OSXSAVE bit is set, as it is here.
+        unsafe { xgetbv0() }
+    } else {
+        0
+    };
+    let avx = xcr0 & 0b110 == 0b110;
+    let avx512 = avx && xcr0 & 0b1110_0000 == 0b1110_0000;
+    let f = |name, built, present| BuildFeature {
+        name,
+        built,
+        present,
+    };
+    [
+        f("sse3", cfg!(target_feature = "sse3"), bit(l1.ecx, 0)),
+        f("ssse3", cfg!(target_feature = "ssse3"), bit(l1.ecx, 9)),
+        f("sse4.1", cfg!(target_feature = "sse4.1"), bit(l1.ecx, 19)),
+        f("sse4.2", cfg!(target_feature = "sse4.2"), bit(l1.ecx, 20)),
+        f("popcnt", cfg!(target_feature = "popcnt"), bit(l1.ecx, 23)),
+        f("movbe", cfg!(target_feature = "movbe"), bit(l1.ecx, 22)),
+        f("lzcnt", cfg!(target_feature = "lzcnt"), bit(ext, 5)),
+        f("bmi1", cfg!(target_feature = "bmi1"), bit(l7, 3)),
+        f("bmi2", cfg!(target_feature = "bmi2"), bit(l7, 8)),
+        f("avx", cfg!(target_feature = "avx"), bit(l1.ecx, 28) && avx),
+        f(
+            "f16c",
+            cfg!(target_feature = "f16c"),
+            bit(l1.ecx, 29) && avx,
+        ),
+        f("fma", cfg!(target_feature = "fma"), bit(l1.ecx, 12) && avx),
+        f("avx2", cfg!(target_feature = "avx2"), bit(l7, 5) && avx),
+        f(
+            "avx512f",
+            cfg!(target_feature = "avx512f"),
+            bit(l7, 16) && avx512,
+        ),
+        f(
+            "avx512dq",
+            cfg!(target_feature = "avx512dq"),
+            bit(l7, 17) && avx512,
+        ),
+        f(
+            "avx512cd",
+            cfg!(target_feature = "avx512cd"),
+            bit(l7, 28) && avx512,
+        ),
+        f(
+            "avx512bw",
+            cfg!(target_feature = "avx512bw"),
+            bit(l7, 30) && avx512,
+        ),
+        f(
+            "avx512vl",
+            cfg!(target_feature = "avx512vl"),
+            bit(l7, 31) && avx512,
+        ),
+    ]
+}
+
+/// XCR0, the register states the operating system saves.
+///
+/// # Safety
+/// Only where cpuid's OSXSAVE bit is set.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "xsave")]
+unsafe fn xgetbv0() -> u64 {
+    // SAFETY: the caller's condition.
+    unsafe { std::arch::x86_64::_xgetbv(0) }
+}
+
+/// Whether this processor runs this build; where it does not, writes to `err` which
+/// extensions it lacks and how to build a binary it runs. Called first thing, and
+/// kept to byte writes (no formatting or collection code of this crate, which the
+/// compiler may give the very instructions missing).
+pub fn check_processor(err: &mut dyn std::io::Write) -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        report_missing(&build_features(), err)
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        let _ = err;
+        true
+    }
+}
+
+/// Whether every feature the build uses is present; where not, the error message.
+fn report_missing(features: &[BuildFeature], err: &mut dyn std::io::Write) -> bool {
+    if features.iter().all(|f| !f.built || f.present) {
+        return true;
+    }
+    let _ = err.write_all(b"error: this ddpm was built for a processor with");
+    let mut sep: &[u8] = b" ";
+    for f in features.iter().filter(|f| f.built && !f.present) {
+        let _ = err.write_all(sep);
+        let _ = err.write_all(f.name.as_bytes());
+        sep = b", ";
+    }
+    let _ = err.write_all(
+        b", which this one lacks (the default build is compiled for the processor it is \
+          built on). Build it on this machine (cargo build --release), or build a binary \
+          for any x86-64 processor from 2009 on: \
+          RUSTFLAGS=\"-C target-cpu=x86-64-v2\" cargo build --release\n",
+    );
+    false
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The processor the tests run on is the one the build is for, so it has every
+    /// extension the build uses: a wrong `cpuid` bit for one it has fails here.
+    #[test]
+    fn this_processor_runs_this_build() {
+        let mut err = Vec::new();
+        assert!(
+            check_processor(&mut err),
+            "{}",
+            String::from_utf8_lossy(&err)
+        );
+        assert!(err.is_empty());
+    }
+
+    /// Where the build does not use an extension, `is_x86_feature_detected!` asks the
+    /// processor when the program runs: the two readings agree.
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn detection_agrees_with_std_where_std_asks_the_processor() {
+        for f in build_features().iter().filter(|f| !f.built) {
+            let std = match f.name {
+                "sse3" => std::arch::is_x86_feature_detected!("sse3"),
+                "ssse3" => std::arch::is_x86_feature_detected!("ssse3"),
+                "sse4.1" => std::arch::is_x86_feature_detected!("sse4.1"),
+                "sse4.2" => std::arch::is_x86_feature_detected!("sse4.2"),
+                "popcnt" => std::arch::is_x86_feature_detected!("popcnt"),
+                "movbe" => std::arch::is_x86_feature_detected!("movbe"),
+                "lzcnt" => std::arch::is_x86_feature_detected!("lzcnt"),
+                "bmi1" => std::arch::is_x86_feature_detected!("bmi1"),
+                "bmi2" => std::arch::is_x86_feature_detected!("bmi2"),
+                "avx" => std::arch::is_x86_feature_detected!("avx"),
+                "f16c" => std::arch::is_x86_feature_detected!("f16c"),
+                "fma" => std::arch::is_x86_feature_detected!("fma"),
+                "avx2" => std::arch::is_x86_feature_detected!("avx2"),
+                "avx512f" => std::arch::is_x86_feature_detected!("avx512f"),
+                "avx512dq" => std::arch::is_x86_feature_detected!("avx512dq"),
+                "avx512cd" => std::arch::is_x86_feature_detected!("avx512cd"),
+                "avx512bw" => std::arch::is_x86_feature_detected!("avx512bw"),
+                "avx512vl" => std::arch::is_x86_feature_detected!("avx512vl"),
+                other => panic!("no detection for {other}"),
+            };
+            assert_eq!(f.present, std, "{}", f.name);
+        }
+    }
+
+    /// The message names the extensions the build uses and the processor lacks, and no
+    /// other, and says how to build a binary that runs.
+    #[test]
+    fn the_message_names_what_is_missing() {
+        let f = |name, built, present| BuildFeature {
+            name,
+            built,
+            present,
+        };
+        let mut err = Vec::new();
+        let table = [
+            f("avx2", true, false),
+            f("sse4.2", true, true),
+            f("avx512f", false, false),
+            f("fma", true, false),
+        ];
+        assert!(!report_missing(&table, &mut err));
+        let text = String::from_utf8(err).unwrap();
+        assert!(
+            text.starts_with("error: this ddpm was built for a processor with avx2, fma, which"),
+            "{text}"
+        );
+        assert!(
+            !text.contains("sse4.2") && !text.contains("avx512f"),
+            "{text}"
+        );
+        assert!(text.contains("RUSTFLAGS=\"-C target-cpu=x86-64-v2\" cargo build --release\n"));
+        let mut err = Vec::new();
+        assert!(report_missing(&table[1..3], &mut err));
+        assert!(err.is_empty());
+    }
+}

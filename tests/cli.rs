@@ -920,3 +920,56 @@ fn compare_groups_by_the_case_and_refuses_what_it_cannot_group() {
         assert!(err.contains(&says), "{err}");
     }
 }
+
+/// On a processor without the extensions the build was compiled to use (an emulated
+/// Nehalem: SSE4.2 and nothing newer), the binary names them and says how to build one
+/// that runs, and exits with status 1, instead of dying of an illegal instruction; a
+/// build that uses none of them runs there. Needs `qemu-x86_64` (Debian's `qemu-user`,
+/// which `.ci/run` installs); without it the test says so and passes, except under CI.
+#[cfg(target_arch = "x86_64")]
+#[test]
+fn an_older_processor_is_told_what_it_lacks() {
+    let Some(qemu) = std::env::var_os("PATH").and_then(|paths| {
+        std::env::split_paths(&paths)
+            .map(|d| d.join("qemu-x86_64"))
+            .find(|p| p.is_file())
+    }) else {
+        assert!(
+            std::env::var_os("CI").is_none(),
+            "qemu-x86_64 is needed here (apt-get install qemu-user)"
+        );
+        eprintln!("qemu-x86_64 not found: the emulated older processor is not tried");
+        return;
+    };
+    let exe = assert_cmd::cargo::cargo_bin("ddpm");
+    let out = std::process::Command::new(qemu)
+        .args(["-cpu", "Nehalem"])
+        .arg(&exe)
+        .arg("--version")
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    let newer = cfg!(target_feature = "movbe")
+        || cfg!(target_feature = "lzcnt")
+        || cfg!(target_feature = "bmi1")
+        || cfg!(target_feature = "bmi2")
+        || cfg!(target_feature = "avx")
+        || cfg!(target_feature = "f16c")
+        || cfg!(target_feature = "fma")
+        || cfg!(target_feature = "avx2")
+        || cfg!(target_feature = "avx512f");
+    if newer {
+        assert_eq!(out.status.code(), Some(1), "{stderr}");
+        assert!(
+            stderr.contains("error: this ddpm was built for a processor with")
+                && stderr.contains("RUSTFLAGS=\"-C target-cpu=x86-64-v2\" cargo build --release"),
+            "{stderr}"
+        );
+        if cfg!(target_feature = "avx2") {
+            assert!(stderr.contains("avx2"), "{stderr}");
+        }
+    } else {
+        assert!(out.status.success(), "{stderr}");
+        assert!(String::from_utf8_lossy(&out.stdout).starts_with("ddpm "));
+    }
+}
