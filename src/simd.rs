@@ -92,54 +92,36 @@ pub fn build_features() -> [BuildFeature; 18] {
     };
     let avx = xcr0 & 0b110 == 0b110;
     let avx512 = avx && xcr0 & 0b1110_0000 == 0b1110_0000;
-    let f = |name, built, present| BuildFeature {
-        name,
-        built,
-        present,
-    };
+    // A row: the feature's name, the register and bit of `cpuid` that say the processor
+    // has it, and whether the operating system saves the registers it needs.
+    macro_rules! row {
+        ($name:literal, $reg:expr, $bit:literal, $os:expr) => {
+            BuildFeature {
+                name: $name,
+                built: cfg!(target_feature = $name),
+                present: bit($reg, $bit) && $os,
+            }
+        };
+    }
     [
-        f("sse3", cfg!(target_feature = "sse3"), bit(l1.ecx, 0)),
-        f("ssse3", cfg!(target_feature = "ssse3"), bit(l1.ecx, 9)),
-        f("sse4.1", cfg!(target_feature = "sse4.1"), bit(l1.ecx, 19)),
-        f("sse4.2", cfg!(target_feature = "sse4.2"), bit(l1.ecx, 20)),
-        f("popcnt", cfg!(target_feature = "popcnt"), bit(l1.ecx, 23)),
-        f("movbe", cfg!(target_feature = "movbe"), bit(l1.ecx, 22)),
-        f("lzcnt", cfg!(target_feature = "lzcnt"), bit(ext, 5)),
-        f("bmi1", cfg!(target_feature = "bmi1"), bit(l7, 3)),
-        f("bmi2", cfg!(target_feature = "bmi2"), bit(l7, 8)),
-        f("avx", cfg!(target_feature = "avx"), bit(l1.ecx, 28) && avx),
-        f(
-            "f16c",
-            cfg!(target_feature = "f16c"),
-            bit(l1.ecx, 29) && avx,
-        ),
-        f("fma", cfg!(target_feature = "fma"), bit(l1.ecx, 12) && avx),
-        f("avx2", cfg!(target_feature = "avx2"), bit(l7, 5) && avx),
-        f(
-            "avx512f",
-            cfg!(target_feature = "avx512f"),
-            bit(l7, 16) && avx512,
-        ),
-        f(
-            "avx512dq",
-            cfg!(target_feature = "avx512dq"),
-            bit(l7, 17) && avx512,
-        ),
-        f(
-            "avx512cd",
-            cfg!(target_feature = "avx512cd"),
-            bit(l7, 28) && avx512,
-        ),
-        f(
-            "avx512bw",
-            cfg!(target_feature = "avx512bw"),
-            bit(l7, 30) && avx512,
-        ),
-        f(
-            "avx512vl",
-            cfg!(target_feature = "avx512vl"),
-            bit(l7, 31) && avx512,
-        ),
+        row!("sse3", l1.ecx, 0, true),
+        row!("ssse3", l1.ecx, 9, true),
+        row!("sse4.1", l1.ecx, 19, true),
+        row!("sse4.2", l1.ecx, 20, true),
+        row!("popcnt", l1.ecx, 23, true),
+        row!("movbe", l1.ecx, 22, true),
+        row!("lzcnt", ext, 5, true),
+        row!("bmi1", l7, 3, true),
+        row!("bmi2", l7, 8, true),
+        row!("avx", l1.ecx, 28, avx),
+        row!("f16c", l1.ecx, 29, avx),
+        row!("fma", l1.ecx, 12, avx),
+        row!("avx2", l7, 5, avx),
+        row!("avx512f", l7, 16, avx512),
+        row!("avx512dq", l7, 17, avx512),
+        row!("avx512cd", l7, 28, avx512),
+        row!("avx512bw", l7, 30, avx512),
+        row!("avx512vl", l7, 31, avx512),
     ]
 }
 
@@ -214,27 +196,19 @@ mod tests {
     #[test]
     fn detection_agrees_with_std_where_std_asks_the_processor() {
         for f in build_features().iter().filter(|f| !f.built) {
-            let std = match f.name {
-                "sse3" => std::arch::is_x86_feature_detected!("sse3"),
-                "ssse3" => std::arch::is_x86_feature_detected!("ssse3"),
-                "sse4.1" => std::arch::is_x86_feature_detected!("sse4.1"),
-                "sse4.2" => std::arch::is_x86_feature_detected!("sse4.2"),
-                "popcnt" => std::arch::is_x86_feature_detected!("popcnt"),
-                "movbe" => std::arch::is_x86_feature_detected!("movbe"),
-                "lzcnt" => std::arch::is_x86_feature_detected!("lzcnt"),
-                "bmi1" => std::arch::is_x86_feature_detected!("bmi1"),
-                "bmi2" => std::arch::is_x86_feature_detected!("bmi2"),
-                "avx" => std::arch::is_x86_feature_detected!("avx"),
-                "f16c" => std::arch::is_x86_feature_detected!("f16c"),
-                "fma" => std::arch::is_x86_feature_detected!("fma"),
-                "avx2" => std::arch::is_x86_feature_detected!("avx2"),
-                "avx512f" => std::arch::is_x86_feature_detected!("avx512f"),
-                "avx512dq" => std::arch::is_x86_feature_detected!("avx512dq"),
-                "avx512cd" => std::arch::is_x86_feature_detected!("avx512cd"),
-                "avx512bw" => std::arch::is_x86_feature_detected!("avx512bw"),
-                "avx512vl" => std::arch::is_x86_feature_detected!("avx512vl"),
-                other => panic!("no detection for {other}"),
-            };
+            macro_rules! detected {
+                ($($name:tt),*) => {
+                    match f.name {
+                        $($name => std::arch::is_x86_feature_detected!($name),)*
+                        other => panic!("no detection for {other}"),
+                    }
+                };
+            }
+            let std = detected!(
+                "sse3", "ssse3", "sse4.1", "sse4.2", "popcnt", "movbe", "lzcnt", "bmi1", "bmi2",
+                "avx", "f16c", "fma", "avx2", "avx512f", "avx512dq", "avx512cd", "avx512bw",
+                "avx512vl"
+            );
             assert_eq!(f.present, std, "{}", f.name);
         }
     }
