@@ -1,12 +1,13 @@
 //! The hot kernels of a DDPM step, one by one, on the state of the study's
 //! full-physics case (CASES.md A at 0.01, transport-full: 67 × 133 cells, 89,110
 //! parcels) after 50 steps, ten after the last re-sort: the parcels' shape functions,
-//! the drag law per parcel, the KTGF fields per cell, the minimum-parcel smoothing, and
-//! the re-sort of the parcels by cell. Each runs on the calling thread, except the KTGF
-//! fields, whose closures are split over the default thread pool; `ddpm bench` gives
-//! the passes and stages in place.
+//! the drag law per parcel, the KTGF fields per cell, the minimum-parcel smoothing and
+//! its transpose, and the re-sort of the parcels by cell. Each runs on the calling
+//! thread, except the KTGF fields, whose closures are split over the default thread
+//! pool, and the re-sort, which runs on a pool's worker; `ddpm bench` gives the passes
+//! and stages in place.
 
-use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
+use criterion::{Criterion, criterion_group, criterion_main};
 use ddpm::closures::drag::{DragBatch, DragLaw, DragState};
 use ddpm::io::case::{Case, find_builtin};
 use ddpm::io::setup;
@@ -15,6 +16,7 @@ use ddpm::parcels::SortScratch;
 use ddpm::parcels::shape::{BATCH, Deposition, NearestBatch, Shapes, cell_of};
 use ddpm::parcels::smoothing::{Neighbours, Smoother};
 use std::hint::black_box;
+use std::time::{Duration, Instant};
 
 fn bench(c: &mut Criterion) {
     let b = find_builtin("study-a-ddpm-0.01").unwrap();
@@ -179,14 +181,33 @@ fn bench(c: &mut Criterion) {
             black_box(out[0])
         })
     });
+    let y: Vec<f64> = (0..g.n_cells()).map(|c| (c % 17) as f64 - 8.0).collect();
+    sm.weights(&count, &mut w);
+    group.bench_function("smoothing_transpose_one_field_67x133_cells", |bch| {
+        bch.iter(|| {
+            sm.extensive_adjoint(&w, &y, &mut out);
+            black_box(out[0])
+        })
+    });
 
+    // The re-sort is parallel: it runs on a worker of a pool of RAYON_NUM_THREADS
+    // threads (all the processors by default), as in a step. Called from outside one,
+    // each of its parallel loops would be handed to the pool and waited for.
+    let pool = rayon::ThreadPoolBuilder::new().build().unwrap();
     let mut scratch = SortScratch::default();
     group.bench_function("sort_by_cell_89k_parcels_10_steps_after_the_last", |bch| {
-        bch.iter_batched_ref(
-            || p.clone(),
-            |q| q.sort_by_cell(&g, &mut scratch),
-            BatchSize::LargeInput,
-        )
+        bch.iter_custom(|iters| {
+            let mut total = Duration::ZERO;
+            for _ in 0..iters {
+                let mut q = p.clone();
+                total += pool.install(|| {
+                    let start = Instant::now();
+                    q.sort_by_cell(&g, &mut scratch);
+                    start.elapsed()
+                });
+            }
+            total
+        })
     });
     group.finish();
 }

@@ -43,12 +43,14 @@
 
 use std::time::Instant;
 
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::boundary::{Boundaries, Boundary, Side};
 use crate::fields::state::{StateError, StateReader, StateWriter};
 use crate::fields::{CellField, XFaceField, YFaceField};
 use crate::grid::{Grid, wrap_once};
+use crate::models::ROWS_MIN;
 use crate::operators::Convection;
 use crate::solvers::poisson::PoissonSolver;
 use crate::solvers::stencil::{BiCgStab, E, N, S, Stencil5, W};
@@ -1062,24 +1064,29 @@ pub fn face_alpha_y(a: &CellField, g: &Grid, bc: &Boundaries, i: usize, j: usize
 /// α on every grid node: the mean of the (up to four) cells around it.
 #[inline(never)]
 fn node_alpha(a: &CellField, g: &Grid, bc: &Boundaries, out: &mut [f64]) {
-    for j in 0..=g.ny {
-        for i in 0..=g.nx {
-            let mut sum = 0.0;
-            let mut n = 0.0;
-            for di in [-1isize, 0] {
-                for dj in [-1isize, 0] {
-                    if let (Some(ci), Some(cj)) = (
-                        wrap(i, di, g.nx, bc.periodic_x()),
-                        wrap(j, dj, g.ny, bc.periodic_y()),
-                    ) {
-                        sum += a.at(ci, cj);
-                        n += 1.0;
+    // Node by node, the rows of nodes in parallel.
+    out[..(g.nx + 1) * (g.ny + 1)]
+        .par_chunks_mut(g.nx + 1)
+        .with_min_len(ROWS_MIN)
+        .enumerate()
+        .for_each(|(j, out)| {
+            for (i, out) in out.iter_mut().enumerate() {
+                let mut sum = 0.0;
+                let mut n = 0.0;
+                for di in [-1isize, 0] {
+                    for dj in [-1isize, 0] {
+                        if let (Some(ci), Some(cj)) = (
+                            wrap(i, di, g.nx, bc.periodic_x()),
+                            wrap(j, dj, g.ny, bc.periodic_y()),
+                        ) {
+                            sum += a.at(ci, cj);
+                            n += 1.0;
+                        }
                     }
                 }
+                *out = sum / n;
             }
-            out[i + (g.nx + 1) * j] = sum / n;
-        }
-    }
+        });
 }
 
 /// The arrays of one momentum component's equation.

@@ -218,11 +218,24 @@ impl Parcels {
         let nc = grid.n_cells();
         scratch.start.clear();
         scratch.start.resize(nc + 1, 0);
+        // The cells in parallel; the counts, their running sums and the order (a
+        // stable counting sort) one after the other; the arrays permuted in parallel.
+        // The order is that of a serial sort, whatever the threads.
         scratch.cell.clear();
-        for k in 0..n {
-            let c = shape::cell_of(grid, self.x[k], self.y[k]);
-            scratch.cell.push(c as u32);
-            scratch.start[c + 1] += 1;
+        scratch.cell.resize(n, 0);
+        let (x, y) = (&self.x[..n], &self.y[..n]);
+        scratch
+            .cell
+            .par_chunks_mut(SORT_CHUNK)
+            .enumerate()
+            .for_each(|(b, cells)| {
+                for (l, c) in cells.iter_mut().enumerate() {
+                    let k = b * SORT_CHUNK + l;
+                    *c = shape::cell_of(grid, x[k], y[k]) as u32;
+                }
+            });
+        for &c in &scratch.cell {
+            scratch.start[c as usize + 1] += 1;
         }
         for c in 0..nc {
             scratch.start[c + 1] += scratch.start[c];
@@ -235,9 +248,21 @@ impl Parcels {
             scratch.start[c] += 1;
         }
         let perm = &scratch.order;
-        fn permute<T: Copy>(v: &mut Vec<T>, perm: &[u32], tmp: &mut Vec<T>) {
+        fn permute<T: Copy + Default + Send + Sync>(
+            v: &mut Vec<T>,
+            perm: &[u32],
+            tmp: &mut Vec<T>,
+        ) {
             tmp.clear();
-            tmp.extend(perm.iter().map(|&k| v[k as usize]));
+            tmp.resize(perm.len(), T::default());
+            let src = &v[..];
+            tmp.par_chunks_mut(SORT_CHUNK)
+                .zip(perm.par_chunks(SORT_CHUNK))
+                .for_each(|(t, p)| {
+                    for (t, &k) in t.iter_mut().zip(p) {
+                        *t = src[k as usize];
+                    }
+                });
             std::mem::swap(v, tmp);
         }
         let mut f = std::mem::take(&mut scratch.f64s);
@@ -263,6 +288,9 @@ impl Parcels {
         scratch.u64s = i;
     }
 }
+
+/// Parcels a parallel piece of [`Parcels::sort_by_cell`] takes.
+const SORT_CHUNK: usize = 8192;
 
 /// Work arrays of [`Parcels::sort_by_cell`].
 #[derive(Debug, Clone, Default)]

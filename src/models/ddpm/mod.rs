@@ -63,10 +63,12 @@
 //! gathers, not with α_s,f: in the study's riser at 0.01 that left a net downward force
 //! of about 4 Pa/m, 3 % of the mixture weight, which the mean pressure gradient carried.)
 
+use rayon::prelude::*;
+
 use super::gas::{Coupling, GasSolver};
 use super::gas_only::gas_monitors;
 use super::ktgf_fields::{KtgfFields, KtgfSettings};
-use super::{Model, ModelError, Monitor, OutputField, SolidsTimings, StepReport};
+use super::{Model, ModelError, Monitor, OutputField, ROWS_MIN, SolidsTimings, StepReport};
 use crate::boundary::Side;
 use crate::closures::drag::DragLaw;
 use crate::fields::state::{StateError, StateReader, StateWriter};
@@ -312,22 +314,30 @@ impl Ddpm {
             },
         );
         let vol = g.cell_volume();
-        for c in 0..g.n_cells() {
-            self.alpha_s_raw.data[c] = self.volume[c] / vol;
-            // Raw velocity per cell; the mass weights go into the smoothing.
-            for d in 0..2 {
-                self.us_raw[d][c] = if self.mass[c] > 0.0 {
-                    self.mom[d][c] / self.mass[c]
-                } else {
-                    0.0
-                };
-            }
-            self.theta_raw[c] = if self.mass[c] > 0.0 {
-                self.mtheta[c] / self.mass[c]
-            } else {
-                0.0
-            };
-        }
+        // Cell by cell, the rows in parallel.
+        let nx = g.nx;
+        let (volume, mass, mom, mtheta) = (&self.volume, &self.mass, &self.mom, &self.mtheta);
+        let [ux, uy] = &mut self.us_raw;
+        (
+            self.alpha_s_raw.data.par_chunks_mut(nx),
+            ux.par_chunks_mut(nx),
+            uy.par_chunks_mut(nx),
+            self.theta_raw.par_chunks_mut(nx),
+        )
+            .into_par_iter()
+            .with_min_len(ROWS_MIN)
+            .enumerate()
+            .for_each(|(j, (alpha, ux, uy, theta))| {
+                for i in 0..nx {
+                    let c = j * nx + i;
+                    alpha[i] = volume[c] / vol;
+                    // Raw velocity per cell; the mass weights go into the smoothing.
+                    let per_mass = |q: f64| if mass[c] > 0.0 { q / mass[c] } else { 0.0 };
+                    ux[i] = per_mass(mom[0][c]);
+                    uy[i] = per_mass(mom[1][c]);
+                    theta[i] = per_mass(mtheta[c]);
+                }
+            });
     }
 
     /// The deposited fields smoothed (the minimum-parcel smoothing) and capped: α_s,
@@ -443,13 +453,18 @@ impl Ddpm {
             let js = if jn == 0 { g.ny - 1 } else { jn - 1 };
             (p.at(i, jn) - p.at(i, js)) / g.dy - self.gas.g_mean
         };
-        for j in 0..g.ny {
-            for i in 0..g.nx {
-                let c = g.cell(i, j);
-                self.pgrad[0][c] = 0.5 * (gx(i, j) + gx(i + 1, j));
-                self.pgrad[1][c] = 0.5 * (gy(i, j) + gy(i, j + 1));
-            }
-        }
+        // The rows in parallel (every cell from the pressure alone).
+        let [px, py] = &mut self.pgrad;
+        (px.par_chunks_mut(g.nx), py.par_chunks_mut(g.nx))
+            .into_par_iter()
+            .with_min_len(ROWS_MIN)
+            .enumerate()
+            .for_each(|(j, (px, py))| {
+                for i in 0..g.nx {
+                    px[i] = 0.5 * (gx(i, j) + gx(i + 1, j));
+                    py[i] = 0.5 * (gy(i, j) + gy(i, j + 1));
+                }
+            });
         self.carry_to_parcels(Carried::PressureGradient, ahead);
     }
 
@@ -693,10 +708,17 @@ impl Model for Ddpm {
         let hoisted =
             self.solids.deposition == Deposition::NearestCell && drag.hindrance(1.0).is_some();
         if hoisted {
+            // A power per cell: the rows in parallel.
             self.hindrance.resize(g.n_cells(), 0.0);
-            for (h, &a) in self.hindrance.iter_mut().zip(&self.alpha_g.data) {
-                *h = drag.hindrance(a).unwrap_or(1.0);
-            }
+            self.hindrance
+                .par_chunks_mut(g.nx)
+                .zip(self.alpha_g.data.par_chunks(g.nx))
+                .with_min_len(ROWS_MIN)
+                .for_each(|(h, a)| {
+                    for (h, &a) in h.iter_mut().zip(a) {
+                        *h = drag.hindrance(a).unwrap_or(1.0);
+                    }
+                });
         }
         let ktgf_accel = self
             .ktgf
@@ -737,15 +759,17 @@ impl Model for Ddpm {
         if want_k {
             self.k_cell.iter_mut().for_each(|v| *v /= vol);
         }
-        for (k, us) in [
-            (&mut c.k_x.data, &mut c.us_x.data),
-            (&mut c.k_y.data, &mut c.us_y.data),
-        ] {
+        // ũ_old per face, β̃ per volume; the two components side by side.
+        let per_face = |k: &mut Vec<f64>, us: &mut Vec<f64>| {
             for f in 0..k.len() {
                 us[f] = if k[f] > 0.0 { us[f] / k[f] } else { 0.0 };
                 k[f] /= vol;
             }
-        }
+        };
+        rayon::join(
+            || per_face(&mut c.k_x.data, &mut c.us_x.data),
+            || per_face(&mut c.k_y.data, &mut c.us_y.data),
+        );
         sync_seams(&g, &self.gas.boundaries, &mut c.k_x, &mut c.k_y);
         sync_seams(&g, &self.gas.boundaries, &mut c.us_x, &mut c.us_y);
 

@@ -321,6 +321,7 @@ pub fn deposit(shapes: &Shapes, p: &Parcels, all: &mut Vec<Chunk>, out: CellSums
     let nearest = shapes.deposition == Deposition::NearestCell;
     chunks(all, p.len())
         .par_iter_mut()
+        .with_max_len(1)
         .enumerate()
         .for_each(|(c, ch)| {
             let range = c * CHUNK..((c + 1) * CHUNK).min(p.len());
@@ -451,6 +452,7 @@ pub fn deposit_ahead(
     let n = p.len();
     chunks(all, n)
         .par_iter_mut()
+        .with_max_len(1)
         .enumerate()
         .for_each(|(c, ch)| {
             let range = c * CHUNK..((c + 1) * CHUNK).min(n);
@@ -714,6 +716,7 @@ pub fn drag(inp: &DragInputs, p: &Parcels, all: &mut Vec<Chunk>, out: DragSums) 
     let want_k = out.k_cell.is_some();
     chunks(all, n)
         .par_iter_mut()
+        .with_max_len(1)
         .enumerate()
         .for_each(|(c, ch)| {
             let range = c * CHUNK..((c + 1) * CHUNK).min(n);
@@ -971,6 +974,7 @@ pub fn push(
     let chunks = chunks(all, n);
     p.par_chunks_mut(CHUNK)
         .zip(chunks.par_iter_mut())
+        .with_max_len(1)
         .for_each(|(mut pc, ch)| {
             if nearest {
                 push_chunk::<true>(inp, &mut pc, ch);
@@ -1048,6 +1052,7 @@ pub fn theta(t: &ThetaInputs, nearest: bool, dt: f64, p: &mut Parcels, all: &mut
         .par_chunks_mut(CHUNK)
         .zip(p.rho.par_chunks(CHUNK))
         .zip(chunks.par_iter_mut())
+        .with_max_len(1)
         .for_each(|((theta, rho), ch)| {
             ch.theta_clips = if nearest {
                 theta_chunk::<true>(t, dt, theta, rho, ch)
