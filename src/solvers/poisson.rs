@@ -445,10 +445,52 @@ struct Level {
     /// each fine row (so that no index is split by a division).
     to_coarse_x: Vec<usize>,
     to_coarse_y: Vec<usize>,
+    /// The fine columns of coarse column c are `cols[c]..cols[c + 1]`, the fine rows of
+    /// coarse row c `rows[c]..rows[c + 1]` (empty on the coarsest).
+    cols: Vec<usize>,
+    rows: Vec<usize>,
     x: Vec<f64>,
     b: Vec<f64>,
     r: Vec<f64>,
     scratch: Vec<f64>,
+}
+
+impl Level {
+    /// The coarse right-hand side `cb` (`cnx` cells a row) from this level's residual:
+    /// each coarse cell the sum of its aggregate's fine residuals, added from 0 in the
+    /// order of the fine cells (row by row, each row west to east), the order in which
+    /// a pass over the fine cells adding each into its coarse cell would add them. The
+    /// aggregates are products of runs of rows and of columns (`aggregate_axis`), so
+    /// each coarse cell gathers its own, with no index array and no chain of additions
+    /// into memory from one fine cell to the next.
+    fn restrict(&self, cb: &mut [f64], cnx: usize) {
+        let fnx = self.op.nx;
+        let (cols, rows, r) = (&self.cols, &self.rows, &self.r);
+        for (cj, row) in cb.chunks_exact_mut(cnx).enumerate() {
+            for (ci, out) in row.iter_mut().enumerate() {
+                let mut sum = 0.0;
+                for j in rows[cj]..rows[cj + 1] {
+                    for v in &r[fnx * j + cols[ci]..fnx * j + cols[ci + 1]] {
+                        sum += v;
+                    }
+                }
+                *out = sum;
+            }
+        }
+    }
+
+    /// x += the coarse correction `cx` (`cnx` cells a row), each fine cell taking its
+    /// coarse cell's value.
+    fn prolong_add(&mut self, cx: &[f64], cnx: usize) {
+        let fnx = self.op.nx;
+        let (mx, my) = (&self.to_coarse_x, &self.to_coarse_y);
+        for (j, row) in self.x.chunks_exact_mut(fnx).enumerate() {
+            let crow = &cx[cnx * my[j]..cnx * (my[j] + 1)];
+            for (x, &ci) in row.iter_mut().zip(mx) {
+                *x += crow[ci];
+            }
+        }
+    }
 }
 
 /// Statistics of one linear solve.
@@ -509,11 +551,22 @@ impl PoissonSolver {
                 }
                 (map, m1, m2)
             };
+            // Each coarse column (row) takes a run of consecutive fine ones.
+            let runs = |m: &[usize]| {
+                let mut start = vec![0; m.last().map_or(0, |&c| c + 2)];
+                for (k, &c) in m.iter().enumerate() {
+                    start[c + 1] = k + 1;
+                }
+                start
+            };
+            let (cols, rows) = (runs(&to_coarse_x), runs(&to_coarse_y));
             levels.push(Level {
                 op,
                 to_coarse,
                 to_coarse_x,
                 to_coarse_y,
+                cols,
+                rows,
                 x: vec![0.0; n],
                 b: vec![0.0; n],
                 r: vec![0.0; n],
@@ -679,18 +732,13 @@ impl PoissonSolver {
         {
             let (fine, coarse) = self.levels.split_at_mut(l + 1);
             let (f, c) = (&fine[l], &mut coarse[0]);
-            c.b.iter_mut().for_each(|v| *v = 0.0);
-            for (p, &cp) in f.to_coarse.iter().enumerate() {
-                c.b[cp] += f.r[p];
-            }
+            f.restrict(&mut c.b, c.op.nx);
         }
         self.vcycle(l + 1);
         {
             let (fine, coarse) = self.levels.split_at_mut(l + 1);
             let (f, c) = (&mut fine[l], &coarse[0]);
-            for (p, &cp) in f.to_coarse.iter().enumerate() {
-                f.x[p] += c.x[cp];
-            }
+            f.prolong_add(&c.x, c.op.nx);
             f.op.sweep_backward(&mut f.x, &f.b, &mut f.scratch);
             f.op.sweep_backward(&mut f.x, &f.b, &mut f.scratch);
         }
@@ -1109,6 +1157,51 @@ mod tests {
     /// The sweeps two rows at a time give the same bits as row by row, forward and
     /// backward, on even and odd row counts, periodic, wall and Dirichlet grids (the
     /// smallest, three rows, has the rows below and above the pair equal).
+    /// The restriction by aggregates is a pass over the fine cells adding each residual
+    /// into its coarse cell, bit for bit, and the prolongation adds each fine cell its
+    /// coarse cell's value: on every level of grids odd and even in either direction
+    /// (aggregates of two and three), with residuals of either sign and very different
+    /// sizes, so that the order of the additions shows in the last bits.
+    #[test]
+    fn restriction_and_prolongation_are_the_passes_over_fine_cells() {
+        let mut checked = 0;
+        for (nx, ny) in [(67, 133), (16, 10), (9, 15), (8, 8)] {
+            let mut s = PoissonSolver::new(nx, ny, 1e-10, 10);
+            for l in 0..s.levels.len() - 1 {
+                let (fine, coarse) = s.levels.split_at_mut(l + 1);
+                let (f, c) = (&mut fine[l], &mut coarse[0]);
+                let n = f.r.len();
+                for (k, r) in f.r.iter_mut().enumerate() {
+                    *r = (((k * 37) % 11) as f64 - 5.3) * 10f64.powi((k % 7) as i32 - 3);
+                }
+                let mut expected = vec![0.0; c.b.len()];
+                for (p, &cp) in f.to_coarse.iter().enumerate() {
+                    expected[cp] += f.r[p];
+                }
+                f.restrict(&mut c.b, c.op.nx);
+                for (a, e) in c.b.iter().zip(&expected) {
+                    assert_eq!(a.to_bits(), e.to_bits(), "{nx}×{ny} level {l}");
+                }
+                for (k, v) in c.x.iter_mut().enumerate() {
+                    *v = (k as f64).sin();
+                }
+                let before: Vec<f64> = (0..n).map(|k| (k as f64 * 0.37).cos()).collect();
+                f.x.copy_from_slice(&before);
+                f.prolong_add(&c.x, c.op.nx);
+                for p in 0..n {
+                    let e = before[p] + c.x[f.to_coarse[p]];
+                    assert_eq!(
+                        f.x[p].to_bits(),
+                        e.to_bits(),
+                        "{nx}×{ny} level {l} cell {p}"
+                    );
+                }
+                checked += n;
+            }
+        }
+        assert!(checked > 10_000);
+    }
+
     #[test]
     fn paired_sweeps_are_the_row_sweeps() {
         for (nx, ny, px, py, dirichlet) in [
