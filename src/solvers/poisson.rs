@@ -439,10 +439,9 @@ fn aggregate_axis(n: usize) -> (usize, Vec<usize>) {
 #[derive(Debug, Clone)]
 struct Level {
     op: Poisson5,
-    /// For each fine cell, its coarse cell on the next level (empty on the coarsest).
-    to_coarse: Vec<usize>,
-    /// The same per axis: the coarse column of each fine column, the coarse row of
-    /// each fine row (so that no index is split by a division).
+    /// The coarse cell of the next level of each fine cell, per axis: the coarse
+    /// column of each fine column, the coarse row of each fine row (empty on the
+    /// coarsest).
     to_coarse_x: Vec<usize>,
     to_coarse_y: Vec<usize>,
     /// The fine columns of coarse column c are `cols[c]..cols[c + 1]`, the fine rows of
@@ -456,6 +455,108 @@ struct Level {
 }
 
 impl Level {
+    /// The operator of the next coarser level, `c`, from this level's (Galerkin with
+    /// piecewise-constant aggregates, halved): each coarse cell's diagonal term the sum
+    /// of its aggregate's, each coarse face's coefficient the sum of the fine faces on
+    /// it. Every coarse entry gathers its own terms, added from 0 in the order of the
+    /// fine cells they come from (rows upwards, each row west to east): the order in
+    /// which a pass over the fine cells adding each one's terms into its coarse cell
+    /// and faces adds them, with no chain of additions through memory from one fine
+    /// cell to the next.
+    fn coarse_operator(&self, c: &mut Poisson5) {
+        let f = &self.op;
+        let (fnx, fny) = (f.nx, f.ny);
+        let (cnx, cny) = (c.nx, c.ny);
+        let (mx, my, cols, rows) = (&self.to_coarse_x, &self.to_coarse_y, &self.cols, &self.rows);
+        // A fine cell's west (south) face is a coarse face where its west (south)
+        // neighbour, wrapped, lies in another aggregate.
+        let west_is_coarse =
+            |i: usize| mx[if i == 0 { fnx - 1 } else { i - 1 }] != mx[i] || fnx == 1;
+        let south_is_coarse = |j: usize| my[if j == 0 { fny - 1 } else { j - 1 }] != my[j];
+        for cj in 0..cny {
+            let fine_rows = rows[cj]..rows[cj + 1];
+            for ci in 0..cnx {
+                let fine_cols = cols[ci]..cols[ci + 1];
+                let (mut d, mut west, mut south) = (0.0, 0.0, 0.0);
+                for j in fine_rows.clone() {
+                    let south_face = south_is_coarse(j);
+                    for i in fine_cols.clone() {
+                        d += 0.5 * f.d[i + fnx * j];
+                        if west_is_coarse(i) {
+                            west += 0.5 * f.cx[i + (fnx + 1) * j];
+                        }
+                        if south_face {
+                            south += 0.5 * f.cy[i + fnx * j];
+                        }
+                    }
+                }
+                c.d[ci + cnx * cj] = d;
+                c.cx[ci + (cnx + 1) * cj] = west;
+                c.cy[ci + cnx * cj] = south;
+            }
+            // The east side's faces (on a periodic side, the seam again).
+            let mut east = 0.0;
+            for j in fine_rows {
+                east += 0.5 * f.cx[fnx + (fnx + 1) * j];
+            }
+            c.cx[cnx + (cnx + 1) * cj] = east;
+        }
+        // The top side's faces.
+        for ci in 0..cnx {
+            let mut top = 0.0;
+            for i in cols[ci]..cols[ci + 1] {
+                top += 0.5 * f.cy[i + fnx * fny];
+            }
+            c.cy[ci + cnx * cny] = top;
+        }
+    }
+
+    /// The coarse operator as a pass over the fine cells adding each one's terms into
+    /// its coarse cell and faces: the reference of [`Level::coarse_operator`].
+    #[cfg(test)]
+    fn coarse_operator_by_fine_cells(f: &Level, c: &mut Poisson5) {
+        let to_coarse = f.to_coarse(c.nx);
+        c.cx.iter_mut().for_each(|v| *v = 0.0);
+        c.cy.iter_mut().for_each(|v| *v = 0.0);
+        c.d.iter_mut().for_each(|v| *v = 0.0);
+        let (fnx, fny) = (f.op.nx, f.op.ny);
+        let (cnx, cny) = (c.nx, c.ny);
+        for j in 0..fny {
+            for i in 0..fnx {
+                let p = i + fnx * j;
+                let cp = to_coarse[p];
+                let (ci, cj) = (f.to_coarse_x[i], f.to_coarse_y[j]);
+                debug_assert_eq!(cp, ci + cnx * cj);
+                c.d[cp] += 0.5 * f.op.d[p];
+                // West face of the fine cell is a coarse face if the west neighbour
+                // belongs to another aggregate (or is across the periodic seam).
+                let im = if i == 0 { fnx - 1 } else { i - 1 };
+                if to_coarse[im + fnx * j] != cp || fnx == 1 {
+                    c.cx[ci + (cnx + 1) * cj] += 0.5 * f.op.cx[i + (fnx + 1) * j];
+                }
+                let jm = if j == 0 { fny - 1 } else { j - 1 };
+                if to_coarse[i + fnx * jm] != cp {
+                    c.cy[ci + cnx * cj] += 0.5 * f.op.cy[i + fnx * j];
+                }
+                if i + 1 == fnx {
+                    c.cx[cnx + (cnx + 1) * cj] += 0.5 * f.op.cx[fnx + (fnx + 1) * j];
+                }
+                if j + 1 == fny {
+                    c.cy[ci + cnx * cny] += 0.5 * f.op.cy[i + fnx * fny];
+                }
+            }
+        }
+    }
+
+    /// The coarse cell of each fine cell (the tests' passes over the fine cells).
+    #[cfg(test)]
+    fn to_coarse(&self, cnx: usize) -> Vec<usize> {
+        let (mx, my) = (&self.to_coarse_x, &self.to_coarse_y);
+        (0..my.len())
+            .flat_map(|j| mx.iter().map(move |&ci| ci + cnx * my[j]))
+            .collect()
+    }
+
     /// The coarse right-hand side `cb` (`cnx` cells a row) from this level's residual:
     /// each coarse cell the sum of its aggregate's fine residuals, added from 0 in the
     /// order of the fine cells (row by row, each row west to east), the order in which
@@ -538,18 +639,10 @@ impl PoissonSolver {
             let op = Poisson5::zeros(n1, n2);
             let n = op.n();
             let coarsest = n <= COARSEST_CELLS || n1 < 4 || n2 < 4;
-            let (to_coarse, to_coarse_x, to_coarse_y) = if coarsest {
-                (Vec::new(), Vec::new(), Vec::new())
+            let (to_coarse_x, to_coarse_y) = if coarsest {
+                (Vec::new(), Vec::new())
             } else {
-                let (c1, m1) = aggregate_axis(n1);
-                let (_, m2) = aggregate_axis(n2);
-                let mut map = vec![0; n];
-                for j in 0..n2 {
-                    for i in 0..n1 {
-                        map[i + n1 * j] = m1[i] + c1 * m2[j];
-                    }
-                }
-                (map, m1, m2)
+                (aggregate_axis(n1).1, aggregate_axis(n2).1)
             };
             // Each coarse column (row) takes a run of consecutive fine ones.
             let runs = |m: &[usize]| {
@@ -562,7 +655,6 @@ impl PoissonSolver {
             let (cols, rows) = (runs(&to_coarse_x), runs(&to_coarse_y));
             levels.push(Level {
                 op,
-                to_coarse,
                 to_coarse_x,
                 to_coarse_y,
                 cols,
@@ -608,38 +700,8 @@ impl PoissonSolver {
         self.levels[0].op.update_diagonal();
         for l in 1..self.levels.len() {
             let (fine, coarse) = self.levels.split_at_mut(l);
-            let f = &fine[l - 1];
             let c = &mut coarse[0].op;
-            c.cx.iter_mut().for_each(|v| *v = 0.0);
-            c.cy.iter_mut().for_each(|v| *v = 0.0);
-            c.d.iter_mut().for_each(|v| *v = 0.0);
-            let (fnx, fny) = (f.op.nx, f.op.ny);
-            let (cnx, cny) = (c.nx, c.ny);
-            for j in 0..fny {
-                for i in 0..fnx {
-                    let p = i + fnx * j;
-                    let cp = f.to_coarse[p];
-                    let (ci, cj) = (f.to_coarse_x[i], f.to_coarse_y[j]);
-                    debug_assert_eq!(cp, ci + cnx * cj);
-                    c.d[cp] += 0.5 * f.op.d[p];
-                    // West face of the fine cell is a coarse face if the west neighbour
-                    // belongs to another aggregate (or is across the periodic seam).
-                    let im = if i == 0 { fnx - 1 } else { i - 1 };
-                    if f.to_coarse[im + fnx * j] != cp || fnx == 1 {
-                        c.cx[ci + (cnx + 1) * cj] += 0.5 * f.op.cx[i + (fnx + 1) * j];
-                    }
-                    let jm = if j == 0 { fny - 1 } else { j - 1 };
-                    if f.to_coarse[i + fnx * jm] != cp {
-                        c.cy[ci + cnx * cj] += 0.5 * f.op.cy[i + fnx * j];
-                    }
-                    if i + 1 == fnx {
-                        c.cx[cnx + (cnx + 1) * cj] += 0.5 * f.op.cx[fnx + (fnx + 1) * j];
-                    }
-                    if j + 1 == fny {
-                        c.cy[ci + cnx * cny] += 0.5 * f.op.cy[i + fnx * fny];
-                    }
-                }
-            }
+            fine[l - 1].coarse_operator(c);
             c.update_diagonal();
         }
         self.factor_coarsest();
@@ -1157,6 +1219,49 @@ mod tests {
     /// The sweeps two rows at a time give the same bits as row by row, forward and
     /// backward, on even and odd row counts, periodic, wall and Dirichlet grids (the
     /// smallest, three rows, has the rows below and above the pair equal).
+    /// The coarse operators gathered per coarse entry are the pass over the fine cells
+    /// bit for bit, on every level of grids odd and even in either direction, with
+    /// coefficients of very different sizes (so that the order of the additions shows
+    /// in the last bits) and a diagonal term in some cells.
+    #[test]
+    fn coarse_operators_are_the_pass_over_fine_cells() {
+        let mut checked = 0;
+        for (nx, ny) in [(67, 133), (16, 10), (9, 15), (8, 8)] {
+            let mut s = PoissonSolver::new(nx, ny, 1e-10, 10);
+            {
+                let op = &mut s.levels[0].op;
+                let size = |k: usize| (1.0 + (k % 13) as f64) * 10f64.powi((k % 5) as i32 - 2);
+                for (k, v) in op.cx.iter_mut().enumerate() {
+                    *v = size(k * 7);
+                }
+                for (k, v) in op.cy.iter_mut().enumerate() {
+                    *v = size(k * 11 + 3);
+                }
+                for (k, v) in op.d.iter_mut().enumerate() {
+                    *v = if k % 9 == 0 { size(k) } else { 0.0 };
+                }
+            }
+            for l in 0..s.levels.len() - 1 {
+                let (fine, coarse) = s.levels.split_at_mut(l + 1);
+                let (f, c) = (&fine[l], &mut coarse[0].op);
+                let mut expected = c.clone();
+                Level::coarse_operator_by_fine_cells(f, &mut expected);
+                f.coarse_operator(c);
+                for (got, want) in [
+                    (&c.cx, &expected.cx),
+                    (&c.cy, &expected.cy),
+                    (&c.d, &expected.d),
+                ] {
+                    for (a, e) in got.iter().zip(want) {
+                        assert_eq!(a.to_bits(), e.to_bits(), "{nx}×{ny} level {l}");
+                    }
+                }
+                checked += c.n();
+            }
+        }
+        assert!(checked > 2_000);
+    }
+
     /// The restriction by aggregates is a pass over the fine cells adding each residual
     /// into its coarse cell, bit for bit, and the prolongation adds each fine cell its
     /// coarse cell's value: on every level of grids odd and even in either direction
@@ -1175,7 +1280,8 @@ mod tests {
                     *r = (((k * 37) % 11) as f64 - 5.3) * 10f64.powi((k % 7) as i32 - 3);
                 }
                 let mut expected = vec![0.0; c.b.len()];
-                for (p, &cp) in f.to_coarse.iter().enumerate() {
+                let to_coarse = f.to_coarse(c.op.nx);
+                for (p, &cp) in to_coarse.iter().enumerate() {
                     expected[cp] += f.r[p];
                 }
                 f.restrict(&mut c.b, c.op.nx);
@@ -1189,7 +1295,7 @@ mod tests {
                 f.x.copy_from_slice(&before);
                 f.prolong_add(&c.x, c.op.nx);
                 for p in 0..n {
-                    let e = before[p] + c.x[f.to_coarse[p]];
+                    let e = before[p] + c.x[to_coarse[p]];
                     assert_eq!(
                         f.x[p].to_bits(),
                         e.to_bits(),
