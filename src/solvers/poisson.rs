@@ -511,52 +511,6 @@ impl Level {
         }
     }
 
-    /// The coarse operator as a pass over the fine cells adding each one's terms into
-    /// its coarse cell and faces: the reference of [`Level::coarse_operator`].
-    #[cfg(test)]
-    fn coarse_operator_by_fine_cells(f: &Level, c: &mut Poisson5) {
-        let to_coarse = f.to_coarse(c.nx);
-        c.cx.iter_mut().for_each(|v| *v = 0.0);
-        c.cy.iter_mut().for_each(|v| *v = 0.0);
-        c.d.iter_mut().for_each(|v| *v = 0.0);
-        let (fnx, fny) = (f.op.nx, f.op.ny);
-        let (cnx, cny) = (c.nx, c.ny);
-        for j in 0..fny {
-            for i in 0..fnx {
-                let p = i + fnx * j;
-                let cp = to_coarse[p];
-                let (ci, cj) = (f.to_coarse_x[i], f.to_coarse_y[j]);
-                debug_assert_eq!(cp, ci + cnx * cj);
-                c.d[cp] += 0.5 * f.op.d[p];
-                // West face of the fine cell is a coarse face if the west neighbour
-                // belongs to another aggregate (or is across the periodic seam).
-                let im = if i == 0 { fnx - 1 } else { i - 1 };
-                if to_coarse[im + fnx * j] != cp || fnx == 1 {
-                    c.cx[ci + (cnx + 1) * cj] += 0.5 * f.op.cx[i + (fnx + 1) * j];
-                }
-                let jm = if j == 0 { fny - 1 } else { j - 1 };
-                if to_coarse[i + fnx * jm] != cp {
-                    c.cy[ci + cnx * cj] += 0.5 * f.op.cy[i + fnx * j];
-                }
-                if i + 1 == fnx {
-                    c.cx[cnx + (cnx + 1) * cj] += 0.5 * f.op.cx[fnx + (fnx + 1) * j];
-                }
-                if j + 1 == fny {
-                    c.cy[ci + cnx * cny] += 0.5 * f.op.cy[i + fnx * fny];
-                }
-            }
-        }
-    }
-
-    /// The coarse cell of each fine cell (the tests' passes over the fine cells).
-    #[cfg(test)]
-    fn to_coarse(&self, cnx: usize) -> Vec<usize> {
-        let (mx, my) = (&self.to_coarse_x, &self.to_coarse_y);
-        (0..my.len())
-            .flat_map(|j| mx.iter().map(move |&ci| ci + cnx * my[j]))
-            .collect()
-    }
-
     /// The coarse right-hand side `cb` (`cnx` cells a row) from this level's residual:
     /// each coarse cell the sum of its aggregate's fine residuals, added from 0 in the
     /// order of the fine cells (row by row, each row west to east), the order in which
@@ -1212,13 +1166,51 @@ mod tests {
         }
     }
 
-    /// The lane sums against a plain running sum: equal for small integers (every
-    /// partial sum exact in f64) at every length 0..40 (all remainders), and within
-    /// 1e-14 relative for 9,000 squares (each order's rounding error ≲ n ε/2 ≈ 1e-12 in
-    /// the worst case, ~√n ε ≈ 2e-14 typically; here both orders are far closer).
-    /// The sweeps two rows at a time give the same bits as row by row, forward and
-    /// backward, on even and odd row counts, periodic, wall and Dirichlet grids (the
-    /// smallest, three rows, has the rows below and above the pair equal).
+    /// The coarse operator as a pass over the fine cells adding each one's terms into
+    /// its coarse cell and faces: the reference of `Level::coarse_operator`.
+    fn coarse_operator_by_fine_cells(f: &Level, c: &mut Poisson5) {
+        let to_coarse = to_coarse(f, c.nx);
+        c.cx.iter_mut().for_each(|v| *v = 0.0);
+        c.cy.iter_mut().for_each(|v| *v = 0.0);
+        c.d.iter_mut().for_each(|v| *v = 0.0);
+        let (fnx, fny) = (f.op.nx, f.op.ny);
+        let (cnx, cny) = (c.nx, c.ny);
+        for j in 0..fny {
+            for i in 0..fnx {
+                let p = i + fnx * j;
+                let cp = to_coarse[p];
+                let (ci, cj) = (f.to_coarse_x[i], f.to_coarse_y[j]);
+                debug_assert_eq!(cp, ci + cnx * cj);
+                c.d[cp] += 0.5 * f.op.d[p];
+                // West face of the fine cell is a coarse face if the west neighbour
+                // belongs to another aggregate (or is across the periodic seam).
+                let im = if i == 0 { fnx - 1 } else { i - 1 };
+                if to_coarse[im + fnx * j] != cp || fnx == 1 {
+                    c.cx[ci + (cnx + 1) * cj] += 0.5 * f.op.cx[i + (fnx + 1) * j];
+                }
+                let jm = if j == 0 { fny - 1 } else { j - 1 };
+                if to_coarse[i + fnx * jm] != cp {
+                    c.cy[ci + cnx * cj] += 0.5 * f.op.cy[i + fnx * j];
+                }
+                if i + 1 == fnx {
+                    c.cx[cnx + (cnx + 1) * cj] += 0.5 * f.op.cx[fnx + (fnx + 1) * j];
+                }
+                if j + 1 == fny {
+                    c.cy[ci + cnx * cny] += 0.5 * f.op.cy[i + fnx * fny];
+                }
+            }
+        }
+    }
+
+    /// The coarse cell of each fine cell of level `f` (for the passes over the fine
+    /// cells).
+    fn to_coarse(f: &Level, cnx: usize) -> Vec<usize> {
+        let (mx, my) = (&f.to_coarse_x, &f.to_coarse_y);
+        (0..my.len())
+            .flat_map(|j| mx.iter().map(move |&ci| ci + cnx * my[j]))
+            .collect()
+    }
+
     /// The coarse operators gathered per coarse entry are the pass over the fine cells
     /// bit for bit, on every level of grids odd and even in either direction, with
     /// coefficients of very different sizes (so that the order of the additions shows
@@ -1245,7 +1237,7 @@ mod tests {
                 let (fine, coarse) = s.levels.split_at_mut(l + 1);
                 let (f, c) = (&fine[l], &mut coarse[0].op);
                 let mut expected = c.clone();
-                Level::coarse_operator_by_fine_cells(f, &mut expected);
+                coarse_operator_by_fine_cells(f, &mut expected);
                 f.coarse_operator(c);
                 for (got, want) in [
                     (&c.cx, &expected.cx),
@@ -1280,7 +1272,7 @@ mod tests {
                     *r = (((k * 37) % 11) as f64 - 5.3) * 10f64.powi((k % 7) as i32 - 3);
                 }
                 let mut expected = vec![0.0; c.b.len()];
-                let to_coarse = f.to_coarse(c.op.nx);
+                let to_coarse = to_coarse(f, c.op.nx);
                 for (p, &cp) in to_coarse.iter().enumerate() {
                     expected[cp] += f.r[p];
                 }
@@ -1308,6 +1300,9 @@ mod tests {
         assert!(checked > 10_000);
     }
 
+    /// The sweeps two rows at a time give the same bits as row by row, forward and
+    /// backward, on even and odd row counts, periodic, wall and Dirichlet grids (the
+    /// smallest, three rows, has the rows below and above the pair equal).
     #[test]
     fn paired_sweeps_are_the_row_sweeps() {
         for (nx, ny, px, py, dirichlet) in [
@@ -1345,6 +1340,10 @@ mod tests {
         }
     }
 
+    /// The lane sums against a plain running sum: equal for small integers (every
+    /// partial sum exact in f64) at every length 0..40 (all remainders), and within
+    /// 1e-14 relative for 9,000 squares (each order's rounding error ≲ n ε/2 ≈ 1e-12 in
+    /// the worst case, ~√n ε ≈ 2e-14 typically; here both orders are far closer).
     #[test]
     fn lane_sums_are_the_sums() {
         for n in 0..40usize {
