@@ -13,6 +13,12 @@
 //!
 //! Rust never fuses a multiply and an add on its own, so a build with FMA enabled
 //! performs the same roundings as one without.
+//!
+//! [`cbrt_fast`] is the fast path of CORE-MATH's correctly rounded cube root (as in the
+//! `libm` crate and Rust's own `f64::cbrt`), with its two fused multiply-adds: where it
+//! says it is sure, it returns the correctly rounded cube root, so the bits of
+//! `f64::cbrt`; the rare inputs it is not sure of are left to `f64::cbrt`. Compiled
+//! for a processor with FMA, a loop of it runs four or eight wide.
 
 // fdlibm's coefficients, as bit patterns (its decimal forms carry more digits than
 // a double holds).
@@ -106,6 +112,93 @@ pub fn exp(x: f64) -> f64 {
     }
 }
 
+// CORE-MATH's cube root (`cbrt.c`, Alexei Sibidanov; as ported to the `libm` crate):
+// 2^(1/3), 2^(2/3); the cubic c0 + c1 z + c2 z² + c3 z³ near z^(1/3) on [1, 2];
+// 1/3 and 2/9 of the cubic Newton correction.
+const CBRT_2: f64 = f64::from_bits(0x3ff4_28a2_f98d_728b);
+const CBRT_4: f64 = f64::from_bits(0x3ff9_65fe_a53d_6e3d);
+const CB0: f64 = f64::from_bits(0x3fe1_b0ba_bccf_ef9c);
+const CB1: f64 = f64::from_bits(0x3fe2_c9a3_e94d_1da5);
+const CB2: f64 = f64::from_bits(0xbfc4_dc30_b1a1_ddba);
+const CB3: f64 = f64::from_bits(0x3f97_a8d3_e4ec_9b07);
+const CU0: f64 = f64::from_bits(0x3fd5_5555_5555_5555);
+const CU1: f64 = f64::from_bits(0x3fcc_71c7_1c71_c71c);
+/// 2⁻⁵³, 2⁻⁵², 2⁻⁷⁵.
+const TWO_M53: f64 = f64::from_bits(0x3ca0_0000_0000_0000);
+const TWO_M52: f64 = f64::from_bits(0x3cb0_0000_0000_0000);
+const TWO_M75: f64 = f64::from_bits(0x3b40_0000_0000_0000);
+
+/// The cube root of `x` and whether it is sure: where the flag is true the value is
+/// the correctly rounded cube root (what `f64::cbrt` returns, bit for bit); where it
+/// is false (x subnormal, ∞ or NaN, an exact cube, or a cube root within 2⁻⁷⁵ of a
+/// rounding boundary) the value is to be thrown away. ±0 are sure. No branch: the
+/// operations of CORE-MATH's fast path in its order, then selects.
+#[inline(always)]
+pub fn cbrt_fast(x: f64) -> (f64, bool) {
+    let hx = x.to_bits();
+    let mant = hx & 0x000f_ffff_ffff_ffff;
+    let sign = hx >> 63;
+    let e = (hx >> 52) & 0x7ff;
+    // Zero, subnormal, ∞ and NaN: e = 0 or e = 0x7ff.
+    let special = ((e + 1) & 0x7ff) < 2;
+    // x = 2^(3 et + it − 4095) × 1.mant, 0 ≤ it < 3: e + 3072 < 2¹⁶, where its
+    // quotient by 3 is (e × 43691) >> 17, exactly.
+    let eb = e + 3072;
+    let et = (eb * 43_691) >> 17;
+    let it = eb - 3 * et;
+    let cvt1 = mant | (0x3ff << 52);
+    // zz = ±2^it × 1.mant in [1, 8), z = 1.mant in [1, 2).
+    let zz = f64::from_bits((cvt1 + (it << 52)) | (sign << 63));
+    let scale = if it == 0 {
+        1.0
+    } else if it == 1 {
+        CBRT_2
+    } else {
+        CBRT_4
+    };
+    let isc = f64::from_bits(scale.to_bits() | (sign << 63));
+    let z = f64::from_bits(cvt1);
+    let r = 1.0 / z;
+    // r / 2^it with the sign of x: 1/zz.
+    let inv = if it == 0 {
+        1.0
+    } else if it == 1 {
+        0.5
+    } else {
+        0.25
+    };
+    let rr = r * f64::from_bits(f64::to_bits(inv) | (sign << 63));
+    let z2 = z * z;
+    let c0 = CB0 + z * CB1;
+    let c2 = CB2 + z * CB3;
+    let mut y = c0 + z2 * c2;
+    let y2 = y * y;
+    let h = y2 * (y * r) - 1.0;
+    y -= (h * y) * (CU0 - CU1 * h);
+    y *= isc;
+    // One Newton step with y³ to about 106 bits (two fused multiply-adds).
+    let y2 = y * y;
+    let y2l = y.mul_add(y, -y2);
+    let y3 = y2 * y;
+    let y3l = y.mul_add(y2, -y3) + y * y2l;
+    let h = ((y3 - zz) + y3l) * rr;
+    let dy = h * (y * CU0);
+    let y1 = y - dy;
+    let dy = (y - y1) - dy;
+    let ady = dy.abs();
+    let near_boundary =
+        (ady - TWO_M53).abs() < TWO_M75 || (ady - (TWO_M52 + TWO_M53)).abs() < TWO_M75;
+    let cvt3 = y1
+        .to_bits()
+        .wrapping_add(((et as u32).wrapping_sub(342).wrapping_sub(1023) as u64) << 52);
+    // An exact or nearly exact cube: CORE-MATH's last, rare, check.
+    let m0 = cvt3 << 30;
+    let exact = (m0 ^ (m0 >> 63)) <= 1 << 30;
+    let zero = x == 0.0;
+    let sure = zero || !(special || near_boundary || exact);
+    (if zero { x } else { f64::from_bits(cvt3) }, sure)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -146,6 +239,52 @@ mod tests {
         assert_eq!(ln(-0.0), f64::NEG_INFINITY);
         assert_eq!(ln(f64::INFINITY), f64::INFINITY);
         assert!(ln(-1.0).is_nan() && ln(f64::NAN).is_nan() && ln(f64::NEG_INFINITY).is_nan());
+    }
+
+    /// cbrt_fast, where it is sure, is the correctly rounded cube root: the bits of
+    /// the `libm` crate's (CORE-MATH's) and of `f64::cbrt`, over every exponent, both
+    /// signs, and a deterministic scatter of mantissas; the inputs it is not sure of are
+    /// few (a failure to be sure costs only speed, a wrong sure value fails here).
+    #[test]
+    fn cbrt_fast_is_the_correctly_rounded_cube_root() {
+        let (mut sure, mut unsure) = (0u64, 0u64);
+        let mut check = |x: f64| {
+            let (c, ok) = cbrt_fast(x);
+            if ok {
+                assert_eq!(c.to_bits(), libm::cbrt(x).to_bits(), "cbrt {x:e}");
+                assert_eq!(c.to_bits(), x.cbrt().to_bits(), "cbrt {x:e}");
+                sure += 1;
+            } else {
+                unsure += 1;
+            }
+        };
+        let mut state = 0x9e37_79b9_7f4a_7c15u64;
+        for e in 1..0x7ffu64 {
+            for _ in 0..400 {
+                state = state
+                    .wrapping_mul(6_364_136_223_846_793_005)
+                    .wrapping_add(1_442_695_040_888_963_407);
+                let bits = (e << 52) | (state >> 12);
+                check(f64::from_bits(bits));
+                check(-f64::from_bits(bits));
+            }
+        }
+        // The volume fractions over α_max that g0 takes, densely.
+        for x in points(-12.0, 0.0, 400_000) {
+            check(x);
+        }
+        for x in [1.0, 8.0, 0.125, 27.0, 2.0, 0.5, f64::MIN_POSITIVE, f64::MAX] {
+            check(x);
+        }
+        eprintln!("cbrt_fast: {sure} sure, {unsure} left to f64::cbrt");
+        assert!(unsure * 1000 < sure, "{unsure} unsure of {sure}");
+        assert_eq!(cbrt_fast(0.0), (0.0, true));
+        assert_eq!(cbrt_fast(-0.0).0.to_bits(), (-0.0f64).to_bits());
+        for x in [5e-324, 1e-310, f64::INFINITY, f64::NEG_INFINITY, f64::NAN] {
+            assert!(!cbrt_fast(x).1, "{x:e} is not for the fast path");
+        }
+        // Exact cubes go to the slow path, which rounds them exactly.
+        assert!(!cbrt_fast(8.0).1 && !cbrt_fast(0.125).1);
     }
 
     /// exp within one ulp of the platform's (correctly rounded in nearly all cases)

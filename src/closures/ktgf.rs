@@ -14,6 +14,7 @@
 //! Near α_max the radial distribution diverges; every closure evaluates g0 at
 //! α_s ≤ `g0_alpha_cap` (a named limiter, counted by the caller when it acts).
 
+use super::elementary;
 use serde::Deserialize;
 use std::f64::consts::PI;
 
@@ -148,10 +149,67 @@ impl Ktgf {
     /// The closures at one α_s, with g0 evaluated once for all of them.
     #[inline(always)]
     pub fn at(&self, alpha: f64) -> AtAlpha<'_> {
-        AtAlpha {
-            k: self,
-            alpha,
-            g0: self.g0(alpha),
+        self.at_g0(alpha, self.g0(alpha))
+    }
+
+    /// [`Ktgf::at`] with g0 given: `g0` must be [`Ktgf::g0`] of `alpha` (as
+    /// [`Ktgf::g0_into`] finds it).
+    #[inline(always)]
+    pub fn at_g0(&self, alpha: f64, g0: f64) -> AtAlpha<'_> {
+        debug_assert!(g0.to_bits() == self.g0(alpha).to_bits());
+        AtAlpha { k: self, alpha, g0 }
+    }
+
+    /// [`Ktgf::g0`] of each α_s of `alpha`, into `out` (of its length), bit for bit.
+    /// Lun et al.'s cube root goes four or eight wide where the processor has FMA and
+    /// AVX2 or AVX-512 ([`elementary::cbrt_fast`], the correctly rounded root as
+    /// `f64::cbrt` gives it, which takes a cell at a time longer than the rest of the
+    /// cell's closures together); the other distributions, and the few roots the fast
+    /// path is not sure of, one by one.
+    pub fn g0_into(&self, alpha: &[f64], out: &mut [f64]) {
+        #[cfg(target_arch = "x86_64")]
+        if self.radial == RadialDistribution::LunEtAl && std::arch::is_x86_feature_detected!("fma")
+        {
+            match crate::simd::width() {
+                // SAFETY: `width` gives the widths the processor supports, and FMA is
+                // there.
+                crate::simd::Width::Avx512 => return unsafe { self.g0_lun_avx512(alpha, out) },
+                crate::simd::Width::Avx2 => return unsafe { self.g0_lun_avx2(alpha, out) },
+                crate::simd::Width::Plain => {}
+            }
+        }
+        for (o, &a) in out.iter_mut().zip(alpha) {
+            *o = self.g0(a);
+        }
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f,avx512dq,avx512vl,fma")]
+    fn g0_lun_avx512(&self, alpha: &[f64], out: &mut [f64]) {
+        self.g0_lun_fma(alpha, out);
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    fn g0_lun_avx2(&self, alpha: &[f64], out: &mut [f64]) {
+        self.g0_lun_fma(alpha, out);
+    }
+
+    /// Lun et al.'s g0 with the fast cube root, for a caller compiled with FMA (without
+    /// it each fused multiply-add would be a library call). The cells whose root it is
+    /// not sure of are marked NaN and found again one by one.
+    #[inline(always)]
+    fn g0_lun_fma(&self, alpha: &[f64], out: &mut [f64]) {
+        let (cap, am) = (self.g0_alpha_cap, self.alpha_max);
+        let alpha = &alpha[..out.len()];
+        for (o, &a) in out.iter_mut().zip(alpha) {
+            let (c, sure) = elementary::cbrt_fast(a.clamp(0.0, cap) / am);
+            *o = if sure { 1.0 / (1.0 - c) } else { f64::NAN };
+        }
+        for (o, &a) in out.iter_mut().zip(alpha) {
+            if o.is_nan() {
+                *o = self.g0(a);
+            }
         }
     }
 
@@ -468,6 +526,31 @@ mod tests {
         RadialDistribution::SyamlalOBrien,
         RadialDistribution::MaAhmadi,
     ];
+
+    /// g0_into gives g0 of each α_s bit for bit, for every radial distribution (Lun et
+    /// al.'s through the fast cube root where the processor has FMA): empty cells, α_s
+    /// at and beyond the cap, and a dense scatter between, in slices of every length
+    /// up to past a vector's width.
+    #[test]
+    fn g0_into_is_g0_of_each() {
+        let mut alphas: Vec<f64> = (0..20_000)
+            .map(|k| 0.64 * ((k * 7919) % 20_000) as f64 / 20_000.0)
+            .collect();
+        alphas.extend([0.0, 1e-300, 0.62, 0.6237, 0.63, 0.7, 1.0]);
+        for r in RADIAL {
+            let k = ktgf(r, Viscosity::Gidaspow, Conductivity::Gidaspow);
+            for len in (0..20).chain([alphas.len()]) {
+                let mut out = vec![0.0; len];
+                k.g0_into(&alphas[alphas.len() - len..], &mut out);
+                for (g, &a) in out.iter().zip(&alphas[alphas.len() - len..]) {
+                    assert_eq!(g.to_bits(), k.g0(a).to_bits(), "{r:?} at α_s = {a:e}");
+                }
+            }
+            let mut out = [0.0];
+            k.g0_into(&[f64::NAN], &mut out);
+            assert!(out[0].is_nan());
+        }
+    }
 
     #[test]
     fn g0_is_finite_at_and_beyond_packing() {

@@ -123,6 +123,8 @@ pub struct KtgfFields {
     conductivity: Vec<f64>,
     /// ν = α_s(2μ_s + λ_s) per cell (Pa·s), the implicit viscous operator's coefficient.
     visc: Vec<f64>,
+    /// g0 per cell, found a block of rows at a time ([`Ktgf::g0_into`]).
+    g0: Vec<f64>,
     implicit: ImplicitViscous,
 }
 
@@ -147,6 +149,7 @@ impl KtgfFields {
             tau: std::array::from_fn(|_| vec![0.0; n]),
             conductivity: vec![0.0; n],
             visc: vec![0.0; n],
+            g0: vec![0.0; n],
             implicit: ImplicitViscous::default(),
         }
     }
@@ -228,12 +231,14 @@ impl KtgfFields {
             self.dissipation_coefficient.data.par_chunks_mut(block),
             self.conductivity.par_chunks_mut(block),
             self.visc.par_chunks_mut(block),
+            self.g0.par_chunks_mut(block),
         )
             .into_par_iter()
             .enumerate()
             .map(
-                |(blk, (th_o, txx_o, tyy_o, txy_o, ps_o, prod_o, diss_o, cond_o, visc_o))| {
+                |(blk, (th_o, txx_o, tyy_o, txy_o, ps_o, prod_o, diss_o, cond_o, visc_o, g0_o))| {
                     let (mut g0c, mut clipped, mut cmax) = (0u64, 0u64, 0.0f64);
+                    k.g0_into(&alpha.data[blk * block..][..g0_o.len()], g0_o);
                     for l in 0..th_o.len() {
                         let c = blk * block + l;
                         let a = alpha.data[c];
@@ -254,7 +259,7 @@ impl KtgfFields {
                             th.min(set.theta_max)
                         };
                         th_o[l] = th;
-                        let at = k.at(a);
+                        let at = k.at_g0(a, g0_o[l]);
                         let sq = th.max(0.0).sqrt();
                         let ps = at.pressure_coefficient() * th;
                         let mu = at.mu_coefficient() * sq;
