@@ -772,9 +772,16 @@ impl PoissonSolver {
             }
             return;
         }
-        self.levels[0].b.copy_from_slice(&self.r);
+        // The V-cycle reads r as the finest level's b and leaves it as it was, and
+        // overwrites the finest level's x before it reads it: r and z are swapped in
+        // and out rather than copied (two copies of a fine field an iteration, on the
+        // step's serial stretch).
+        let fine = &mut self.levels[0];
+        std::mem::swap(&mut fine.b, &mut self.r);
         self.vcycle(0);
-        self.z.copy_from_slice(&self.levels[0].x);
+        let fine = &mut self.levels[0];
+        std::mem::swap(&mut fine.b, &mut self.r);
+        std::mem::swap(&mut fine.x, &mut self.z);
         if self.singular {
             remove_mean(&mut self.z);
         }
