@@ -627,15 +627,24 @@ impl GasSolver {
         }
         node_alpha(alpha_next, &g, &bc, &mut w.a_corner);
         // Extrapolated (advecting) velocity and mass fluxes ρ α u.
+        // The two components side by side.
         let ex = if order2 { 1.0 } else { 0.0 };
-        for k in 0..self.u.data.len() {
-            w.u_ext.data[k] = self.u.data[k] + ex * (self.u.data[k] - self.u_prev.data[k]);
-            w.fx.data[k] = rho * w.ax[0].data[k] * w.u_ext.data[k];
-        }
-        for k in 0..self.v.data.len() {
-            w.v_ext.data[k] = self.v.data[k] + ex * (self.v.data[k] - self.v_prev.data[k]);
-            w.fy.data[k] = rho * w.ay[0].data[k] * w.v_ext.data[k];
-        }
+        let extrapolate = |un: &[f64], up: &[f64], a: &[f64], ue: &mut [f64], f: &mut [f64]| {
+            for k in 0..un.len() {
+                ue[k] = un[k] + ex * (un[k] - up[k]);
+                f[k] = rho * a[k] * ue[k];
+            }
+        };
+        rayon::join(
+            || {
+                let (a, ue, f) = (&w.ax[0].data, &mut w.u_ext.data, &mut w.fx.data);
+                extrapolate(&self.u.data, &self.u_prev.data, a, ue, f)
+            },
+            || {
+                let (a, ve, f) = (&w.ay[0].data, &mut w.v_ext.data, &mut w.fy.data);
+                extrapolate(&self.v.data, &self.v_prev.data, a, ve, f)
+            },
+        );
 
         // Momentum predictor: the x and the y component are independent equations,
         // assembled and solved side by side (each on its own arrays, so the result does
@@ -711,11 +720,6 @@ impl GasSolver {
         let iters = [itx as usize, ity as usize];
 
         // Pressure equation.
-        for k in 0..g.n_cells() {
-            w.dt_alpha[k] =
-                (a0 * alpha_next.data[k] + a1 * self.alpha.data[k] + a2 * self.alpha_prev.data[k])
-                    / dt;
-        }
         let target = match self.settings.mean_pressure_gradient {
             MeanPressureGradient::SuperficialVelocity(t) if bc.periodic_y() => Some(t),
             _ => None,
@@ -724,8 +728,8 @@ impl GasSolver {
             MeanPressureGradient::Fixed(gm) if bc.periodic_y() => gm - self.g_mean,
             _ => 0.0,
         };
-        // The operator and its coarse levels on one side, the right-hand side and the
-        // border column on the other: independent, each on its own arrays.
+        // The operator and its coarse levels on one side, D_t α, the right-hand side and
+        // the border column on the other: independent, each on its own arrays.
         let bordered = target.is_some() || dg != 0.0;
         let ((), flux_scale) = rayon::join(
             || {
@@ -760,6 +764,12 @@ impl GasSolver {
                 w.poisson.set_operator();
             },
             || {
+                for k in 0..g.n_cells() {
+                    w.dt_alpha[k] = (a0 * alpha_next.data[k]
+                        + a1 * self.alpha.data[k]
+                        + a2 * self.alpha_prev.data[k])
+                        / dt;
+                }
                 // The response of the continuity equation to δG: c = −∂_y(αβ) per cell.
                 if bordered {
                     for j in 0..g.ny {
@@ -842,8 +852,11 @@ impl GasSolver {
         let (p_iters, p_res) = (stats.iterations, stats.relative_residual);
         let phi = &w.phi;
 
-        // Correction: the two components side by side (each on its own arrays).
-        rayon::join(
+        // Correction: the two components side by side (each on its own arrays), the
+        // pressure's increment beside the y component; each side then looks for the first
+        // non-finite value of its fields.
+        let not_finite = |f: &[f64]| f.iter().position(|x| !x.is_finite());
+        let (x_bad, (y_bad, p_bad)) = rayon::join(
             || {
                 for j in 0..g.ny {
                     for i in 0..=g.nx {
@@ -866,6 +879,7 @@ impl GasSolver {
                         self.u.data[f] = val;
                     }
                 }
+                not_finite(&self.u.data)
             },
             || {
                 for j in 0..=g.ny {
@@ -889,24 +903,24 @@ impl GasSolver {
                         self.v.data[f] = val;
                     }
                 }
+                for k in 0..g.n_cells() {
+                    self.p.data[k] += phi[k];
+                }
+                (not_finite(&self.v.data), not_finite(&self.p.data))
             },
         );
-        for k in 0..g.n_cells() {
-            self.p.data[k] += phi[k];
-        }
         self.g_mean += dg;
         self.alpha_prev.data.copy_from_slice(&self.alpha.data);
         self.alpha.data.copy_from_slice(&alpha_next.data);
         self.steps += 1;
         self.last_dt = dt;
 
-        for (name, field) in [
-            ("x-velocity", &self.u.data),
-            ("y-velocity", &self.v.data),
-            ("pressure", &self.p.data),
+        for (name, bad, sx) in [
+            ("x-velocity", x_bad, g.nx + 1),
+            ("y-velocity", y_bad, g.nx),
+            ("pressure", p_bad, g.nx),
         ] {
-            if let Some(k) = field.iter().position(|x| !x.is_finite()) {
-                let sx = if name == "x-velocity" { g.nx + 1 } else { g.nx };
+            if let Some(k) = bad {
                 return Err(GasError::NonFinite {
                     field: name,
                     i: k % sx,
@@ -927,24 +941,30 @@ impl GasSolver {
         })
     }
 
-    /// max over cells of |D_t α + ∇·(α u)| of the last step (1/s).
+    /// max over cells of |D_t α + ∇·(α u)| of the last step (1/s); the rows in
+    /// parallel (a maximum does not depend on the order, and a NaN is passed over in
+    /// every order).
     pub fn continuity_residual(&self) -> f64 {
         let g = &self.grid;
         let w = &self.work;
         let dt_alpha = &w.dt_alpha;
-        let mut worst = 0.0f64;
-        for j in 0..g.ny {
-            for i in 0..g.nx {
-                let div = (w.ax[0].at(i + 1, j) * self.u.at(i + 1, j)
-                    - w.ax[0].at(i, j) * self.u.at(i, j))
-                    / g.dx
-                    + (w.ay[0].at(i, j + 1) * self.v.at(i, j + 1)
-                        - w.ay[0].at(i, j) * self.v.at(i, j))
-                        / g.dy;
-                worst = worst.max((div + dt_alpha[g.cell(i, j)]).abs());
-            }
-        }
-        worst
+        (0..g.ny)
+            .into_par_iter()
+            .with_min_len(ROWS_MIN)
+            .map(|j| {
+                let mut worst = 0.0f64;
+                for i in 0..g.nx {
+                    let div = (w.ax[0].at(i + 1, j) * self.u.at(i + 1, j)
+                        - w.ax[0].at(i, j) * self.u.at(i, j))
+                        / g.dx
+                        + (w.ay[0].at(i, j + 1) * self.v.at(i, j + 1)
+                            - w.ay[0].at(i, j) * self.v.at(i, j))
+                            / g.dy;
+                    worst = worst.max((div + dt_alpha[g.cell(i, j)]).abs());
+                }
+                worst
+            })
+            .reduce(|| 0.0, f64::max)
     }
 
     /// Total gas momentum Σ α ρ u V over the momentum control volumes (kg m/s per m
