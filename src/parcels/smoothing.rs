@@ -21,6 +21,8 @@ use crate::grid::Grid;
 #[derive(Debug, Clone)]
 pub struct Neighbours {
     nb: Vec<[u32; 4]>,
+    /// How many of each cell's four are there (not [`NONE`]), as a float.
+    count: Vec<f64>,
 }
 
 pub const NONE: u32 = u32::MAX;
@@ -67,11 +69,21 @@ impl Neighbours {
                 ]);
             }
         }
-        Neighbours { nb }
+        let count = nb
+            .iter()
+            .map(|n| n.iter().filter(|&&k| k != NONE).count() as f64)
+            .collect();
+        Neighbours { nb, count }
     }
 
     pub fn of(&self, cell: usize) -> &[u32; 4] {
         &self.nb[cell]
+    }
+
+    /// The number k of a cell's face neighbours (4, fewer beside a wall).
+    #[inline(always)]
+    pub fn count(&self, cell: usize) -> f64 {
+        self.count[cell]
     }
 }
 
@@ -115,14 +127,13 @@ impl Smoother<'_> {
                 out[c] = q[c];
                 continue;
             }
-            let (mut sum, mut k) = (0.0, 0.0);
+            let mut sum = 0.0;
             for &nb in self.neighbours.of(c) {
                 if nb != NONE {
                     sum += q[nb as usize];
-                    k += 1.0;
                 }
             }
-            out[c] = (q[c] + w[c] * sum) / (1.0 + k * w[c]);
+            out[c] = (q[c] + w[c] * sum) / (1.0 + self.neighbours.count(c) * w[c]);
         }
     }
 
@@ -138,17 +149,12 @@ impl Smoother<'_> {
                 out[c] += y[c];
                 continue;
             }
-            let k = self
-                .neighbours
-                .of(c)
-                .iter()
-                .filter(|&&nb| nb != NONE)
-                .count() as f64;
-            let a = y[c] / (1.0 + k * w[c]);
+            let a = y[c] / (1.0 + self.neighbours.count(c) * w[c]);
             out[c] += a;
+            let wa = w[c] * a;
             for &nb in self.neighbours.of(c) {
                 if nb != NONE {
-                    out[nb as usize] += w[c] * a;
+                    out[nb as usize] += wa;
                 }
             }
         }
@@ -214,6 +220,14 @@ mod tests {
             ..Boundaries::periodic()
         };
         let nb = Neighbours::new(&g, &bc);
+        // Walls on the left and right: three neighbours in the first and last column,
+        // four elsewhere.
+        for c in 0..20 {
+            assert_eq!(
+                nb.count(c),
+                if c % 5 == 0 || c % 5 == 4 { 3.0 } else { 4.0 }
+            );
+        }
         let count: Vec<f64> = (0..20).map(|k| ((k * 7) % 13) as f64).collect();
         let q: Vec<f64> = (0..20).map(|k| ((k * 3) % 5) as f64 * 0.1).collect();
         let y: Vec<f64> = (0..20).map(|k| ((k * 11) % 7) as f64 - 3.0).collect();
