@@ -6,6 +6,11 @@
 //! thread, except the KTGF fields, whose closures are split over the default thread
 //! pool, and the re-sort, which runs on a pool's worker; `ddpm bench` gives the passes
 //! and stages in place.
+//!
+//! The KTGF fields and the smoothing's passes are also timed one by one before
+//! criterion's runs, and the minimum printed (as in the pressure bench: on a machine
+//! whose speed swings within seconds the minimum of many short runs is the steadiest
+//! measure, and two builds run alternately compare to about a per cent).
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use ddpm::closures::drag::{DragBatch, DragLaw, DragState};
@@ -17,6 +22,17 @@ use ddpm::parcels::shape::{BATCH, Deposition, NearestBatch, Shapes, cell_of};
 use ddpm::parcels::smoothing::{Neighbours, Smoother};
 use std::hint::black_box;
 use std::time::{Duration, Instant};
+
+/// The shortest of `reps` timings of `f`, in µs.
+fn minimum_us(reps: usize, mut f: impl FnMut()) -> f64 {
+    (0..reps)
+        .map(|_| {
+            let start = Instant::now();
+            f();
+            start.elapsed().as_secs_f64() * 1e6
+        })
+        .fold(f64::INFINITY, f64::min)
+}
 
 fn bench(c: &mut Criterion) {
     let b = find_builtin("study-a-ddpm-0.01").unwrap();
@@ -141,6 +157,12 @@ fn bench(c: &mut Criterion) {
     let set = m.ktgf.unwrap();
     let k_gs = vec![0.0; g.n_cells()];
     let mut fields = m.ktgf_fields.clone();
+    let update = minimum_us(400, || {
+        fields.update(
+            &g, &bc, &set, &m.alpha_s, &m.us[0], &m.us[1], &m.theta, &k_gs, case.dt,
+        )
+    });
+    eprintln!("ktgf_fields_67x133_cells one by one: min {update:.1} µs");
     group.bench_function("ktgf_fields_67x133_cells", |bch| {
         bch.iter(|| {
             fields.update(
@@ -174,6 +196,17 @@ fn bench(c: &mut Criterion) {
         count[cell_of(&g, p.x[k], p.y[k])] += 1.0;
     }
     let (mut w, mut out) = (vec![0.0; g.n_cells()], vec![0.0; g.n_cells()]);
+    {
+        let (q, mass) = (&m.alpha_s_raw.data, &count);
+        let weights = minimum_us(2000, || sm.weights(black_box(&count), &mut w));
+        let extensive = minimum_us(2000, || sm.extensive(&w, black_box(q), &mut out));
+        let adjoint = minimum_us(2000, || sm.extensive_adjoint(&w, black_box(q), &mut out));
+        let intensive = minimum_us(2000, || sm.intensive(&w, mass, black_box(q), &mut out));
+        eprintln!(
+            "smoothing one by one, min: weights {weights:.1} µs, extensive {extensive:.1}, \
+             transpose {adjoint:.1}, intensive {intensive:.1}"
+        );
+    }
     group.bench_function("smoothing_weights_and_one_field_67x133_cells", |bch| {
         bch.iter(|| {
             sm.weights(&count, &mut w);
