@@ -238,27 +238,49 @@ impl KtgfFields {
             .map(
                 |(blk, (th_o, txx_o, tyy_o, txy_o, ps_o, prod_o, diss_o, cond_o, visc_o, g0_o))| {
                     let (mut g0c, mut clipped, mut cmax) = (0u64, 0u64, 0.0f64);
-                    k.g0_into(&alpha.data[blk * block..][..g0_o.len()], g0_o);
-                    for l in 0..th_o.len() {
-                        let c = blk * block + l;
-                        let a = alpha.data[c];
-                        let [ux, uy, vx, vy] = [grad[0][c], grad[1][c], grad[2][c], grad[3][c]];
-                        let div = ux + vy;
-                        let shear = 2.0 * (ux * ux + vy * vy) + (uy + vx) * (uy + vx);
+                    let (base, len) = (blk * block, th_o.len());
+                    let a_b = &alpha.data[base..base + len];
+                    k.g0_into(a_b, g0_o);
+                    let [ux_b, uy_b, vx_b, vy_b] = [0, 1, 2, 3].map(|d| &grad[d][base..base + len]);
+                    // Θ per cell (taken, or the algebraic root, which branches), then the
+                    // closures in a loop of their own without a branch (the enums are the
+                    // same for every cell), which runs four wide, then the largest sound
+                    // speed, a running maximum in cell order.
+                    for l in 0..len {
+                        let a = a_b[l];
                         if a > k.g0_alpha_cap {
                             g0c += 1;
                         }
-                        let th = if transported {
-                            theta.data[c]
+                        th_o[l] = if transported {
+                            theta.data[base + l]
                         } else {
-                            let th =
-                                k.algebraic_theta(a, shear, div, k_gs[c], set.algebraic_damping);
+                            let [ux, uy, vx, vy] = [ux_b[l], uy_b[l], vx_b[l], vy_b[l]];
+                            let div = ux + vy;
+                            let shear = 2.0 * (ux * ux + vy * vy) + (uy + vx) * (uy + vx);
+                            let th = k.algebraic_theta(
+                                a,
+                                shear,
+                                div,
+                                k_gs[base + l],
+                                set.algebraic_damping,
+                            );
                             if th > set.theta_max {
                                 clipped += 1;
                             }
                             th.min(set.theta_max)
                         };
-                        th_o[l] = th;
+                    }
+                    let (txx_o, tyy_o, txy_o) =
+                        (&mut txx_o[..len], &mut tyy_o[..len], &mut txy_o[..len]);
+                    let (ps_o, prod_o, diss_o) =
+                        (&mut ps_o[..len], &mut prod_o[..len], &mut diss_o[..len]);
+                    let (cond_o, visc_o, g0_o) =
+                        (&mut cond_o[..len], &mut visc_o[..len], &g0_o[..len]);
+                    for l in 0..len {
+                        let a = a_b[l];
+                        let [ux, uy, vx, vy] = [ux_b[l], uy_b[l], vx_b[l], vy_b[l]];
+                        let div = ux + vy;
+                        let th = th_o[l];
                         let at = k.at_g0(a, g0_o[l]);
                         let sq = th.max(0.0).sqrt();
                         let ps = at.pressure_coefficient() * th;
@@ -278,8 +300,11 @@ impl KtgfFields {
                         diss_o[l] = at.dissipation_coefficient();
                         cond_o[l] = at.conductivity(th);
                         visc_o[l] = a * (2.0 * mu + lam);
+                    }
+                    for l in 0..len {
+                        let a = a_b[l];
                         if a > 0.0 {
-                            cmax = cmax.max(at.sound_speed_squared(th));
+                            cmax = cmax.max(k.at_g0(a, g0_o[l]).sound_speed_squared(th_o[l]));
                         }
                     }
                     (g0c, clipped, cmax)
@@ -321,17 +346,32 @@ impl KtgfFields {
                         [west, east, (south.0, south.1 + i), (north.0, north.1 + i)],
                     );
                 }
-                for i in inner.clone() {
-                    let c = g.cell(i, j);
-                    put(
-                        i,
-                        [
-                            (true, c - 1),
-                            (true, c + 1),
-                            (south.0, south.1 + i),
-                            (north.0, north.1 + i),
-                        ],
-                    );
+                // The inner cells: `conduction`'s terms, west, east, south, north, each
+                // taken or left by a select rather than a branch, on slices of one
+                // length, so that the loop runs four wide.
+                let m = inner.len();
+                let r = nx * j + 1;
+                let at = |f, o| span(f, o, m);
+                let a = &alpha.data;
+                let (ac, kc) = (at(a, r), at(kk, r));
+                let nbs = [
+                    (true, r - 1, h[0]),
+                    (true, r + 1, h[1]),
+                    (south.0, south.1 + 1, h[2]),
+                    (north.0, north.1 + 1, h[3]),
+                ];
+                let nbs = nbs.map(|(ok, o, h)| (ok, at(a, o), at(kk, o), at(th, o), h * h));
+                let (inflow, coefficient) =
+                    (&mut inflow[inner.clone()], &mut coefficient[inner.clone()]);
+                for i in 0..m {
+                    let (mut a_in, mut b_in) = (0.0, 0.0);
+                    for (ok, ao, ko, to, hh) in nbs {
+                        let on = ok && ac[i] > 0.0 && ao[i] > 0.0;
+                        let kappa = 0.5 * (kc[i] + ko[i]) / hh;
+                        a_in = if on { a_in + kappa * to[i] } else { a_in };
+                        b_in = if on { b_in + kappa } else { b_in };
+                    }
+                    (inflow[i], coefficient[i]) = (a_in, b_in);
                 }
             });
         // Face accelerations: on x-face i between cells l = i − 1 and r = i, on y-face j
@@ -370,8 +410,27 @@ impl KtgfFields {
                     accel(r + l, r + rr, g.dx, &tau[0], dtxy)
                 };
                 ax[0] = if px { face(nx - 1, 0) } else { 0.0 };
-                for i in 1..nx {
-                    ax[i] = face(i - 1, i);
+                // The inner faces, face i between cells i − 1 (`w`) and i (`e`): the
+                // arithmetic of `face` on slices of one length, with a select for the
+                // empty faces, so that the loop runs four wide.
+                let m = nx.saturating_sub(1);
+                let out = &mut ax[1..1 + m];
+                let row = |f, o| (span(f, o, m), span(f, o + 1, m));
+                let ((pw, pe), (aw, ae)) = (row(ps, r), row(&alpha.data, r));
+                let ((tw, te), (nw, ne), (sw, se)) = (
+                    row(&tau[0], r),
+                    row(&tau[2], nx * jn),
+                    row(&tau[2], nx * js),
+                );
+                let hy = fy * g.dy;
+                for i in 0..m {
+                    let mut f = -(pe[i] - pw[i]) / g.dx;
+                    if full {
+                        let dtxy = 0.5 * ((nw[i] - sw[i]) / hy + (ne[i] - se[i]) / hy);
+                        f += (te[i] - tw[i]) / g.dx + dtxy;
+                    }
+                    let af = 0.5 * (aw[i] + ae[i]);
+                    out[i] = if af > 1e-12 { f / (af * rho) } else { 0.0 };
                 }
                 // The periodic seam's two faces are one face.
                 ax[nx] = if px { ax[0] } else { 0.0 };
@@ -406,8 +465,33 @@ impl KtgfFields {
                 for i in (0..nx).filter(|i| !inner.contains(i)) {
                     ay[i] = face(i, nb(i, nx, px));
                 }
-                for i in inner.clone() {
-                    ay[i] = face(i, (i - 1, i + 1, 2.0));
+                // The inner cells' faces, their x-neighbours at i ∓ 1: `face` on slices
+                // of one length, as for the x-faces.
+                let m = inner.len();
+                let out = &mut ay[inner.clone()];
+                let at = |f, o| span(f, o, m);
+                let (ps_s, ps_n, as_, an) = (
+                    at(ps, rs + 1),
+                    at(ps, rn + 1),
+                    at(&alpha.data, rs + 1),
+                    at(&alpha.data, rn + 1),
+                );
+                let (ts, tn) = (at(&tau[1], rs + 1), at(&tau[1], rn + 1));
+                let (sw, se, nw, ne) = (
+                    at(&tau[2], rs),
+                    at(&tau[2], rs + 2),
+                    at(&tau[2], rn),
+                    at(&tau[2], rn + 2),
+                );
+                let hx = 2.0 * g.dx;
+                for i in 0..m {
+                    let mut f = -(ps_n[i] - ps_s[i]) / g.dy;
+                    if full {
+                        let dtxy = 0.5 * ((se[i] - sw[i]) / hx + (ne[i] - nw[i]) / hx);
+                        f += (tn[i] - ts[i]) / g.dy + dtxy;
+                    }
+                    let af = 0.5 * (as_[i] + an[i]);
+                    out[i] = if af > 1e-12 { f / (af * rho) } else { 0.0 };
                 }
             });
         // Per cell, the mean of the two faces on each axis. Weighted by the cells' α_s ρ_s V
@@ -596,6 +680,12 @@ fn gradient(
         (at(vs, e) - at(vs, w)) / (fx * g.dx),
         (at(vs, n) - at(vs, s)) / (fy * g.dy),
     ]
+}
+
+/// The `m` values of `f` from `o` on.
+#[inline(always)]
+fn span(f: &[f64], o: usize, m: usize) -> &[f64] {
+    &f[o..o + m]
 }
 
 /// ∇·(k_Θ ∇Θ) at cell c from its four neighbours `(exists, index)` at spacings `h`, as
