@@ -210,8 +210,30 @@ impl KtgfFields {
                     for i in (0..nx).filter(|i| !inner.contains(i)) {
                         put(i, nb(i, nx, px));
                     }
-                    for i in inner.clone() {
-                        put(i, (i - 1, i + 1, 2.0));
+                    // The inner cells: `gradient` with its neighbours at i ∓ 1, on slices
+                    // of one length (a neighbour without solids gives the cell's own value,
+                    // by a select), so that the loop runs four wide.
+                    let m = inner.len();
+                    let r = nx * j + 1;
+                    let at = |f, o| span(f, o, m);
+                    let (a, u, v) = (&alpha.data, &us.data, &vs.data);
+                    let (uc, vc) = (at(u, r), at(v, r));
+                    let [(aw, uw, vw), (ae, ue, ve), (as_, u_s, vs_), (an, un, vn)] =
+                        [r - 1, r + 1, rows[0] + 1, rows[1] + 1]
+                            .map(|o| (at(a, o), at(u, o), at(v, o)));
+                    let (hx, hy) = (2.0 * g.dx, fy * g.dy);
+                    let (r0, r1, r2, r3) = (
+                        &mut r0[inner.clone()],
+                        &mut r1[inner.clone()],
+                        &mut r2[inner.clone()],
+                        &mut r3[inner.clone()],
+                    );
+                    for i in 0..m {
+                        let pick = |an: f64, fnb: f64, fc: f64| if an > 0.0 { fnb } else { fc };
+                        r0[i] = (pick(ae[i], ue[i], uc[i]) - pick(aw[i], uw[i], uc[i])) / hx;
+                        r1[i] = (pick(an[i], un[i], uc[i]) - pick(as_[i], u_s[i], uc[i])) / hy;
+                        r2[i] = (pick(ae[i], ve[i], vc[i]) - pick(aw[i], vw[i], vc[i])) / hx;
+                        r3[i] = (pick(an[i], vn[i], vc[i]) - pick(as_[i], vs_[i], vc[i])) / hy;
                     }
                 });
         }
