@@ -444,15 +444,6 @@ impl Ddpm {
             let iw = if ie == 0 { g.nx - 1 } else { ie - 1 };
             (p.at(ie, j) - p.at(iw, j)) / g.dx
         };
-        let gy = |i: usize, j: usize| {
-            let jn = if bc.periodic_y() {
-                crate::grid::wrap_once(j, g.ny)
-            } else {
-                j.clamp(1, g.ny - 1)
-            };
-            let js = if jn == 0 { g.ny - 1 } else { jn - 1 };
-            (p.at(i, jn) - p.at(i, js)) / g.dy - self.gas.g_mean
-        };
         // The rows in parallel (every cell from the pressure alone).
         let [px, py] = &mut self.pgrad;
         (px.par_chunks_mut(g.nx), py.par_chunks_mut(g.nx))
@@ -460,9 +451,36 @@ impl Ddpm {
             .with_min_len(ROWS_MIN)
             .enumerate()
             .for_each(|(j, (px, py))| {
-                for i in 0..g.nx {
+                let nx = g.nx;
+                for i in [0, nx - 1] {
                     px[i] = 0.5 * (gx(i, j) + gx(i + 1, j));
-                    py[i] = 0.5 * (gy(i, j) + gy(i, j + 1));
+                }
+                // The inner cells' x-component with the arithmetic of `gx`, and every
+                // cell's y-component, ∂p/∂y − G on the faces below and above (their rows
+                // wrapped at a periodic seam, or the first and last inner faces beside a
+                // wall, as `gx` does in x), on slices of one length, so that the loops run
+                // four wide.
+                let m = nx.saturating_sub(2);
+                let row = |jj: usize| &p.data[nx * jj..nx * (jj + 1)];
+                let pr = row(j);
+                let (pw, pc, pe) = (&pr[..m], &pr[1..1 + m], &pr[2..2 + m]);
+                let out = &mut px[1..1 + m];
+                for i in 0..m {
+                    out[i] = 0.5 * ((pc[i] - pw[i]) / g.dx + (pe[i] - pc[i]) / g.dx);
+                }
+                let rows_y = |jj: usize| {
+                    let jn = if bc.periodic_y() {
+                        crate::grid::wrap_once(jj, g.ny)
+                    } else {
+                        jj.clamp(1, g.ny - 1)
+                    };
+                    (row(jn), row(if jn == 0 { g.ny - 1 } else { jn - 1 }))
+                };
+                let ((n0, s0), (n1, s1)) = (rows_y(j), rows_y(j + 1));
+                let gm = self.gas.g_mean;
+                let py = &mut py[..nx];
+                for i in 0..nx {
+                    py[i] = 0.5 * (((n0[i] - s0[i]) / g.dy - gm) + ((n1[i] - s1[i]) / g.dy - gm));
                 }
             });
         self.carry_to_parcels(Carried::PressureGradient, ahead);
