@@ -759,6 +759,276 @@ mod tests {
         }
     }
 
+    /// The fields of [`KtgfFields::update`] computed cell by cell and face by face in
+    /// the plain form of each formula (every cell through `gradient` and `conduction`
+    /// with its wrapped neighbours, the closures through [`Ktgf::at`], the face
+    /// accelerations with their branches): the reference the vectorised loops of
+    /// `update` must give bit for bit.
+    #[allow(clippy::type_complexity)]
+    fn reference(
+        g: &Grid,
+        bc: &Boundaries,
+        set: &KtgfSettings,
+        alpha: &CellField,
+        us: &CellField,
+        vs: &CellField,
+        theta: &CellField,
+        k_gs: &[f64],
+    ) -> (Vec<Vec<f64>>, Vec<f64>, Vec<f64>, f64, u64) {
+        let k = &set.closures;
+        let (nx, ny) = (g.nx, g.ny);
+        let (px, py) = (bc.periodic_x(), bc.periodic_y());
+        let n = g.n_cells();
+        let nb = |i: usize, n: usize, periodic: bool| -> (usize, usize, f64) {
+            if periodic {
+                (wrap_once(i + n - 1, n), wrap_once(i + 1, n), 2.0)
+            } else if i == 0 {
+                (0, 1, 1.0)
+            } else if i + 1 == n {
+                (n - 2, n - 1, 1.0)
+            } else {
+                (i - 1, i + 1, 2.0)
+            }
+        };
+        let mut grad = vec![[0.0; 4]; n];
+        for j in 0..ny {
+            let (js, jn, fy) = nb(j, ny, py);
+            for i in 0..nx {
+                let c = g.cell(i, j);
+                grad[c] = gradient(
+                    g,
+                    alpha,
+                    us,
+                    vs,
+                    c,
+                    nb(i, nx, px),
+                    [nx * js, nx * jn],
+                    i,
+                    fy,
+                );
+            }
+        }
+        let (mut th_f, mut ps_f, mut prod, mut diss, mut cond, mut visc) = (
+            vec![0.0; n],
+            vec![0.0; n],
+            vec![0.0; n],
+            vec![0.0; n],
+            vec![0.0; n],
+            vec![0.0; n],
+        );
+        let mut tau = [vec![0.0; n], vec![0.0; n], vec![0.0; n]];
+        let (mut cmax, mut g0c) = (0.0f64, 0);
+        for c in 0..n {
+            let a = alpha.data[c];
+            let [ux, uy, vx, vy] = grad[c];
+            let div = ux + vy;
+            let shear = 2.0 * (ux * ux + vy * vy) + (uy + vx) * (uy + vx);
+            if a > k.g0_alpha_cap {
+                g0c += 1;
+            }
+            let th = if set.variant.transported() {
+                theta.data[c]
+            } else {
+                k.algebraic_theta(a, shear, div, k_gs[c], set.algebraic_damping)
+                    .min(set.theta_max)
+            };
+            th_f[c] = th;
+            let at = k.at(a);
+            let sq = th.max(0.0).sqrt();
+            let ps = at.pressure_coefficient() * th;
+            let mu = at.mu_coefficient() * sq;
+            let lam = at.lambda_coefficient() * sq;
+            let bulk = a * (lam - 2.0 / 3.0 * mu) * div;
+            let t = [
+                a * mu * 2.0 * ux + bulk,
+                a * mu * 2.0 * vy + bulk,
+                a * mu * (uy + vx),
+            ];
+            for d in 0..3 {
+                tau[d][c] = t[d];
+            }
+            ps_f[c] = ps;
+            prod[c] = -ps * div + t[0] * ux + t[1] * vy + t[2] * (uy + vx);
+            diss[c] = at.dissipation_coefficient();
+            cond[c] = at.conductivity(th);
+            visc[c] = a * (2.0 * mu + lam);
+            if a > 0.0 {
+                cmax = cmax.max(at.sound_speed_squared(th));
+            }
+        }
+        let (mut inflow, mut coefficient) = (vec![0.0; n], vec![0.0; n]);
+        let h = [g.dx, g.dx, g.dy, g.dy];
+        for j in 0..ny {
+            for i in 0..nx {
+                let c = g.cell(i, j);
+                let across = [
+                    (px || i > 0, g.cell(if i > 0 { i - 1 } else { nx - 1 }, j)),
+                    (
+                        px || i + 1 < nx,
+                        g.cell(if i + 1 < nx { i + 1 } else { 0 }, j),
+                    ),
+                    (py || j > 0, g.cell(i, if j > 0 { j - 1 } else { ny - 1 })),
+                    (
+                        py || j + 1 < ny,
+                        g.cell(i, if j + 1 < ny { j + 1 } else { 0 }),
+                    ),
+                ];
+                (inflow[c], coefficient[c]) = conduction(alpha, &th_f, &cond, c, across, h);
+            }
+        }
+        let full = set.variant.full_stress();
+        let accel = |a: usize, b: usize, h: f64, tn: &[f64], dtxy: f64| {
+            let mut f = -(ps_f[b] - ps_f[a]) / h;
+            if full {
+                f += (tn[b] - tn[a]) / h + dtxy;
+            }
+            let af = 0.5 * (alpha.data[a] + alpha.data[b]);
+            if af > 1e-12 { f / (af * k.rho) } else { 0.0 }
+        };
+        let (mut ax, mut ay) = (vec![0.0; (nx + 1) * ny], vec![0.0; nx * (ny + 1)]);
+        for j in 0..ny {
+            let (js, jn, fy) = nb(j, ny, py);
+            let dy = |i: usize| (tau[2][nx * jn + i] - tau[2][nx * js + i]) / (fy * g.dy);
+            for f in 0..=nx {
+                // The seam's faces (0 and nx, one face) lie between the last cell and the
+                // first.
+                let (l, r) = if f == 0 || f == nx {
+                    (nx - 1, 0)
+                } else {
+                    (f - 1, f)
+                };
+                let inside = f > 0 && f < nx;
+                ax[f + (nx + 1) * j] = if inside || px {
+                    let dtxy = if full { 0.5 * (dy(l) + dy(r)) } else { 0.0 };
+                    accel(nx * j + l, nx * j + r, g.dx, &tau[0], dtxy)
+                } else {
+                    0.0
+                };
+            }
+        }
+        for j in 0..=ny {
+            let rows = if j > 0 && j < ny {
+                Some((j - 1, j))
+            } else if py {
+                Some((ny - 1, 0))
+            } else {
+                None
+            };
+            let Some((sj, nj)) = rows else { continue };
+            for i in 0..nx {
+                let (iw, ie, fx) = nb(i, nx, px);
+                let dx = |r: usize| (tau[2][r + ie] - tau[2][r + iw]) / (fx * g.dx);
+                let dtxy = if full {
+                    0.5 * (dx(nx * sj) + dx(nx * nj))
+                } else {
+                    0.0
+                };
+                ay[i + nx * j] = accel(nx * sj + i, nx * nj + i, g.dy, &tau[1], dtxy);
+            }
+        }
+        let mut fields = vec![th_f, ps_f, prod, diss, cond, visc, inflow, coefficient];
+        fields.extend(tau);
+        for d in 0..4 {
+            fields.push(grad.iter().map(|g4| g4[d]).collect());
+        }
+        (fields, ax, ay, cmax.sqrt(), g0c)
+    }
+
+    /// `update`'s fields are the cell-by-cell formulas bit for bit (see [`reference`]),
+    /// on a random field with empty cells and cells past the g0 cap, on grids periodic
+    /// on both axes, with walls on the sides, and with walls all round; for the three
+    /// variants, and for a radial distribution other than Lun et al.'s.
+    #[test]
+    fn update_is_the_cell_by_cell_formulas() {
+        let wall = crate::boundary::Boundary::NoSlipWall;
+        let sides = [
+            Boundaries::periodic(),
+            Boundaries {
+                left: wall,
+                right: wall,
+                ..Boundaries::periodic()
+            },
+            Boundaries {
+                left: wall,
+                right: wall,
+                bottom: wall,
+                top: wall,
+            },
+        ];
+        let (nx, ny, h) = (13, 11, 1.5e-3);
+        let g = Grid::new(nx, ny, nx as f64 * h, ny as f64 * h);
+        let mut rng = Stream::new(11, Purpose::InitialPositions, 0);
+        let mut rnd = || rng.uniform();
+        let mut fields = [0; 5].map(|_| CellField::new(&g, 0.0));
+        let mut k_gs = vec![0.0; g.n_cells()];
+        for c in 0..g.n_cells() {
+            let x = rnd();
+            fields[0].data[c] = if x < 0.15 {
+                0.0
+            } else if x < 0.2 {
+                0.625
+            } else {
+                0.5 * rnd()
+            };
+            for f in 1..4 {
+                fields[f].data[c] = rnd() - 0.5;
+            }
+            fields[3].data[c] = 0.05 * rnd();
+            k_gs[c] = 1e4 * rnd();
+        }
+        let [a_f, us, vs, th, _] = &fields;
+        for bc in sides {
+            for variant in [
+                KtgfVariant::TransportFull,
+                KtgfVariant::TransportPressure,
+                KtgfVariant::AlgebraicPressure,
+            ] {
+                for radial in [
+                    RadialDistribution::LunEtAl,
+                    RadialDistribution::CarnahanStarling,
+                ] {
+                    let mut set = settings(ViscousStress::Explicit);
+                    set.variant = variant;
+                    set.closures.radial = radial;
+                    let mut f = KtgfFields::new(&g);
+                    f.update(&g, &bc, &set, a_f, us, vs, th, &k_gs, 1e-4);
+                    let (want, ax, ay, c, g0c) = reference(&g, &bc, &set, a_f, us, vs, th, &k_gs);
+                    let got = [
+                        &f.theta.data,
+                        &f.pressure.data,
+                        &f.production.data,
+                        &f.dissipation_coefficient.data,
+                        &f.conductivity,
+                        &f.visc,
+                        &f.conduction_inflow.data,
+                        &f.conduction_coefficient.data,
+                        &f.tau[0],
+                        &f.tau[1],
+                        &f.tau[2],
+                        &f.grad[0],
+                        &f.grad[1],
+                        &f.grad[2],
+                        &f.grad[3],
+                    ];
+                    let same = |a: &[f64], b: &[f64]| {
+                        a.len() == b.len()
+                            && a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())
+                    };
+                    for (k, (got, want)) in got.iter().zip(&want).enumerate() {
+                        assert!(
+                            same(got, want),
+                            "field {k}, {bc:?}, {variant:?}, {radial:?}"
+                        );
+                    }
+                    assert!(same(&f.accel_x.data, &ax), "x-faces, {bc:?}, {variant:?}");
+                    assert!(same(&f.accel_y.data, &ay), "y-faces, {bc:?}, {variant:?}");
+                    assert_eq!(f.sound_speed_max.to_bits(), c.to_bits());
+                    assert_eq!(f.g0_capped, g0c);
+                }
+            }
+        }
+    }
+
     /// A shear wave u_s = U sin(k y) in uniform α_s and Θ on a periodic grid: the
     /// explicit stress gives the cells accelerations a ∝ sin(k y), and the implicit
     /// form must scale them by the symbol of its operator, a′ = a α ρ / (α ρ + 4 ν Δt
