@@ -764,7 +764,7 @@ mod tests {
     /// with its wrapped neighbours, the closures through [`Ktgf::at`], the face
     /// accelerations with their branches): the reference the vectorised loops of
     /// `update` must give bit for bit.
-    #[allow(clippy::type_complexity)]
+    #[allow(clippy::type_complexity, clippy::too_many_arguments)]
     fn reference(
         g: &Grid,
         bc: &Boundaries,
