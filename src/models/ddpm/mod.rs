@@ -69,10 +69,11 @@ use super::gas::{Coupling, GasSolver};
 use super::gas_only::gas_monitors;
 use super::ktgf_fields::{KtgfFields, KtgfSettings};
 use super::{Model, ModelError, Monitor, OutputField, ROWS_MIN, SolidsTimings, StepReport};
-use crate::boundary::Side;
+use crate::boundary::{Boundaries, Side};
 use crate::closures::drag::DragLaw;
 use crate::fields::state::{StateError, StateReader, StateWriter};
 use crate::fields::{CellField, XFaceField, YFaceField};
+use crate::grid::Grid;
 use crate::parcels::random::{Purpose, Stream};
 use crate::parcels::shape::{Deposition, Shapes};
 use crate::parcels::smoothing::{Neighbours, Smoother};
@@ -432,57 +433,9 @@ impl Ddpm {
     /// deposit half a step ahead where `ahead` (the one the gas saw with
     /// `GasAlphaAt::MidStep`), else through that of the start of the step.
     fn parcel_pressure_gradient(&mut self, ahead: bool) {
-        let g = &self.gas.grid;
-        let bc = &self.gas.boundaries;
-        let p = &self.gas.p;
-        let gx = |i: usize, j: usize| {
-            let ie = if bc.periodic_x() {
-                crate::grid::wrap_once(i, g.nx)
-            } else {
-                i.clamp(1, g.nx - 1)
-            };
-            let iw = if ie == 0 { g.nx - 1 } else { ie - 1 };
-            (p.at(ie, j) - p.at(iw, j)) / g.dx
-        };
-        // The rows in parallel (every cell from the pressure alone).
+        let gas = &self.gas;
         let [px, py] = &mut self.pgrad;
-        (px.par_chunks_mut(g.nx), py.par_chunks_mut(g.nx))
-            .into_par_iter()
-            .with_min_len(ROWS_MIN)
-            .enumerate()
-            .for_each(|(j, (px, py))| {
-                let nx = g.nx;
-                for i in [0, nx - 1] {
-                    px[i] = 0.5 * (gx(i, j) + gx(i + 1, j));
-                }
-                // The inner cells' x-component with the arithmetic of `gx`, and every
-                // cell's y-component, ∂p/∂y − G on the faces below and above (their rows
-                // wrapped at a periodic seam, or the first and last inner faces beside a
-                // wall, as `gx` does in x), on slices of one length, so that the loops run
-                // four wide.
-                let m = nx.saturating_sub(2);
-                let row = |jj: usize| &p.data[nx * jj..nx * (jj + 1)];
-                let pr = row(j);
-                let (pw, pc, pe) = (&pr[..m], &pr[1..1 + m], &pr[2..2 + m]);
-                let out = &mut px[1..1 + m];
-                for i in 0..m {
-                    out[i] = 0.5 * ((pc[i] - pw[i]) / g.dx + (pe[i] - pc[i]) / g.dx);
-                }
-                let rows_y = |jj: usize| {
-                    let jn = if bc.periodic_y() {
-                        crate::grid::wrap_once(jj, g.ny)
-                    } else {
-                        jj.clamp(1, g.ny - 1)
-                    };
-                    (row(jn), row(if jn == 0 { g.ny - 1 } else { jn - 1 }))
-                };
-                let ((n0, s0), (n1, s1)) = (rows_y(j), rows_y(j + 1));
-                let gm = self.gas.g_mean;
-                let py = &mut py[..nx];
-                for i in 0..nx {
-                    py[i] = 0.5 * (((n0[i] - s0[i]) / g.dy - gm) + ((n1[i] - s1[i]) / g.dy - gm));
-                }
-            });
+        cell_pressure_gradient(&gas.grid, &gas.boundaries, &gas.p, gas.g_mean, [px, py]);
         self.carry_to_parcels(Carried::PressureGradient, ahead);
     }
 
@@ -1070,5 +1023,136 @@ impl Model for Ddpm {
         };
         self.ktgf_fields.sound_speed_max = f[2];
         Ok(())
+    }
+}
+
+/// ∇̄p − (0, G) per cell into `[px, py]`: the mean of the cell's two face gradients on
+/// each axis, a boundary face taking the gradient of its inner neighbour. The rows in
+/// parallel (every cell from the pressure alone); each row's inner cells' x-component
+/// and every cell's y-component on slices of one length (the rows of the y-faces fixed
+/// for the row), so that the loops run four wide, with the arithmetic of the
+/// cell-by-cell formulas (`tests::pressure_gradient_is_the_cell_by_cell_formulas`).
+fn cell_pressure_gradient(
+    g: &Grid,
+    bc: &Boundaries,
+    p: &CellField,
+    g_mean: f64,
+    [px, py]: [&mut [f64]; 2],
+) {
+    let gx = |i: usize, j: usize| {
+        let ie = if bc.periodic_x() {
+            crate::grid::wrap_once(i, g.nx)
+        } else {
+            i.clamp(1, g.nx - 1)
+        };
+        let iw = if ie == 0 { g.nx - 1 } else { ie - 1 };
+        (p.at(ie, j) - p.at(iw, j)) / g.dx
+    };
+    (px.par_chunks_mut(g.nx), py.par_chunks_mut(g.nx))
+        .into_par_iter()
+        .with_min_len(ROWS_MIN)
+        .enumerate()
+        .for_each(|(j, (px, py))| {
+            let nx = g.nx;
+            for i in [0, nx - 1] {
+                px[i] = 0.5 * (gx(i, j) + gx(i + 1, j));
+            }
+            let m = nx.saturating_sub(2);
+            let row = |jj: usize| &p.data[nx * jj..nx * (jj + 1)];
+            let pr = row(j);
+            let (pw, pc, pe) = (&pr[..m], &pr[1..1 + m], &pr[2..2 + m]);
+            let out = &mut px[1..1 + m];
+            for i in 0..m {
+                out[i] = 0.5 * ((pc[i] - pw[i]) / g.dx + (pe[i] - pc[i]) / g.dx);
+            }
+            // ∂p/∂y − G on the faces below and above: wrapped at a periodic seam, or
+            // the first and last inner faces beside a wall, as `gx` does in x.
+            let rows_y = |jj: usize| {
+                let jn = if bc.periodic_y() {
+                    crate::grid::wrap_once(jj, g.ny)
+                } else {
+                    jj.clamp(1, g.ny - 1)
+                };
+                (row(jn), row(if jn == 0 { g.ny - 1 } else { jn - 1 }))
+            };
+            let ((n0, s0), (n1, s1)) = (rows_y(j), rows_y(j + 1));
+            let py = &mut py[..nx];
+            for i in 0..nx {
+                py[i] =
+                    0.5 * (((n0[i] - s0[i]) / g.dy - g_mean) + ((n1[i] - s1[i]) / g.dy - g_mean));
+            }
+        });
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::boundary::Boundary;
+
+    /// The per-cell pressure gradient is the cell-by-cell formula bit for bit: the mean
+    /// of the two face gradients on each axis, a boundary face taking its inner
+    /// neighbour's, on a random pressure, periodic, walled on the sides and walled all
+    /// round.
+    #[test]
+    fn pressure_gradient_is_the_cell_by_cell_formulas() {
+        let (nx, ny) = (9, 7);
+        let g = Grid::new(nx, ny, 0.009, 0.014);
+        let wall = Boundary::NoSlipWall;
+        let mut rng = crate::parcels::random::Stream::new(
+            3,
+            crate::parcels::random::Purpose::InitialPositions,
+            0,
+        );
+        let mut p = CellField::new(&g, 0.0);
+        p.data.iter_mut().for_each(|v| *v = rng.uniform() - 0.5);
+        let g_mean = 0.37;
+        for bc in [
+            Boundaries::periodic(),
+            Boundaries {
+                left: wall,
+                right: wall,
+                ..Boundaries::periodic()
+            },
+            Boundaries {
+                left: wall,
+                right: wall,
+                bottom: wall,
+                top: wall,
+            },
+        ] {
+            let face = |i: usize, n: usize, periodic: bool| {
+                let hi = if periodic {
+                    crate::grid::wrap_once(i, n)
+                } else {
+                    i.clamp(1, n - 1)
+                };
+                (hi, if hi == 0 { n - 1 } else { hi - 1 })
+            };
+            let (mut px, mut py) = (vec![0.0; nx * ny], vec![0.0; nx * ny]);
+            cell_pressure_gradient(&g, &bc, &p, g_mean, [&mut px, &mut py]);
+            for j in 0..ny {
+                for i in 0..nx {
+                    let gx = |i: usize| {
+                        let (e, w) = face(i, nx, bc.periodic_x());
+                        (p.at(e, j) - p.at(w, j)) / g.dx
+                    };
+                    let gy = |j: usize| {
+                        let (n, s) = face(j, ny, bc.periodic_y());
+                        (p.at(i, n) - p.at(i, s)) / g.dy - g_mean
+                    };
+                    let c = g.cell(i, j);
+                    assert_eq!(
+                        px[c].to_bits(),
+                        (0.5 * (gx(i) + gx(i + 1))).to_bits(),
+                        "{bc:?} x {i} {j}"
+                    );
+                    assert_eq!(
+                        py[c].to_bits(),
+                        (0.5 * (gy(j) + gy(j + 1))).to_bits(),
+                        "{bc:?} y {i} {j}"
+                    );
+                }
+            }
+        }
     }
 }
