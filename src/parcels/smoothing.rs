@@ -23,6 +23,12 @@ pub struct Neighbours {
     nb: Vec<[u32; 4]>,
     /// How many of each cell's four are there (not [`NONE`]), as a float.
     count: Vec<f64>,
+    /// Cells a row.
+    nx: usize,
+    /// Per row, the first cells of the rows below and above where both are there: its
+    /// inner cells' four neighbours are then at c ∓ 1 and in those rows, and the passes
+    /// take them on slices.
+    rows: Vec<Option<(usize, usize)>>,
 }
 
 pub const NONE: u32 = u32::MAX;
@@ -73,7 +79,27 @@ impl Neighbours {
             .iter()
             .map(|n| n.iter().filter(|&&k| k != NONE).count() as f64)
             .collect();
-        Neighbours { nb, count }
+        let rows = (0..g.ny)
+            .map(|j| {
+                let below = if j > 0 {
+                    Some(j - 1)
+                } else {
+                    py.then(|| g.ny - 1)
+                };
+                let above = if j + 1 < g.ny {
+                    Some(j + 1)
+                } else {
+                    py.then_some(0)
+                };
+                below.zip(above).map(|(s, n)| (s * g.nx, n * g.nx))
+            })
+            .collect();
+        Neighbours {
+            nb,
+            count,
+            nx: g.nx,
+            rows,
+        }
     }
 
     pub fn of(&self, cell: usize) -> &[u32; 4] {
@@ -85,6 +111,37 @@ impl Neighbours {
     pub fn count(&self, cell: usize) -> f64 {
         self.count[cell]
     }
+
+    /// Writes `cell(c)` into `out[c]` for every cell, except that each row with
+    /// neighbours below and above hands its inner cells to `inner(o, c0, below, above)`
+    /// instead: `o` their `out`, the cells from c0 on, whose neighbours are at c ∓ 1
+    /// and at the same column from `below` and `above` on.
+    #[inline(always)]
+    fn each(
+        &self,
+        out: &mut [f64],
+        mut cell: impl FnMut(usize) -> f64,
+        mut inner: impl FnMut(&mut [f64], usize, usize, usize),
+    ) {
+        let nx = self.nx;
+        for (j, rows) in self.rows.iter().enumerate() {
+            let r = nx * j;
+            match rows {
+                Some((below, above)) if nx >= 3 => {
+                    out[r] = cell(r);
+                    inner(&mut out[r + 1..r + nx - 1], r + 1, below + 1, above + 1);
+                    out[r + nx - 1] = cell(r + nx - 1);
+                }
+                _ => (r..r + nx).for_each(|c| out[c] = cell(c)),
+            }
+        }
+    }
+}
+
+/// The `m` values of `f` from `o` on.
+#[inline(always)]
+fn span(f: &[f64], o: usize, m: usize) -> &[f64] {
+    &f[o..o + m]
 }
 
 /// The neighbour weight w of a cell with `n_c` parcels whose neighbours hold `n_nb`.
@@ -106,35 +163,82 @@ pub struct Smoother<'a> {
 }
 
 impl Smoother<'_> {
-    /// The neighbour weight of every cell, into `w`.
-    pub fn weights(&self, count: &[f64], w: &mut [f64]) {
-        for c in 0..count.len() {
-            let n_nb: f64 = self
-                .neighbours
-                .of(c)
-                .iter()
-                .filter(|&&k| k != NONE)
-                .map(|&k| count[k as usize])
-                .sum();
-            w[c] = neighbour_weight(count[c], n_nb, self.n_min);
-        }
+    /// The neighbour weight of cell c.
+    #[inline(always)]
+    fn weight(&self, count: &[f64], c: usize) -> f64 {
+        let n_nb: f64 = self
+            .neighbours
+            .of(c)
+            .iter()
+            .filter(|&&k| k != NONE)
+            .map(|&k| count[k as usize])
+            .sum();
+        neighbour_weight(count[c], n_nb, self.n_min)
     }
 
-    /// Extensive field q → smoothed `out`, with the weights from [`Smoother::weights`].
-    pub fn extensive(&self, w: &[f64], q: &[f64], out: &mut [f64]) {
-        for c in 0..q.len() {
-            if w[c] == 0.0 {
-                out[c] = q[c];
-                continue;
-            }
-            let mut sum = 0.0;
-            for &nb in self.neighbours.of(c) {
-                if nb != NONE {
-                    sum += q[nb as usize];
+    /// The neighbour weight of every cell, into `w`. The inner cells of a row with
+    /// neighbours below and above on slices, with selects for `neighbour_weight`'s
+    /// cases, so that the loop runs four wide; the same operations as [`Self::weight`]
+    /// (the sum of the four counts, none of them −0, does not depend on the sum's start).
+    pub fn weights(&self, count: &[f64], w: &mut [f64]) {
+        let n_min = self.n_min;
+        self.neighbours.each(
+            w,
+            |c| self.weight(count, c),
+            |out, c0, below, above| {
+                let m = out.len();
+                let at = |o| span(count, o, m);
+                let (nc, nw, ne, ns, nn) = (at(c0), at(c0 - 1), at(c0 + 1), at(below), at(above));
+                for i in 0..m {
+                    let n_nb = nw[i] + ne[i] + ns[i] + nn[i];
+                    let lacking = ((n_min - nc[i]) / n_nb).min(1.0);
+                    let partial = if n_nb > 0.0 { lacking } else { 1.0 };
+                    out[i] = if nc[i] >= n_min { 0.0 } else { partial };
                 }
-            }
-            out[c] = (q[c] + w[c] * sum) / (1.0 + self.neighbours.count(c) * w[c]);
+            },
+        );
+    }
+
+    /// Cell c of [`Smoother::extensive`].
+    #[inline(always)]
+    fn extensive_cell(&self, w: &[f64], q: &[f64], c: usize) -> f64 {
+        if w[c] == 0.0 {
+            return q[c];
         }
+        let mut sum = 0.0;
+        for &nb in self.neighbours.of(c) {
+            if nb != NONE {
+                sum += q[nb as usize];
+            }
+        }
+        (q[c] + w[c] * sum) / (1.0 + self.neighbours.count(c) * w[c])
+    }
+
+    /// Extensive field q → smoothed `out`, with the weights from [`Smoother::weights`];
+    /// the inner cells of a row as in [`Smoother::weights`], with the operations of
+    /// [`Self::extensive_cell`] (the neighbours in its order, west, east, south, north).
+    pub fn extensive(&self, w: &[f64], q: &[f64], out: &mut [f64]) {
+        self.neighbours.each(
+            out,
+            |c| self.extensive_cell(w, q, c),
+            |o, c0, below, above| {
+                let m = o.len();
+                let at = |f, o| span(f, o, m);
+                let (qc, qw, qe, qs, qn) = (
+                    at(q, c0),
+                    at(q, c0 - 1),
+                    at(q, c0 + 1),
+                    at(q, below),
+                    at(q, above),
+                );
+                let wc = at(w, c0);
+                for i in 0..m {
+                    let sum = 0.0 + qw[i] + qe[i] + qs[i] + qn[i];
+                    let v = (qc[i] + wc[i] * sum) / (1.0 + 4.0 * wc[i]);
+                    o[i] = if wc[i] == 0.0 { qc[i] } else { v };
+                }
+            },
+        );
     }
 
     /// The transpose of [`Smoother::extensive`]: `out = Sᵀ y`. A force that the gas
@@ -162,19 +266,57 @@ impl Smoother<'_> {
 
     /// Intensive field φ, mass-weighted by `mass` (cell sums), → smoothed `out`.
     /// A cell whose smoothed mass is zero gets 0.
+    /// The inner cells of a row as in [`Smoother::weights`], with the operations of
+    /// [`Self::intensive_cell`].
     pub fn intensive(&self, w: &[f64], mass: &[f64], phi: &[f64], out: &mut [f64]) {
-        for c in 0..phi.len() {
-            let (mut num, mut den) = (mass[c] * phi[c], mass[c]);
-            if w[c] > 0.0 {
-                for &nb in self.neighbours.of(c) {
-                    if nb != NONE {
-                        num += w[c] * mass[nb as usize] * phi[nb as usize];
-                        den += w[c] * mass[nb as usize];
-                    }
+        self.neighbours.each(
+            out,
+            |c| self.intensive_cell(w, mass, phi, c),
+            |o, c0, below, above| {
+                let m = o.len();
+                let at = |f, o| span(f, o, m);
+                let (mc, pc, wc) = (at(mass, c0), at(phi, c0), at(w, c0));
+                let (mw, pw, me, pe) = (
+                    at(mass, c0 - 1),
+                    at(phi, c0 - 1),
+                    at(mass, c0 + 1),
+                    at(phi, c0 + 1),
+                );
+                let (ms, ps, mn, pn) = (
+                    at(mass, below),
+                    at(phi, below),
+                    at(mass, above),
+                    at(phi, above),
+                );
+                for i in 0..m {
+                    let (num0, den0) = (mc[i] * pc[i], mc[i]);
+                    let wi = wc[i];
+                    let num = num0
+                        + wi * mw[i] * pw[i]
+                        + wi * me[i] * pe[i]
+                        + wi * ms[i] * ps[i]
+                        + wi * mn[i] * pn[i];
+                    let den = den0 + wi * mw[i] + wi * me[i] + wi * ms[i] + wi * mn[i];
+                    let (num, den) = if wi > 0.0 { (num, den) } else { (num0, den0) };
+                    o[i] = if den > 0.0 { num / den } else { 0.0 };
+                }
+            },
+        );
+    }
+
+    /// Cell c of [`Smoother::intensive`].
+    #[inline(always)]
+    fn intensive_cell(&self, w: &[f64], mass: &[f64], phi: &[f64], c: usize) -> f64 {
+        let (mut num, mut den) = (mass[c] * phi[c], mass[c]);
+        if w[c] > 0.0 {
+            for &nb in self.neighbours.of(c) {
+                if nb != NONE {
+                    num += w[c] * mass[nb as usize] * phi[nb as usize];
+                    den += w[c] * mass[nb as usize];
                 }
             }
-            out[c] = if den > 0.0 { num / den } else { 0.0 };
         }
+        if den > 0.0 { num / den } else { 0.0 }
     }
 }
 
@@ -209,6 +351,69 @@ mod tests {
             "{}",
             out[g.cell(1, 1)]
         );
+    }
+
+    /// The passes, whose inner cells go four wide, are their cells' formulas bit for
+    /// bit ([`Smoother::weight`], [`Smoother::extensive_cell`],
+    /// [`Smoother::intensive_cell`], which take every neighbour from the table), on
+    /// random counts with full and empty cells, periodic, walled on the sides and
+    /// walled all round.
+    #[test]
+    fn passes_are_their_cells_formulas() {
+        use crate::boundary::Boundary::NoSlipWall as W;
+        let g = Grid::new(9, 7, 9.0, 7.0);
+        let n = g.n_cells();
+        // Counts 0–22, and an empty block whose middle cell has no parcel around it.
+        let count: Vec<f64> = (0..n)
+            .map(|k| {
+                let (i, j) = (k % 9, k / 9);
+                let empty = (3..6).contains(&i) && (2..5).contains(&j);
+                if empty { 0.0 } else { ((k * 7919) % 23) as f64 }
+            })
+            .collect();
+        let q: Vec<f64> = (0..n).map(|k| ((k * 31) % 17) as f64 * 0.01).collect();
+        let phi: Vec<f64> = (0..n).map(|k| ((k * 13) % 11) as f64 - 5.0).collect();
+        for bc in [
+            Boundaries::periodic(),
+            Boundaries {
+                left: W,
+                right: W,
+                ..Boundaries::periodic()
+            },
+            Boundaries {
+                left: W,
+                right: W,
+                bottom: W,
+                top: W,
+            },
+        ] {
+            let nb = Neighbours::new(&g, &bc);
+            let sm = Smoother {
+                neighbours: &nb,
+                n_min: 10.0,
+            };
+            let mut w = vec![0.0; n];
+            sm.weights(&count, &mut w);
+            assert!(w.contains(&0.0) && w.contains(&1.0));
+            assert!(w.iter().any(|&v| v > 0.0 && v < 1.0));
+            let (mut e, mut i) = (vec![0.0; n], vec![0.0; n]);
+            sm.extensive(&w, &q, &mut e);
+            sm.intensive(&w, &count, &phi, &mut i);
+            for c in 0..n {
+                assert_eq!(
+                    w[c].to_bits(),
+                    sm.weight(&count, c).to_bits(),
+                    "{bc:?} w {c}"
+                );
+                assert_eq!(
+                    e[c].to_bits(),
+                    sm.extensive_cell(&w, &q, c).to_bits(),
+                    "{bc:?} e {c}"
+                );
+                let want = sm.intensive_cell(&w, &count, &phi, c);
+                assert_eq!(i[c].to_bits(), want.to_bits(), "{bc:?} i {c}");
+            }
+        }
     }
 
     #[test]
