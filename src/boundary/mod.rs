@@ -140,6 +140,27 @@ impl Boundaries {
         Ok(())
     }
 
+    /// Periodic, walls on the left and right (periodic in y, as the riser), and walls
+    /// all round: the kinds of side the bit-for-bit tests of the grid loops run on.
+    #[cfg(test)]
+    pub(crate) fn three_kinds() -> [Boundaries; 3] {
+        let wall = Boundary::NoSlipWall;
+        [
+            Boundaries::periodic(),
+            Boundaries {
+                left: wall,
+                right: wall,
+                ..Boundaries::periodic()
+            },
+            Boundaries {
+                left: wall,
+                right: wall,
+                bottom: wall,
+                top: wall,
+            },
+        ]
+    }
+
     /// True if some side fixes the pressure level (then the pressure equation is not
     /// singular).
     pub fn fixes_pressure(&self) -> bool {

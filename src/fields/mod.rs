@@ -7,6 +7,14 @@ pub mod state;
 
 use crate::grid::Grid;
 
+/// The `m` values of `f` from `o` on: a run of cells of one row, for the loops that take
+/// a row's inner cells and their neighbours as slices of one length (so that the
+/// compiler checks their bounds once and runs the loop vector-wide).
+#[inline(always)]
+pub(crate) fn span(f: &[f64], o: usize, m: usize) -> &[f64] {
+    &f[o..o + m]
+}
+
 macro_rules! field_type {
     ($(#[$doc:meta])* $name:ident, $sx:expr, $sy:expr) => {
         $(#[$doc])*

@@ -24,7 +24,7 @@ use serde::Deserialize;
 
 use crate::boundary::Boundaries;
 use crate::closures::ktgf::Ktgf;
-use crate::fields::{CellField, XFaceField, YFaceField};
+use crate::fields::{CellField, XFaceField, YFaceField, span};
 use crate::grid::{Grid, wrap_once};
 use crate::models::ROWS_MIN;
 use crate::solvers::poisson::PoissonSolver;
@@ -173,18 +173,7 @@ impl KtgfFields {
         let k = &set.closures;
         let (nx, ny) = (g.nx, g.ny);
         let (px, py) = (bc.periodic_x(), bc.periodic_y());
-        // Neighbours along an axis and the spacing of the difference between them.
-        let nb = |i: usize, n: usize, periodic: bool| -> (usize, usize, f64) {
-            if periodic {
-                (wrap_once(i + n - 1, n), wrap_once(i + 1, n), 2.0)
-            } else if i == 0 {
-                (0, 1, 1.0)
-            } else if i + 1 == n {
-                (n - 2, n - 1, 1.0)
-            } else {
-                (i - 1, i + 1, 2.0)
-            }
-        };
+        let nb = axis_neighbours;
         // Each row's two end cells with `nb`, its inner ones with i ∓ 1 directly (what
         // `nb` gives them), through one body; the rows in parallel (every cell is
         // independent, so the bits do not depend on the threads).
@@ -406,12 +395,16 @@ impl KtgfFields {
         // ½(∂τ′xy/∂y|_a + ∂τ′xy/∂y|_b) on an x-face (∂/∂x on a y-face), `h` the spacing
         // across the face.
         let accel = |a: usize, b: usize, h: f64, tn: &[f64], dtxy: f64| {
-            let mut f = -(ps[b] - ps[a]) / h;
-            if full {
-                f += (tn[b] - tn[a]) / h + dtxy;
-            }
-            let af = 0.5 * (alpha.data[a] + alpha.data[b]);
-            if af > 1e-12 { f / (af * rho) } else { 0.0 }
+            let al = &alpha.data;
+            face_accel(
+                [ps[a], ps[b]],
+                [tn[a], tn[b]],
+                [al[a], al[b]],
+                h,
+                dtxy,
+                full,
+                rho,
+            )
         };
         // ∂τ′xy/∂x at a cell of the row at offset r from its x-neighbours (iw, ie, fx).
         let dtxy_dx = |r: usize, (iw, ie, fx): (usize, usize, f64)| {
@@ -446,13 +439,13 @@ impl KtgfFields {
                 );
                 let hy = fy * g.dy;
                 for i in 0..m {
-                    let mut f = -(pe[i] - pw[i]) / g.dx;
-                    if full {
-                        let dtxy = 0.5 * ((nw[i] - sw[i]) / hy + (ne[i] - se[i]) / hy);
-                        f += (te[i] - tw[i]) / g.dx + dtxy;
-                    }
-                    let af = 0.5 * (aw[i] + ae[i]);
-                    out[i] = if af > 1e-12 { f / (af * rho) } else { 0.0 };
+                    let dtxy = if full {
+                        0.5 * ((nw[i] - sw[i]) / hy + (ne[i] - se[i]) / hy)
+                    } else {
+                        0.0
+                    };
+                    let (p, t, a) = ([pw[i], pe[i]], [tw[i], te[i]], [aw[i], ae[i]]);
+                    out[i] = face_accel(p, t, a, g.dx, dtxy, full, rho);
                 }
                 // The periodic seam's two faces are one face.
                 ax[nx] = if px { ax[0] } else { 0.0 };
@@ -507,13 +500,13 @@ impl KtgfFields {
                 );
                 let hx = 2.0 * g.dx;
                 for i in 0..m {
-                    let mut f = -(ps_n[i] - ps_s[i]) / g.dy;
-                    if full {
-                        let dtxy = 0.5 * ((se[i] - sw[i]) / hx + (ne[i] - nw[i]) / hx);
-                        f += (tn[i] - ts[i]) / g.dy + dtxy;
-                    }
-                    let af = 0.5 * (as_[i] + an[i]);
-                    out[i] = if af > 1e-12 { f / (af * rho) } else { 0.0 };
+                    let dtxy = if full {
+                        0.5 * ((se[i] - sw[i]) / hx + (ne[i] - nw[i]) / hx)
+                    } else {
+                        0.0
+                    };
+                    let (p, t, a) = ([ps_s[i], ps_n[i]], [ts[i], tn[i]], [as_[i], an[i]]);
+                    out[i] = face_accel(p, t, a, g.dy, dtxy, full, rho);
                 }
             });
         // Per cell, the mean of the two faces on each axis. Weighted by the cells' α_s ρ_s V
@@ -704,10 +697,42 @@ fn gradient(
     ]
 }
 
-/// The `m` values of `f` from `o` on.
+/// The KTGF force density on the face between cells a and b, h apart, over α_s,f ρ_s:
+/// −(p_b − p_a)/h, with the full stress also (τ_b − τ_a)/h + `dtxy` (the cross term),
+/// and 0 on a face without solids. `p`, `tau` and `alpha` are [a, b]. No branch but
+/// the loop-invariant `full`, so that loops of it run vector-wide.
 #[inline(always)]
-fn span(f: &[f64], o: usize, m: usize) -> &[f64] {
-    &f[o..o + m]
+fn face_accel(
+    p: [f64; 2],
+    tau: [f64; 2],
+    alpha: [f64; 2],
+    h: f64,
+    dtxy: f64,
+    full: bool,
+    rho: f64,
+) -> f64 {
+    let mut f = -(p[1] - p[0]) / h;
+    if full {
+        f += (tau[1] - tau[0]) / h + dtxy;
+    }
+    let af = 0.5 * (alpha[0] + alpha[1]);
+    if af > 1e-12 { f / (af * rho) } else { 0.0 }
+}
+
+/// The neighbours of position i along an axis of n cells and the spacing, in cells, of
+/// the difference between them: i ∓ 1 (wrapped where periodic) two cells apart, or, at
+/// a wall, the cell itself and its inner neighbour one apart.
+#[inline(always)]
+fn axis_neighbours(i: usize, n: usize, periodic: bool) -> (usize, usize, f64) {
+    if periodic {
+        (wrap_once(i + n - 1, n), wrap_once(i + 1, n), 2.0)
+    } else if i == 0 {
+        (0, 1, 1.0)
+    } else if i + 1 == n {
+        (n - 2, n - 1, 1.0)
+    } else {
+        (i - 1, i + 1, 2.0)
+    }
 }
 
 /// ∇·(k_Θ ∇Θ) at cell c from its four neighbours `(exists, index)` at spacings `h`, as
@@ -779,17 +804,7 @@ mod tests {
         let (nx, ny) = (g.nx, g.ny);
         let (px, py) = (bc.periodic_x(), bc.periodic_y());
         let n = g.n_cells();
-        let nb = |i: usize, n: usize, periodic: bool| -> (usize, usize, f64) {
-            if periodic {
-                (wrap_once(i + n - 1, n), wrap_once(i + 1, n), 2.0)
-            } else if i == 0 {
-                (0, 1, 1.0)
-            } else if i + 1 == n {
-                (n - 2, n - 1, 1.0)
-            } else {
-                (i - 1, i + 1, 2.0)
-            }
-        };
+        let nb = axis_neighbours;
         let mut grad = vec![[0.0; 4]; n];
         for j in 0..ny {
             let (js, jn, fy) = nb(j, ny, py);
@@ -940,21 +955,6 @@ mod tests {
     /// variants, and for a radial distribution other than Lun et al.'s.
     #[test]
     fn update_is_the_cell_by_cell_formulas() {
-        let wall = crate::boundary::Boundary::NoSlipWall;
-        let sides = [
-            Boundaries::periodic(),
-            Boundaries {
-                left: wall,
-                right: wall,
-                ..Boundaries::periodic()
-            },
-            Boundaries {
-                left: wall,
-                right: wall,
-                bottom: wall,
-                top: wall,
-            },
-        ];
         let (nx, ny, h) = (13, 11, 1.5e-3);
         let g = Grid::new(nx, ny, nx as f64 * h, ny as f64 * h);
         let mut rng = Stream::new(11, Purpose::InitialPositions, 0);
@@ -977,7 +977,7 @@ mod tests {
             k_gs[c] = 1e4 * rnd();
         }
         let [a_f, us, vs, th, _] = &fields;
-        for bc in sides {
+        for bc in Boundaries::three_kinds() {
             for variant in [
                 KtgfVariant::TransportFull,
                 KtgfVariant::TransportPressure,

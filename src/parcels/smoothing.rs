@@ -15,6 +15,7 @@
 //! does not conserve the grid integral of α_s; the DDPM reports the difference.
 
 use crate::boundary::Boundaries;
+use crate::fields::span;
 use crate::grid::Grid;
 
 /// The four face neighbours of every cell (periodic wrap; `u32::MAX` where a wall is).
@@ -138,12 +139,6 @@ impl Neighbours {
     }
 }
 
-/// The `m` values of `f` from `o` on.
-#[inline(always)]
-fn span(f: &[f64], o: usize, m: usize) -> &[f64] {
-    &f[o..o + m]
-}
-
 /// The neighbour weight w of a cell with `n_c` parcels whose neighbours hold `n_nb`.
 #[inline(always)]
 pub fn neighbour_weight(n_c: f64, n_nb: f64, n_min: f64) -> f64 {
@@ -234,6 +229,7 @@ impl Smoother<'_> {
                 let wc = at(w, c0);
                 for i in 0..m {
                     let sum = 0.0 + qw[i] + qe[i] + qs[i] + qn[i];
+                    // These cells have all four neighbours (`count` 4).
                     let v = (qc[i] + wc[i] * sum) / (1.0 + 4.0 * wc[i]);
                     o[i] = if wc[i] == 0.0 { qc[i] } else { v };
                 }
@@ -266,6 +262,7 @@ impl Smoother<'_> {
 
     /// Intensive field φ, mass-weighted by `mass` (cell sums), → smoothed `out`.
     /// A cell whose smoothed mass is zero gets 0.
+    ///
     /// The inner cells of a row as in [`Smoother::weights`], with the operations of
     /// [`Self::intensive_cell`].
     pub fn intensive(&self, w: &[f64], mass: &[f64], phi: &[f64], out: &mut [f64]) {
@@ -360,7 +357,6 @@ mod tests {
     /// walled all round.
     #[test]
     fn passes_are_their_cells_formulas() {
-        use crate::boundary::Boundary::NoSlipWall as W;
         let g = Grid::new(9, 7, 9.0, 7.0);
         let n = g.n_cells();
         // Counts 0–22, and an empty block whose middle cell has no parcel around it.
@@ -373,20 +369,7 @@ mod tests {
             .collect();
         let q: Vec<f64> = (0..n).map(|k| ((k * 31) % 17) as f64 * 0.01).collect();
         let phi: Vec<f64> = (0..n).map(|k| ((k * 13) % 11) as f64 - 5.0).collect();
-        for bc in [
-            Boundaries::periodic(),
-            Boundaries {
-                left: W,
-                right: W,
-                ..Boundaries::periodic()
-            },
-            Boundaries {
-                left: W,
-                right: W,
-                bottom: W,
-                top: W,
-            },
-        ] {
+        for bc in Boundaries::three_kinds() {
             let nb = Neighbours::new(&g, &bc);
             let sm = Smoother {
                 neighbours: &nb,

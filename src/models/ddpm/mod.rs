@@ -1040,12 +1040,7 @@ fn cell_pressure_gradient(
     [px, py]: [&mut [f64]; 2],
 ) {
     let gx = |i: usize, j: usize| {
-        let ie = if bc.periodic_x() {
-            crate::grid::wrap_once(i, g.nx)
-        } else {
-            i.clamp(1, g.nx - 1)
-        };
-        let iw = if ie == 0 { g.nx - 1 } else { ie - 1 };
+        let (ie, iw) = face_cells(i, g.nx, bc.periodic_x());
         (p.at(ie, j) - p.at(iw, j)) / g.dx
     };
     (px.par_chunks_mut(g.nx), py.par_chunks_mut(g.nx))
@@ -1065,15 +1060,10 @@ fn cell_pressure_gradient(
             for i in 0..m {
                 out[i] = 0.5 * ((pc[i] - pw[i]) / g.dx + (pe[i] - pc[i]) / g.dx);
             }
-            // ∂p/∂y − G on the faces below and above: wrapped at a periodic seam, or
-            // the first and last inner faces beside a wall, as `gx` does in x.
+            // ∂p/∂y − G on the faces below and above.
             let rows_y = |jj: usize| {
-                let jn = if bc.periodic_y() {
-                    crate::grid::wrap_once(jj, g.ny)
-                } else {
-                    jj.clamp(1, g.ny - 1)
-                };
-                (row(jn), row(if jn == 0 { g.ny - 1 } else { jn - 1 }))
+                let (jn, js) = face_cells(jj, g.ny, bc.periodic_y());
+                (row(jn), row(js))
             };
             let ((n0, s0), (n1, s1)) = (rows_y(j), rows_y(j + 1));
             let py = &mut py[..nx];
@@ -1084,10 +1074,22 @@ fn cell_pressure_gradient(
         });
 }
 
+/// The two cells across face k of an axis of n cells (face k lies below, or west of,
+/// cell k), the upper first: wrapped at a periodic seam, or, beside a wall, those of the
+/// first or last inner face.
+#[inline(always)]
+fn face_cells(k: usize, n: usize, periodic: bool) -> (usize, usize) {
+    let hi = if periodic {
+        crate::grid::wrap_once(k, n)
+    } else {
+        k.clamp(1, n - 1)
+    };
+    (hi, if hi == 0 { n - 1 } else { hi - 1 })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::boundary::Boundary;
 
     /// The per-cell pressure gradient is the cell-by-cell formula bit for bit: the mean
     /// of the two face gradients on each axis, a boundary face taking its inner
@@ -1097,47 +1099,21 @@ mod tests {
     fn pressure_gradient_is_the_cell_by_cell_formulas() {
         let (nx, ny) = (9, 7);
         let g = Grid::new(nx, ny, 0.009, 0.014);
-        let wall = Boundary::NoSlipWall;
-        let mut rng = crate::parcels::random::Stream::new(
-            3,
-            crate::parcels::random::Purpose::InitialPositions,
-            0,
-        );
+        let mut rng = Stream::new(3, Purpose::InitialPositions, 0);
         let mut p = CellField::new(&g, 0.0);
         p.data.iter_mut().for_each(|v| *v = rng.uniform() - 0.5);
         let g_mean = 0.37;
-        for bc in [
-            Boundaries::periodic(),
-            Boundaries {
-                left: wall,
-                right: wall,
-                ..Boundaries::periodic()
-            },
-            Boundaries {
-                left: wall,
-                right: wall,
-                bottom: wall,
-                top: wall,
-            },
-        ] {
-            let face = |i: usize, n: usize, periodic: bool| {
-                let hi = if periodic {
-                    crate::grid::wrap_once(i, n)
-                } else {
-                    i.clamp(1, n - 1)
-                };
-                (hi, if hi == 0 { n - 1 } else { hi - 1 })
-            };
+        for bc in Boundaries::three_kinds() {
             let (mut px, mut py) = (vec![0.0; nx * ny], vec![0.0; nx * ny]);
             cell_pressure_gradient(&g, &bc, &p, g_mean, [&mut px, &mut py]);
             for j in 0..ny {
                 for i in 0..nx {
                     let gx = |i: usize| {
-                        let (e, w) = face(i, nx, bc.periodic_x());
+                        let (e, w) = face_cells(i, nx, bc.periodic_x());
                         (p.at(e, j) - p.at(w, j)) / g.dx
                     };
                     let gy = |j: usize| {
-                        let (n, s) = face(j, ny, bc.periodic_y());
+                        let (n, s) = face_cells(j, ny, bc.periodic_y());
                         (p.at(i, n) - p.at(i, s)) / g.dy - g_mean
                     };
                     let c = g.cell(i, j);
