@@ -395,6 +395,7 @@ impl GasSolver {
                 flux_cell: vec![0.0; g.n_cells()],
                 flux_corner: vec![0.0; ncorner],
                 stencil: Stencil5::new(nu(f)),
+                indexed: false,
                 sol: Vec::new(),
                 resid: Vec::new(),
                 bicg: BiCgStab::default(),
@@ -1115,6 +1116,9 @@ struct MomentumWork {
     flux_cell: Vec<f64>,
     flux_corner: Vec<f64>,
     stencil: Stencil5,
+    /// Whether the stencil's neighbour indices, which depend on the frame alone, have
+    /// been written (by the first assembly; later ones write the coefficients only).
+    indexed: bool,
     sol: Vec<f64>,
     resid: Vec<f64>,
     bicg: BiCgStab,
@@ -1163,7 +1167,9 @@ impl MomentumStep<'_> {
             &w.flux_cell,
             &w.flux_corner,
             st,
+            !w.indexed,
         );
+        w.indexed = true;
         st.find_rows(fr.nua());
         let t1 = Instant::now();
         let nrow = st.n();
@@ -1254,8 +1260,10 @@ struct FrameInputs<'a> {
 /// Explicit fluxes (per unit area, outward in +a / +b) of the deferred convection
 /// correction and of the explicit viscous stress, at cell centres and nodes.
 ///
-/// As in [`assemble`], each row's ends go with the wrapping index tests and its inner
-/// points with their neighbours at a ± 1, a + 2 directly; the same expressions.
+/// The positions whose neighbours all exist without wrapping go by strips along the
+/// frame's contiguous direction ([`strips`]); the others (a row's ends, the seams, the
+/// sides) by [`Explicit::cell`] and [`Explicit::node`] with the wrapping index tests.
+/// The same expressions either way ([`explicit_fluxes_by_position`] is the reference).
 #[inline(never)]
 fn explicit_fluxes(
     fr: &Frame,
@@ -1273,39 +1281,118 @@ fn explicit_fluxes(
     // Cell centres (a, b), a ∈ 0..na: between normal faces a and a+1. Inner: the
     // faces a − 1 and a + 2 of the correction exist and none wraps.
     let inner = 1..fr.na.saturating_sub(2);
-    for b in 0..fr.nb {
-        for a in (0..fr.na).filter(|a| !inner.contains(a)) {
-            let along = (fr.face_a(a, 1).unwrap(), fr.face_a(a, -1), fr.face_a(a, 2));
-            fc[fr.c(a, b)] = ex.cell(a, b, along);
+    if fr.comp == 0 {
+        for b in 0..fr.nb {
+            for a in (0..fr.na).filter(|a| !inner.contains(a)) {
+                fc[fr.c(a, b)] = ex.cell_at(a, b);
+            }
+            if !inner.is_empty() {
+                let first = fr.c(inner.start, b);
+                strips::cells(&ex, inner.start, b, inner.len(), &mut fc[first..]);
+            }
         }
-        for a in inner.clone() {
-            fc[fr.c(a, b)] = ex.cell(a, b, (a + 1, Some(a - 1), Some(a + 2)));
+    } else {
+        for a in 0..fr.na {
+            if inner.contains(&a) {
+                let first = fr.c(a, 0);
+                strips::cells(&ex, a, 0, fr.nb, &mut fc[first..]);
+            } else {
+                for b in 0..fr.nb {
+                    fc[fr.c(a, b)] = ex.cell_at(a, b);
+                }
+            }
         }
     }
     // Nodes (a, b), a ∈ 0..na (a = na is the periodic copy or unused), b ∈ 0..=nb.
-    for b in 0..=fr.nb {
-        let interior_b = fr.pb || (b > 0 && b < fr.nb);
-        // The rows of the correction across: b (wrapped), b − 1, b − 2 and b + 1.
-        let across = interior_b.then(|| {
-            let bw = wrap_once(b, fr.nb);
-            (
-                bw,
-                fr.row_b(bw, -1).unwrap(),
-                fr.row_b(bw, -2),
-                fr.row_b(bw, 1),
-            )
-        });
-        let bt = if fr.pb { wrap_once(b, fr.nb) } else { b };
-        fk[fr.k(0, b)] = if fr.pa {
-            ex.node(0, b, bt, (fr.cell_a(0, -1).unwrap(), 0), across)
-        } else {
-            0.0
-        };
-        for a in 1..fr.na {
-            fk[fr.k(a, b)] = ex.node(a, b, bt, (a - 1, a), across);
+    if fr.comp == 0 {
+        for b in 0..=fr.nb {
+            let (bt, across) = fr.node_rows(b);
+            fk[fr.k(0, b)] = ex.node_at(0, b);
+            match across {
+                Some((bw, bm, Some(b2), Some(b1))) if fr.na > 1 => {
+                    let first = fr.k(1, b);
+                    let rows = (bw, bm, b2, b1);
+                    strips::nodes(&ex, (1, b), rows, bt, fr.na - 1, &mut fk[first..]);
+                }
+                _ => {
+                    for a in 1..fr.na {
+                        fk[fr.k(a, b)] = ex.node(a, b, bt, (a - 1, a), across);
+                    }
+                }
+            }
+        }
+    } else {
+        // Along b, the nodes 2 ≤ b ≤ nb − 2 have their rows of the correction across
+        // (b, b − 1, b − 2, b + 1) without wrapping.
+        let inner_b = 2..fr.nb.saturating_sub(1);
+        for a in 0..fr.na {
+            if a == 0 || inner_b.is_empty() {
+                for b in 0..=fr.nb {
+                    fk[fr.k(a, b)] = ex.node_at(a, b);
+                }
+                continue;
+            }
+            for b in (0..=fr.nb).filter(|b| !inner_b.contains(b)) {
+                fk[fr.k(a, b)] = ex.node_at(a, b);
+            }
+            let b = inner_b.start;
+            let first = fr.k(a, b);
+            let rows = (b, b - 1, b - 2, b + 1);
+            strips::nodes(&ex, (a, b), rows, b, inner_b.len(), &mut fk[first..]);
         }
     }
 }
+
+/// [`explicit_fluxes`] position by position with [`Explicit::cell_at`] and
+/// [`Explicit::node_at`]: the reference the strips are tested against.
+#[cfg(test)]
+fn explicit_fluxes_by_position(
+    fr: &Frame,
+    inp: &FrameInputs,
+    set: &GasSettings,
+    fc: &mut [f64],
+    fk: &mut [f64],
+) {
+    let ex = Explicit {
+        fr,
+        inp,
+        mu: set.viscosity,
+        conv: set.convection,
+    };
+    for b in 0..fr.nb {
+        for a in 0..fr.na {
+            fc[fr.c(a, b)] = ex.cell_at(a, b);
+        }
+    }
+    for b in 0..=fr.nb {
+        for a in 0..fr.na {
+            fk[fr.k(a, b)] = ex.node_at(a, b);
+        }
+    }
+}
+
+impl Frame {
+    /// Node row b's stored tangential-face row and its rows of the correction across
+    /// (b wrapped, b − 1, b − 2, b + 1; None on a non-periodic side).
+    #[inline(always)]
+    fn node_rows(&self, b: usize) -> (usize, NodeRows) {
+        let interior_b = self.pb || (b > 0 && b < self.nb);
+        let across = interior_b.then(|| {
+            let bw = wrap_once(b, self.nb);
+            (
+                bw,
+                self.row_b(bw, -1).unwrap(),
+                self.row_b(bw, -2),
+                self.row_b(bw, 1),
+            )
+        });
+        let bt = if self.pb { wrap_once(b, self.nb) } else { b };
+        (bt, across)
+    }
+}
+
+/// The rows (b, b − 1, b − 2, b + 1) of a node's correction across.
+type NodeRows = Option<(usize, usize, Option<usize>, Option<usize>)>;
 
 /// What the explicit fluxes of one component are computed from.
 struct Explicit<'a> {
@@ -1316,6 +1403,29 @@ struct Explicit<'a> {
 }
 
 impl Explicit<'_> {
+    /// The flux at cell centre (a, b), its faces along found with the wrapping tests.
+    #[inline(always)]
+    fn cell_at(&self, a: usize, b: usize) -> f64 {
+        let fr = self.fr;
+        let along = (fr.face_a(a, 1).unwrap(), fr.face_a(a, -1), fr.face_a(a, 2));
+        self.cell(a, b, along)
+    }
+
+    /// The flux at node (a, b), a ∈ 0..na, its cells and rows found with the wrapping
+    /// tests (0 at a = 0 on a non-periodic side).
+    #[inline(always)]
+    fn node_at(&self, a: usize, b: usize) -> f64 {
+        let fr = self.fr;
+        let (bt, across) = fr.node_rows(b);
+        if a > 0 {
+            self.node(a, b, bt, (a - 1, a), across)
+        } else if fr.pa {
+            self.node(0, b, bt, (fr.cell_a(0, -1).unwrap(), 0), across)
+        } else {
+            0.0
+        }
+    }
+
     /// The flux at cell centre (a, b); `(a1, am, a2)` are the normal faces a + 1, a − 1
     /// and a + 2 (None past a non-periodic end).
     #[inline(always)]
@@ -1354,7 +1464,7 @@ impl Explicit<'_> {
         b: usize,
         bt: usize,
         (am, ac): (usize, usize),
-        across: Option<(usize, usize, Option<usize>, Option<usize>)>,
+        across: NodeRows,
     ) -> f64 {
         let Explicit { fr, inp, mu, conv } = *self;
         let u = inp.uext;
@@ -1409,18 +1519,6 @@ impl Frame {
     fn inner_faces(&self) -> std::ops::Range<usize> {
         1..self.na.saturating_sub(1)
     }
-
-    /// [`Frame::reach`] of an inner face, without the wrapping tests.
-    #[inline(always)]
-    fn inner_reach(a: usize, north: Option<usize>, south: Option<usize>) -> Reach {
-        Reach {
-            cell_w: a - 1,
-            face_e: a + 1,
-            face_w: a - 1,
-            north,
-            south,
-        }
-    }
 }
 
 /// What the rows of one component's predictor are assembled from.
@@ -1439,6 +1537,25 @@ struct Assembly<'a> {
 }
 
 impl Assembly<'_> {
+    /// The row of normal face (a, b), a ∈ 0..nua, its reach found with the wrapping
+    /// tests; on a non-periodic a's end, the fixed value of the face.
+    #[inline(always)]
+    fn face_at(&self, st: &mut Stencil5, a: usize, b: usize) {
+        let fr = self.fr;
+        if !fr.pa && (a == 0 || a == fr.na) {
+            let row = a + fr.nua() * b;
+            for d in 0..4 {
+                st.anb[d][row] = 0.0;
+                st.nb[d][row] = row as u32;
+            }
+            st.ap[row] = 1.0;
+            st.b[row] = self.inp.un[fr.n(a, b)];
+            return;
+        }
+        let (north, south) = (fr.row_b(b, 1), fr.row_b(b, -1));
+        self.face(st, a, b, fr.node_row_above(b), fr.reach(a, north, south));
+    }
+
     /// The row of normal face (a, b) whose reach is r; kb1 is node row b + 1 as stored.
     #[inline(always)]
     fn face(&self, st: &mut Stencil5, a: usize, b: usize, kb1: usize, r: Reach) {
@@ -1522,9 +1639,12 @@ impl Assembly<'_> {
 
 /// Assembles the predictor system of one component.
 ///
-/// Each row of faces goes in two loops: its ends (and, where a is not periodic, the
-/// boundary faces with their fixed value) with the wrapping index tests, and its inner
-/// faces with the neighbours at a ± 1 directly; both evaluate the same expressions.
+/// The inner faces whose rows b ± 1 exist without wrapping go by strips along the
+/// frame's contiguous direction ([`strips`]); the others (a row's ends, the seams and,
+/// where a is not periodic, the boundary faces with their fixed value) by
+/// [`Assembly::face`] with the wrapping index tests. The same expressions either way
+/// ([`assemble_by_position`] is the reference). The strips write their rows' neighbour
+/// indices only with `indices` (they depend on the frame alone).
 #[allow(clippy::too_many_arguments)]
 #[inline(never)]
 fn assemble(
@@ -1537,6 +1657,7 @@ fn assemble(
     fc: &[f64],
     fk: &[f64],
     st: &mut Stencil5,
+    indices: bool,
 ) {
     let asm = Assembly {
         fr,
@@ -1550,63 +1671,203 @@ fn assemble(
         gravity: set.gravity[fr.comp],
         g_mean,
     };
-    let nua = fr.nua();
     let inner = fr.inner_faces();
+    // The y component's face rows whose rows b ± 1 exist without wrapping.
+    let inner_b = 1..fr.nb.saturating_sub(1);
     for b in 0..fr.nb {
-        let kb1 = if fr.pb {
-            wrap_once(b + 1, fr.nb)
-        } else {
-            b + 1
-        };
-        let (north, south) = (fr.row_b(b, 1), fr.row_b(b, -1));
-        for a in (0..nua).filter(|a| !inner.contains(a)) {
-            if !fr.pa && (a == 0 || a == fr.na) {
-                let row = a + nua * b;
-                for d in 0..4 {
-                    st.anb[d][row] = 0.0;
-                    st.nb[d][row] = row as u32;
-                }
-                st.ap[row] = 1.0;
-                st.b[row] = inp.un[fr.n(a, b)];
-                continue;
+        let by_strip = if fr.comp == 0 {
+            match (fr.row_b(b, 1), fr.row_b(b, -1)) {
+                (Some(north), Some(south)) => Some((north, south)),
+                _ => None,
             }
-            asm.face(st, a, b, kb1, fr.reach(a, north, south));
+        } else {
+            inner_b.contains(&b).then_some((b + 1, b - 1))
+        };
+        for a in 0..fr.nua() {
+            if by_strip.is_none() || !inner.contains(&a) {
+                asm.face_at(st, a, b);
+            }
         }
-        for a in inner.clone() {
-            asm.face(st, a, b, kb1, Frame::inner_reach(a, north, south));
+        if let (0, Some(rows)) = (fr.comp, by_strip) {
+            strips::x_row(&asm, st, b, fr.node_row_above(b), rows, indices);
+        }
+    }
+    if fr.comp == 1 && !inner_b.is_empty() {
+        strips::y_columns(&asm, st, inner, indices);
+    }
+}
+
+/// [`assemble`] face by face with [`Assembly::face_at`]: the reference the strips are
+/// tested against.
+#[cfg(test)]
+#[allow(clippy::too_many_arguments)]
+fn assemble_by_position(
+    fr: &Frame,
+    inp: &FrameInputs,
+    set: &GasSettings,
+    dt: f64,
+    bdf: (f64, f64, f64),
+    g_mean: f64,
+    fc: &[f64],
+    fk: &[f64],
+    st: &mut Stencil5,
+) {
+    let asm = Assembly {
+        fr,
+        inp,
+        fc,
+        fk,
+        rho: set.density,
+        mu: set.viscosity,
+        dt,
+        bdf,
+        gravity: set.gravity[fr.comp],
+        g_mean,
+    };
+    for b in 0..fr.nb {
+        for a in 0..fr.nua() {
+            asm.face_at(st, a, b);
         }
     }
 }
+
+impl Frame {
+    /// Node row b + 1 as stored (row 0 past the last on a periodic side).
+    #[inline(always)]
+    fn node_row_above(&self, b: usize) -> usize {
+        if self.pb {
+            wrap_once(b + 1, self.nb)
+        } else {
+            b + 1
+        }
+    }
+}
+
+mod strips;
 
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::grid::Grid;
 
-    /// The inner faces' short-cut reach is the wrapped one, on every kind of side.
+    /// The explicit fluxes and the predictor rows by strips are those of every position
+    /// by itself (`explicit_fluxes_by_position`, `assemble_by_position`), bit for bit:
+    /// both components, every convection scheme, five kinds of sides, grids whose strips
+    /// are one entry long or longer than a buffer, and inputs whose fluxes take both
+    /// signs and whose velocities repeat (the limiter's zero jump).
     #[test]
-    fn inner_reach_is_the_wrapped_reach() {
-        let g = Grid::new(7, 5, 0.1, 0.2);
+    fn strips_are_the_position_by_position_rows() {
+        use crate::parcels::random::{Purpose, Stream};
         let periodic = Boundary::Periodic;
         let wall = Boundary::NoSlipWall;
-        for (lr, bt) in [
-            (periodic, periodic),
-            (wall, periodic),
-            (periodic, wall),
-            (wall, wall),
-        ] {
-            let bc = Boundaries {
-                left: lr,
-                right: lr,
-                bottom: bt,
-                top: bt,
-            };
-            for fr in [Frame::x(&g, &bc), Frame::y(&g, &bc)] {
-                assert_eq!(fr.inner_faces(), 1..fr.na - 1);
-                for b in 0..fr.nb {
-                    let (n, s) = (fr.row_b(b, 1), fr.row_b(b, -1));
-                    for a in fr.inner_faces() {
-                        assert_eq!(Frame::inner_reach(a, n, s), fr.reach(a, n, s), "{a} {b}");
+        let inlet = Boundary::VelocityInlet {
+            velocity: [0.3, 2.0],
+        };
+        let outlet = Boundary::PressureOutlet { pressure: 0.0 };
+        let sides = [
+            (periodic, periodic, periodic, periodic),
+            (wall, wall, periodic, periodic),
+            (periodic, periodic, wall, Boundary::FreeSlipWall),
+            (wall, wall, wall, wall),
+            (wall, Boundary::FreeSlipWall, inlet, outlet),
+        ];
+        let schemes = [
+            Convection::Upwind,
+            Convection::Central,
+            Convection::Quick,
+            Convection::BoundedQuick,
+            Convection::VanLeer,
+            Convection::Minmod,
+            Convection::Koren,
+            Convection::Superbee,
+        ];
+        let mut rng = Stream::new(11, Purpose::Injection, 0);
+        let mut draw = |n: usize, lo: f64, hi: f64| -> Vec<f64> {
+            (0..n)
+                .map(|k| {
+                    // Every seventh value repeated, for jumps of zero.
+                    let v = lo + (hi - lo) * rng.uniform();
+                    if k % 7 == 3 { 0.25 } else { v }
+                })
+                .collect()
+        };
+        for (nx, ny) in [(37, 6), (7, 5), (4, 38), (3, 3)] {
+            let g = Grid::new(nx, ny, 0.1, 0.2);
+            let (nxf, nyf) = ((nx + 1) * ny, nx * (ny + 1));
+            let (ncell, ncorner) = (nx * ny, (nx + 1) * (ny + 1));
+            for (left, right, bottom, top) in sides {
+                let bc = Boundaries {
+                    left,
+                    right,
+                    bottom,
+                    top,
+                };
+                for (comp, fr) in [Frame::x(&g, &bc), Frame::y(&g, &bc)].iter().enumerate() {
+                    let (nn, nt) = if comp == 0 { (nxf, nyf) } else { (nyf, nxf) };
+                    let vel =
+                        |draw: &mut dyn FnMut(usize, f64, f64) -> Vec<f64>, n| draw(n, -1.0, 1.0);
+                    let (un, up, uext) =
+                        (vel(&mut draw, nn), vel(&mut draw, nn), vel(&mut draw, nn));
+                    let wext = vel(&mut draw, nt);
+                    let al: [Vec<f64>; 3] = std::array::from_fn(|_| draw(nn, 0.4, 1.0));
+                    let (fn_, ft) = (vel(&mut draw, nn), vel(&mut draw, nt));
+                    let (a_cell, a_corner) = (draw(ncell, 0.4, 1.0), draw(ncorner, 0.4, 1.0));
+                    let p = draw(ncell, -50.0, 50.0);
+                    let (k, us) = (draw(nn, 0.0, 300.0), vel(&mut draw, nn));
+                    let inp = FrameInputs {
+                        un: &un,
+                        up: &up,
+                        uext: &uext,
+                        wext: &wext,
+                        al: [&al[0], &al[1], &al[2]],
+                        fn_: &fn_,
+                        ft: &ft,
+                        a_cell: &a_cell,
+                        a_corner: &a_corner,
+                        p: &p,
+                        k: &k,
+                        us: &us,
+                    };
+                    for conv in schemes {
+                        let set = GasSettings {
+                            convection: conv,
+                            viscosity: 0.37,
+                            ..GasSettings::default()
+                        };
+                        let mut fluxes = [(); 2].map(|_| (vec![0.0; ncell], vec![0.0; ncorner]));
+                        let [(fc, fk), (fc_ref, fk_ref)] = &mut fluxes;
+                        explicit_fluxes(fr, &inp, &set, fc, fk);
+                        explicit_fluxes_by_position(fr, &inp, &set, fc_ref, fk_ref);
+                        let what = format!("{nx}×{ny} {bc:?} component {comp} {conv:?}");
+                        let same = |v: &[f64], r: &[f64], name: &str| {
+                            let bad = v
+                                .iter()
+                                .zip(r)
+                                .position(|(v, r)| v.to_bits() != r.to_bits());
+                            if let Some(i) = bad {
+                                panic!("{name} {i}: {} against {}, {what}", v[i], r[i]);
+                            }
+                        };
+                        same(fc, fc_ref, "cell");
+                        same(fk, fk_ref, "node");
+                        let mut st = Stencil5::new(fr.nua() * fr.nb);
+                        let mut st_ref = st.clone();
+                        // Twice: the second assembly writes no strip's indices and
+                        // finds the first's (the coefficients written over a first
+                        // set from other inputs).
+                        let (dt, bdf, g_mean) = (1e-3, (1.5, -2.0, 0.5), 3.5);
+                        let mut fc2 = fc.clone();
+                        fc2.reverse();
+                        assemble(fr, &inp, &set, dt, bdf, g_mean, &fc2, fk, &mut st, true);
+                        assemble(fr, &inp, &set, dt, bdf, g_mean, fc, fk, &mut st, false);
+                        assemble_by_position(fr, &inp, &set, dt, bdf, g_mean, fc, fk, &mut st_ref);
+                        same(&st.ap, &st_ref.ap, "a_P of row");
+                        same(&st.b, &st_ref.b, "b of row");
+                        for d in 0..4 {
+                            same(&st.anb[d], &st_ref.anb[d], &format!("a_nb {d} of row"));
+                            let bad = st.nb[d].iter().zip(&st_ref.nb[d]).position(|(v, r)| v != r);
+                            assert!(bad.is_none(), "neighbour {d} of row {bad:?}, {what}");
+                        }
                     }
                 }
             }

@@ -1,0 +1,356 @@
+//! The momentum predictor's explicit fluxes and rows on strips: runs of positions along
+//! the direction in which every array of a component's frame is contiguous (a for the
+//! x component, whose a runs along x; b for the y component, whose b runs along x). On
+//! such a run each value a position reads sits one entry after the previous position's,
+//! so the run's inputs are slices of one length and the loops have no branch: the
+//! compiler checks their bounds once and runs them vector-wide.
+//!
+//! Each loop body is the expression of [`Explicit::cell`], [`Explicit::node`] or
+//! [`Assembly::face`] for a position whose neighbours all exist without wrapping, with
+//! its operations in the same order (the upwind choice and the limiter's zero jump
+//! taken by selects), so it gives the same bits. The positions at a side, at a seam or
+//! past a non-periodic end go by those functions (`explicit_fluxes`, `assemble`).
+
+use super::{Assembly, Explicit};
+use crate::fields::span;
+use crate::operators::Convection;
+use crate::solvers::stencil::{E, N, S, Stencil5, W};
+
+/// The most positions a strip of rows takes at once: the y component's rows are
+/// strided in the stencil, so they are computed into buffers of this length first.
+const STRIP: usize = 32;
+
+// The strips index a stencil's neighbour arrays in this order.
+const _: () = assert!(W == 0 && E == 1 && S == 2 && N == 3);
+
+/// The convection schemes by a number, for the strip loops' constant parameter (a
+/// scheme known at compile time, so that the limiter's `match` folds away).
+const SCHEMES: [Convection; 8] = [
+    Convection::Upwind,
+    Convection::Central,
+    Convection::Quick,
+    Convection::BoundedQuick,
+    Convection::VanLeer,
+    Convection::Minmod,
+    Convection::Koren,
+    Convection::Superbee,
+];
+
+/// `$f::<C>($args)` with C the number of `$conv` in [`SCHEMES`].
+macro_rules! by_scheme {
+    ($conv:expr, $f:ident($($arg:expr),* $(,)?)) => {
+        match SCHEMES.iter().position(|&s| s == $conv) {
+            Some(0) => $f::<0>($($arg),*),
+            Some(1) => $f::<1>($($arg),*),
+            Some(2) => $f::<2>($($arg),*),
+            Some(3) => $f::<3>($($arg),*),
+            Some(4) => $f::<4>($($arg),*),
+            Some(5) => $f::<5>($($arg),*),
+            Some(6) => $f::<6>($($arg),*),
+            _ => $f::<7>($($arg),*),
+        }
+    };
+}
+
+/// [`Convection::correction`] with its zero jump taken by a select (the quotient it
+/// then skips is computed and dropped).
+#[inline(always)]
+fn correction(conv: Convection, far: f64, up: f64, down: f64) -> f64 {
+    let jump = down - up;
+    let value = 0.5 * conv.psi((up - far) / jump) * jump;
+    if jump == 0.0 { 0.0 } else { value }
+}
+
+/// The deferred correction `flux · (φ_f − φ_C)` of a face with upwind side chosen by the
+/// sign of `flux`: (far, up, down) = `pos` where flux ≥ 0, else `neg`.
+#[inline(always)]
+fn corrected(conv: Convection, flux: f64, pos: (f64, f64, f64), neg: (f64, f64, f64)) -> f64 {
+    if conv == Convection::Upwind {
+        return 0.0;
+    }
+    let (far, up, down) = if flux >= 0.0 { pos } else { neg };
+    flux * correction(conv, far, up, down)
+}
+
+/// The explicit fluxes of the `len` cells from (a, b) on along the frame's contiguous
+/// direction, into `out` (which starts at the first): cells whose faces a − 1 and a + 2
+/// exist without wrapping.
+pub(super) fn cells(ex: &Explicit, a: usize, b: usize, len: usize, out: &mut [f64]) {
+    let mut k0 = 0;
+    while k0 < len {
+        let m = (len - k0).min(STRIP);
+        let mut buf = [0.0; STRIP];
+        let (a, b) = if ex.fr.comp == 0 {
+            (a + k0, b)
+        } else {
+            (a, b + k0)
+        };
+        by_scheme!(ex.conv, cells_with(ex, a, b, m, &mut buf));
+        out[k0..k0 + m].copy_from_slice(&buf[..m]);
+        k0 += m;
+    }
+}
+
+/// [`cells`] for the scheme `SCHEMES[C]`, `len` ≤ [`STRIP`] cells into a buffer.
+#[inline(never)]
+fn cells_with<const C: usize>(
+    ex: &Explicit,
+    a: usize,
+    b: usize,
+    len: usize,
+    out: &mut [f64; STRIP],
+) {
+    let conv = SCHEMES[C];
+    let Explicit { fr, inp, mu, .. } = *ex;
+    let u = inp.uext;
+    let sl = |f, i| span(f, i, len);
+    let (fn0, fn1) = (sl(inp.fn_, fr.n(a, b)), sl(inp.fn_, fr.n(a + 1, b)));
+    let (um, u0) = (sl(u, fr.n(a - 1, b)), sl(u, fr.n(a, b)));
+    let (u1, u2) = (sl(u, fr.n(a + 1, b)), sl(u, fr.n(a + 2, b)));
+    let (w0, w1) = (sl(inp.wext, fr.t(a, b)), sl(inp.wext, fr.t(a, b + 1)));
+    let ac = sl(inp.a_cell, fr.c(a, b));
+    let (ha, hb) = (fr.ha, fr.hb);
+    for (k, out) in out[..len].iter_mut().enumerate() {
+        let flux = 0.5 * (fn0[k] + fn1[k]);
+        let corr = corrected(conv, flux, (um[k], u0[k], u1[k]), (u2[k], u1[k], u0[k]));
+        let dudn = (u1[k] - u0[k]) / ha;
+        let dwdt = (w1[k] - w0[k]) / hb;
+        let tau = ac[k] * mu * (dudn - 2.0 / 3.0 * (dudn + dwdt));
+        *out = corr - tau;
+    }
+}
+
+/// The explicit fluxes of the `len` nodes from (a, b) on, a ≥ 1 (between cells a − 1
+/// and a), into `out`; `(bw, bm, b2, b1)` the rows b, b − 1, b − 2 and b + 1 of the
+/// correction across and `bt` the node's tangential-face row, all of the first node,
+/// none past a side.
+pub(super) fn nodes(
+    ex: &Explicit,
+    (a, b): (usize, usize),
+    (bw, bm, b2, b1): (usize, usize, usize, usize),
+    bt: usize,
+    len: usize,
+    out: &mut [f64],
+) {
+    let mut k0 = 0;
+    while k0 < len {
+        let m = (len - k0).min(STRIP);
+        let mut buf = [0.0; STRIP];
+        // Along b every row moves with the node; along a none does.
+        let (a, (b, bw, bm, b2, b1, bt)) = if ex.fr.comp == 0 {
+            (a + k0, (b, bw, bm, b2, b1, bt))
+        } else {
+            (a, (b + k0, bw + k0, bm + k0, b2 + k0, b1 + k0, bt + k0))
+        };
+        let rows = (bw, bm, b2, b1);
+        by_scheme!(ex.conv, nodes_with(ex, (a, b), rows, bt, m, &mut buf));
+        out[k0..k0 + m].copy_from_slice(&buf[..m]);
+        k0 += m;
+    }
+}
+
+/// [`nodes`] for the scheme `SCHEMES[C]`, `len` ≤ [`STRIP`] nodes into a buffer.
+#[inline(never)]
+fn nodes_with<const C: usize>(
+    ex: &Explicit,
+    (a, b): (usize, usize),
+    (bw, bm, b2, b1): (usize, usize, usize, usize),
+    bt: usize,
+    len: usize,
+    out: &mut [f64; STRIP],
+) {
+    let conv = SCHEMES[C];
+    let Explicit { fr, inp, mu, .. } = *ex;
+    let u = inp.uext;
+    let sl = |f, i| span(f, i, len);
+    let (ftm, ftc) = (sl(inp.ft, fr.t(a - 1, bw)), sl(inp.ft, fr.t(a, bw)));
+    let (u2, um) = (sl(u, fr.n(a, b2)), sl(u, fr.n(a, bm)));
+    let (uc, u1) = (sl(u, fr.n(a, bw)), sl(u, fr.n(a, b1)));
+    let (wc, wm) = (sl(inp.wext, fr.t(a, bt)), sl(inp.wext, fr.t(a - 1, bt)));
+    let ak = sl(inp.a_corner, fr.k(a, b));
+    let ha = fr.ha;
+    for (k, out) in out[..len].iter_mut().enumerate() {
+        let flux = 0.5 * (ftm[k] + ftc[k]);
+        let corr = corrected(conv, flux, (u2[k], um[k], uc[k]), (u1[k], uc[k], um[k]));
+        let dwdn = (wc[k] - wm[k]) / ha;
+        let tau = ak[k] * mu * dwdn;
+        *out = corr - tau;
+    }
+}
+
+/// The outputs of a strip of predictor rows, entry k for its k-th row: a_P, the
+/// right-hand side and the neighbour coefficients W, E, S, N.
+type RowsOut = [[f64; STRIP]; 6];
+
+/// The predictor rows of the `len` normal faces from (a, b) on, faces 1 ≤ a ≤ na − 2
+/// with rows b ± 1 on both sides (whose indices the callers write); `kb1` is node row
+/// b + 1 as stored for the first face.
+#[inline(never)]
+fn rows(asm: &Assembly, (a, b): (usize, usize), kb1: usize, len: usize, out: &mut RowsOut) {
+    let Assembly {
+        fr,
+        inp,
+        fc,
+        fk,
+        rho,
+        mu,
+        dt,
+        bdf: (a0, a1, a2),
+        gravity,
+        g_mean,
+    } = *asm;
+    let (ha, hb) = (fr.ha, fr.hb);
+    let comp_y = fr.comp == 1;
+    let sl = |f, i| span(f, i, len);
+    let f = fr.n(a, b);
+    let (al0, al1, al2) = (sl(inp.al[0], f), sl(inp.al[1], f), sl(inp.al[2], f));
+    let (un, up, kk, us) = (sl(inp.un, f), sl(inp.up, f), sl(inp.k, f), sl(inp.us, f));
+    let (pc, pw) = (sl(inp.p, fr.c(a, b)), sl(inp.p, fr.c(a - 1, b)));
+    let (fcc, fcw) = (sl(fc, fr.c(a, b)), sl(fc, fr.c(a - 1, b)));
+    let (fkn, fks) = (sl(fk, fr.k(a, kb1)), sl(fk, fr.k(a, b)));
+    let (fnc, fne, fnw) = (
+        sl(inp.fn_, f),
+        sl(inp.fn_, fr.n(a + 1, b)),
+        sl(inp.fn_, fr.n(a - 1, b)),
+    );
+    let (acc, acw) = (sl(inp.a_cell, fr.c(a, b)), sl(inp.a_cell, fr.c(a - 1, b)));
+    let (ftnw, ftnc) = (sl(inp.ft, fr.t(a - 1, kb1)), sl(inp.ft, fr.t(a, kb1)));
+    let (ftsw, ftsc) = (sl(inp.ft, fr.t(a - 1, b)), sl(inp.ft, fr.t(a, b)));
+    // The volume fraction at node row b + 1 itself (stored past a periodic seam too).
+    let (akn, aks) = (
+        sl(inp.a_corner, fr.k(a, b + 1)),
+        sl(inp.a_corner, fr.k(a, b)),
+    );
+    let [ap, rhs, aw, ae, as_, an] = out;
+    let (ap, rhs) = (&mut ap[..len], &mut rhs[..len]);
+    let (aw, ae, as_, an) = (
+        &mut aw[..len],
+        &mut ae[..len],
+        &mut as_[..len],
+        &mut an[..len],
+    );
+    for k in 0..len {
+        let mut p = a0 * rho * al0[k] / dt + kk[k];
+        let mut r = -(a1 * rho * al1[k] * un[k] + a2 * rho * al2[k] * up[k]) / dt
+            - al0[k] * (pc[k] - pw[k]) / ha
+            + al0[k] * rho * gravity
+            + kk[k] * us[k];
+        if comp_y {
+            r += al0[k] * g_mean;
+        }
+        r -= (fcc[k] - fcw[k]) / ha + (fkn[k] - fks[k]) / hb;
+        // East (cell a, face a + 1), west (cell a − 1, face a − 1).
+        let fout = 0.5 * (fnc[k] + fne[k]) / ha;
+        let dcoef = acc[k] * mu / (ha * ha);
+        p += fout.max(0.0) + dcoef;
+        ae[k] = (-fout).max(0.0) + dcoef;
+        let fout = -(0.5 * (fnw[k] + fnc[k])) / ha;
+        let dcoef = acw[k] * mu / (ha * ha);
+        p += fout.max(0.0) + dcoef;
+        aw[k] = (-fout).max(0.0) + dcoef;
+        // North (node row b + 1), south (node row b).
+        let fout = 0.5 * (ftnw[k] + ftnc[k]) / hb;
+        let dcoef = akn[k] * mu / (hb * hb);
+        p += fout.max(0.0) + dcoef;
+        an[k] = (-fout).max(0.0) + dcoef;
+        let fout = -(0.5 * (ftsw[k] + ftsc[k])) / hb;
+        let dcoef = aks[k] * mu / (hb * hb);
+        p += fout.max(0.0) + dcoef;
+        as_[k] = (-fout).max(0.0) + dcoef;
+        ap[k] = p;
+        rhs[k] = r;
+    }
+}
+
+/// The x component's inner faces 1 ≤ a ≤ na − 2 of face row b, whose rows b ± 1 are
+/// `north` and `south`: strips along a, copied into the stencil's rows (which run
+/// along a too); their neighbour indices too with `indices`.
+pub(super) fn x_row(
+    asm: &Assembly,
+    st: &mut Stencil5,
+    b: usize,
+    kb1: usize,
+    (north, south): (usize, usize),
+    indices: bool,
+) {
+    let fr = asm.fr;
+    debug_assert_eq!(fr.comp, 0);
+    let nua = fr.nua();
+    let inner = fr.inner_faces();
+    let mut a = inner.start;
+    while a < inner.end {
+        let len = (inner.end - a).min(STRIP);
+        let mut buf = [[0.0; STRIP]; 6];
+        rows(asm, (a, b), kb1, len, &mut buf);
+        let first = a + nua * b;
+        let range = first..first + len;
+        st.ap[range.clone()].copy_from_slice(&buf[0][..len]);
+        st.b[range.clone()].copy_from_slice(&buf[1][..len]);
+        for d in 0..4 {
+            st.anb[d][range.clone()].copy_from_slice(&buf[2 + d][..len]);
+        }
+        if !indices {
+            a += len;
+            continue;
+        }
+        for (k, row) in range.enumerate() {
+            st.nb[W][row] = (row - 1) as u32;
+            st.nb[E][row] = (row + 1) as u32;
+            st.nb[S][row] = (a + k + nua * south) as u32;
+            st.nb[N][row] = (a + k + nua * north) as u32;
+        }
+        a += len;
+    }
+}
+
+/// How many faces along a the y component's strips take side by side: their rows are
+/// then written to the stencil a run of this many adjacent rows at a time, rather than
+/// one row a stencil row apart (`nua` entries) at a time.
+const COLUMNS: usize = 8;
+
+/// The y component's rows of the inner faces `faces` (within 1 ≤ a ≤ na − 2) for the
+/// face rows 1 ≤ b ≤ nb − 2: strips along b, [`COLUMNS`] faces side by side, computed
+/// into buffers and written to the stencil's rows a + nua b; their neighbour indices
+/// too with `indices`.
+pub(super) fn y_columns(
+    asm: &Assembly,
+    st: &mut Stencil5,
+    faces: std::ops::Range<usize>,
+    indices: bool,
+) {
+    let fr = asm.fr;
+    debug_assert_eq!(fr.comp, 1);
+    let nua = fr.nua();
+    let end_b = fr.nb.saturating_sub(1);
+    let mut buf = [[[0.0; STRIP]; 6]; COLUMNS];
+    for a0 in faces.clone().step_by(COLUMNS) {
+        let width = (faces.end - a0).min(COLUMNS);
+        let mut start = 1;
+        while start < end_b {
+            let len = (end_b - start).min(STRIP);
+            for (j, buf) in buf[..width].iter_mut().enumerate() {
+                rows(asm, (a0 + j, start), start + 1, len, buf);
+            }
+            for k in 0..len {
+                let first = a0 + nua * (start + k);
+                for (j, buf) in buf[..width].iter().enumerate() {
+                    let row = first + j;
+                    st.ap[row] = buf[0][k];
+                    st.b[row] = buf[1][k];
+                    for d in 0..4 {
+                        st.anb[d][row] = buf[2 + d][k];
+                    }
+                }
+                if indices {
+                    for row in first..first + width {
+                        st.nb[W][row] = (row - 1) as u32;
+                        st.nb[E][row] = (row + 1) as u32;
+                        st.nb[S][row] = (row - nua) as u32;
+                        st.nb[N][row] = (row + nua) as u32;
+                    }
+                }
+            }
+            start += len;
+        }
+    }
+}
