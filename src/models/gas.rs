@@ -1175,10 +1175,9 @@ impl MomentumStep<'_> {
         let nrow = st.n();
         w.sol.resize(nrow, 0.0);
         w.resid.resize(nrow, 0.0);
-        let nua = fr.nua();
-        for b in 0..fr.nb {
-            for a in 0..nua {
-                w.sol[a + nua * b] = uext[fr.n(a, b)];
+        for run in fr.runs() {
+            for k in 0..run.len {
+                w.sol[run.row + run.stride * k] = uext[run.face + k];
             }
         }
         let stats = w.bicg.solve(
@@ -1199,18 +1198,30 @@ impl MomentumStep<'_> {
         }
         // Conservative evaluation: u ← u + r / M, M the mass-and-drag diagonal.
         st.apply(&w.sol, &mut w.resid);
-        for b in 0..fr.nb {
-            for a in 0..nua {
-                let row = a + nua * b;
-                let f = fr.n(a, b);
-                let boundary = !fr.pa && (a == 0 || a == fr.na);
-                let m = a0 * rho * al[0][f] / dt + kk[f];
-                ustar[f] = if boundary {
-                    w.sol[row]
-                } else {
-                    w.sol[row] + (st.b[row] - w.resid[row]) / m
-                };
-                beta[f] = if boundary { 0.0 } else { al[0][f] / m };
+        for run in fr.runs() {
+            let Run {
+                face,
+                row,
+                stride,
+                len,
+                fixed,
+            } = run;
+            let faces = face..face + len;
+            let (al0, kk) = (&al[0][faces.clone()], &kk[faces.clone()]);
+            let (ustar, beta) = (&mut ustar[faces.clone()], &mut beta[faces]);
+            let (sol, rhs, resid) = (&w.sol[row..], &st.b[row..], &w.resid[row..]);
+            if fixed {
+                for k in 0..len {
+                    ustar[k] = sol[stride * k];
+                    beta[k] = 0.0;
+                }
+                continue;
+            }
+            for k in 0..len {
+                let m = a0 * rho * al0[k] / dt + kk[k];
+                let r = stride * k;
+                ustar[k] = sol[r] + (rhs[r] - resid[r]) / m;
+                beta[k] = al0[k] / m;
             }
         }
         // Periodic copy, outlet faces (zero-gradient predictor, β of the face).
@@ -1731,6 +1742,58 @@ fn assemble_by_position(
     }
 }
 
+/// A run of normal faces adjacent in the frame's arrays, from `face` on, and their
+/// predictor rows, from `row` on, `stride` apart; `fixed` for faces of a fixed value
+/// (a non-periodic a's ends).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Run {
+    face: usize,
+    row: usize,
+    stride: usize,
+    len: usize,
+    fixed: bool,
+}
+
+impl Frame {
+    /// Every normal face of the predictor once, in runs along the direction in which
+    /// the frame's arrays are contiguous: rows b of faces along a for the x component
+    /// (its ends apart where a is not periodic), columns a along b for the y component.
+    fn runs(&self) -> impl Iterator<Item = Run> + '_ {
+        let nua = self.nua();
+        let (x, pa) = (self.comp == 0, self.pa);
+        let lines = if x { self.nb } else { nua };
+        (0..lines).flat_map(move |line| {
+            let mut runs = [None; 3];
+            if x {
+                let (face, row) = (self.n(0, line), nua * line);
+                let run = |a: usize, len: usize, fixed: bool| Run {
+                    face: face + a,
+                    row: row + a,
+                    stride: 1,
+                    len,
+                    fixed,
+                };
+                if pa {
+                    runs[0] = Some(run(0, nua, false));
+                } else {
+                    runs[0] = Some(run(0, 1, true));
+                    runs[1] = Some(run(1, self.na - 1, false));
+                    runs[2] = Some(run(self.na, 1, true));
+                }
+            } else {
+                runs[0] = Some(Run {
+                    face: self.n(line, 0),
+                    row: line,
+                    stride: nua,
+                    len: self.nb,
+                    fixed: !pa && (line == 0 || line == self.na),
+                });
+            }
+            runs.into_iter().flatten()
+        })
+    }
+}
+
 impl Frame {
     /// Node row b + 1 as stored (row 0 past the last on a periodic side).
     #[inline(always)]
@@ -1749,6 +1812,44 @@ mod strips;
 mod tests {
     use super::*;
     use crate::grid::Grid;
+
+    /// The runs of faces take every normal face of the predictor once, with its row
+    /// (a + nua b) and whether its value is fixed, on every kind of side.
+    #[test]
+    fn runs_take_every_face_once() {
+        let g = Grid::new(7, 5, 0.1, 0.2);
+        let (periodic, wall) = (Boundary::Periodic, Boundary::NoSlipWall);
+        for (lr, bt) in [
+            (periodic, periodic),
+            (wall, periodic),
+            (periodic, wall),
+            (wall, wall),
+        ] {
+            let bc = Boundaries {
+                left: lr,
+                right: lr,
+                bottom: bt,
+                top: bt,
+            };
+            for fr in [Frame::x(&g, &bc), Frame::y(&g, &bc)] {
+                let mut seen = std::collections::BTreeMap::new();
+                for run in fr.runs() {
+                    for k in 0..run.len {
+                        let old = seen.insert(run.face + k, (run.row + run.stride * k, run.fixed));
+                        assert!(old.is_none(), "face {} twice", run.face + k);
+                    }
+                }
+                let mut expected = std::collections::BTreeMap::new();
+                for b in 0..fr.nb {
+                    for a in 0..fr.nua() {
+                        let fixed = !fr.pa && (a == 0 || a == fr.na);
+                        expected.insert(fr.n(a, b), (a + fr.nua() * b, fixed));
+                    }
+                }
+                assert_eq!(seen, expected, "component {} {bc:?}", fr.comp);
+            }
+        }
+    }
 
     /// The explicit fluxes and the predictor rows by strips are those of every position
     /// by itself (`explicit_fluxes_by_position`, `assemble_by_position`), bit for bit:
