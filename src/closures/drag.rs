@@ -79,7 +79,13 @@ fn stokes_rate(s: &DragState) -> f64 {
 /// Both are evaluated and one is selected, so that a loop of it has no branch.
 #[inline(always)]
 fn reynolds_correction(re: f64) -> f64 {
-    let low = 1.0 + 0.15 * re_power(re);
+    reynolds_correction_of(re, re_power(re))
+}
+
+/// [`reynolds_correction`] with Re^0.687 given.
+#[inline(always)]
+fn reynolds_correction_of(re: f64, re_power: f64) -> f64 {
+    let low = 1.0 + 0.15 * re_power;
     let high = 0.44 * re / 24.0;
     if re < 1000.0 { low } else { high }
 }
@@ -91,7 +97,13 @@ fn reynolds_correction(re: f64) -> f64 {
 /// accuracy. Re = 0 gives 0, as `powf` does.
 #[inline(always)]
 fn re_power(re: f64) -> f64 {
-    elementary::exp(0.687 * elementary::ln(re))
+    exp_power(elementary::ln(re))
+}
+
+/// Re^0.687 from ln Re.
+#[inline(always)]
+fn exp_power(ln_re: f64) -> f64 {
+    elementary::exp(0.687 * ln_re)
 }
 
 /// Wen–Yu without its hindrance factor: ¾ C_D ρ_g |slip| / (ρ_p d) with
@@ -99,9 +111,13 @@ fn re_power(re: f64) -> f64 {
 /// (1 + 0.15 (α_g Re)^0.687); finite as slip → 0.
 #[inline(always)]
 fn wen_yu_unhindered(s: &DragState) -> f64 {
-    let ag = s.alpha_g.max(ALPHA_G_MIN);
-    let re = ag * s.rho_g * s.d * s.slip / s.mu_g;
-    stokes_rate(s) * reynolds_correction(re) / ag
+    stokes_rate(s) * reynolds_correction(reynolds(s)) / s.alpha_g.max(ALPHA_G_MIN)
+}
+
+/// The Reynolds number of Wen–Yu, α_g ρ_g d |slip| / μ, α_g at the laws' floor.
+#[inline(always)]
+fn reynolds(s: &DragState) -> f64 {
+    s.alpha_g.max(ALPHA_G_MIN) * s.rho_g * s.d * s.slip / s.mu_g
 }
 
 impl DragLaw {
@@ -218,9 +234,26 @@ impl DragLaw {
         };
         match (self, b.hindrance) {
             (DragLaw::WenYu | DragLaw::WenYuLiteral, Some(h)) => {
+                // [`wen_yu_unhindered`] in two loops, split at ln Re: each loop body
+                // is then short enough for the processor to overlap the long latency
+                // chains (a root, a logarithm, an exponential, divisions) of
+                // successive iterations. The same operations, so the same bits.
                 let h = &h[..n];
-                for k in 0..n {
-                    out[k] = wen_yu_unhindered(&state(k)) * h[k];
+                const BLOCK: usize = 64;
+                let (mut re, mut ln_re) = ([0.0; BLOCK], [0.0; BLOCK]);
+                for start in (0..n).step_by(BLOCK) {
+                    let m = (n - start).min(BLOCK);
+                    for k in 0..m {
+                        let s = state(start + k);
+                        re[k] = reynolds(&s);
+                        ln_re[k] = elementary::ln(re[k]);
+                    }
+                    for k in 0..m {
+                        let s = state(start + k);
+                        let c = reynolds_correction_of(re[k], exp_power(ln_re[k]));
+                        out[start + k] =
+                            stokes_rate(&s) * c / s.alpha_g.max(ALPHA_G_MIN) * h[start + k];
+                    }
                 }
             }
             _ => {
