@@ -673,9 +673,25 @@ impl BodyForces<'_> {
     /// Gravity, the KTGF acceleration `k` and the pressure gradient over ρ_p.
     #[inline(always)]
     fn with<const NEAREST: bool>(&self, k: [f64; 2], rho: f64, sc: &Stencil4) -> [f64; 2] {
+        self.of(k, self.pressure_gradient::<NEAREST>(sc), rho)
+    }
+
+    /// The pressure gradient at the parcel, gathered with its cell stencil.
+    #[inline(always)]
+    fn pressure_gradient<const NEAREST: bool>(&self, sc: &Stencil4) -> [f64; 2] {
         [
-            self.gravity[0] + k[0] - gather_cell::<NEAREST>(sc, self.pgrad[0]) / rho,
-            self.gravity[1] + k[1] - gather_cell::<NEAREST>(sc, self.pgrad[1]) / rho,
+            gather_cell::<NEAREST>(sc, self.pgrad[0]),
+            gather_cell::<NEAREST>(sc, self.pgrad[1]),
+        ]
+    }
+
+    /// [`BodyForces::with`] from the gathered KTGF acceleration `k` and pressure
+    /// gradient `pg`.
+    #[inline(always)]
+    fn of(&self, k: [f64; 2], pg: [f64; 2], rho: f64) -> [f64; 2] {
+        [
+            self.gravity[0] + k[0] - pg[0] / rho,
+            self.gravity[1] + k[1] - pg[1] / rho,
         ]
     }
 }
@@ -1013,27 +1029,41 @@ fn push_chunk<const NEAREST: bool>(
     first_n!(n; rho, id, faces, kacc, b, u_old, v_old);
     // The cells the pressure gradient is gathered with: those of the deposit the gas saw.
     let (cell_idx, cell_st) = ch.cells::<NEAREST>(n, inp.pressure_ahead);
-    for l in 0..n {
-        let (sx, sy) = (&faces[l][0].expand(), &faces[l][1].expand());
-        let sc = &cell_stencil_of::<NEAREST>(cell_idx, cell_st, l);
-        let ug = sx.gather(inp.u_g);
-        let vg = sy.gather(inp.v_g);
-        // The KTGF acceleration was gathered by the drag pass (`kacc`); `sc` serves the
-        // pressure gradient alone.
-        let [ax, ay] = inp.forces.with::<NEAREST>(kacc[l], rho[l], sc);
-        let (un, vn) = (u[l] + dt * ax, v[l] + dt * ay);
-        u[l] = un + b[l] * (ug - u_old[l]);
-        v[l] = vn + b[l] * (vg - v_old[l]);
-        x[l] += dt * u[l];
-        y[l] += dt * v[l];
-        if non_finite.is_none() && !(u[l].is_finite() && v[l].is_finite()) {
-            non_finite = Some((id[l], x[l], y[l]));
+    // In batches, three loops each: the gathers; the new velocities and positions, with
+    // no branch (vector-wide, the divisions by ρ_p four at a time); the checks and the
+    // sides. Each parcel's arithmetic is the same, in the same order.
+    const BATCH: usize = crate::parcels::shape::BATCH;
+    let (mut ug, mut vg, mut pg) = ([0.0; BATCH], [0.0; BATCH], [[0.0; 2]; BATCH]);
+    for start in (0..n).step_by(BATCH) {
+        let end = (start + BATCH).min(n);
+        for l in start..end {
+            let (sx, sy) = (&faces[l][0].expand(), &faces[l][1].expand());
+            let sc = &cell_stencil_of::<NEAREST>(cell_idx, cell_st, l);
+            ug[l - start] = sx.gather(inp.u_g);
+            vg[l - start] = sy.gather(inp.v_g);
+            // The KTGF acceleration was gathered by the drag pass (`kacc`); `sc` serves
+            // the pressure gradient alone.
+            pg[l - start] = inp.forces.pressure_gradient::<NEAREST>(sc);
         }
-        let mut remove = false;
-        remove |= side(&mut x[l], &mut u[l], lx, bc.left, bc.right, inp);
-        remove |= side(&mut y[l], &mut v[l], ly, bc.bottom, bc.top, inp);
-        if remove {
-            leaving.push(l as u32);
+        for l in start..end {
+            let k = l - start;
+            let [ax, ay] = inp.forces.of(kacc[l], pg[k], rho[l]);
+            let (un, vn) = (u[l] + dt * ax, v[l] + dt * ay);
+            u[l] = un + b[l] * (ug[k] - u_old[l]);
+            v[l] = vn + b[l] * (vg[k] - v_old[l]);
+            x[l] += dt * u[l];
+            y[l] += dt * v[l];
+        }
+        for l in start..end {
+            if non_finite.is_none() && !(u[l].is_finite() && v[l].is_finite()) {
+                non_finite = Some((id[l], x[l], y[l]));
+            }
+            let mut remove = false;
+            remove |= side(&mut x[l], &mut u[l], lx, bc.left, bc.right, inp);
+            remove |= side(&mut y[l], &mut v[l], ly, bc.bottom, bc.top, inp);
+            if remove {
+                leaving.push(l as u32);
+            }
         }
     }
     ch.non_finite = non_finite;
