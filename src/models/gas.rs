@@ -1002,19 +1002,17 @@ impl GasSolver {
     }
 }
 
-/// (Σ α v*, Σ α β) over the nx × ny y-faces of a y-periodic grid.
+/// (Σ α v*, Σ α β) over the nx × ny y-faces of a y-periodic grid: both in one loop,
+/// each in face order from −0 as `Iterator::sum` adds (two independent chains of
+/// additions the processor overlaps).
 fn superficial_sums(g: &Grid, ay: &YFaceField, v: &YFaceField, beta: &YFaceField) -> (f64, f64) {
     let n = g.nx * g.ny;
-    let s_star = ay.data[..n]
-        .iter()
-        .zip(&v.data[..n])
-        .map(|(a, v)| a * v)
-        .sum();
-    let s_ab = ay.data[..n]
-        .iter()
-        .zip(&beta.data[..n])
-        .map(|(a, b)| a * b)
-        .sum();
+    let (ay, v, beta) = (&ay.data[..n], &v.data[..n], &beta.data[..n]);
+    let (mut s_star, mut s_ab) = (-0.0, -0.0);
+    for k in 0..n {
+        s_star += ay[k] * v[k];
+        s_ab += ay[k] * beta[k];
+    }
     (s_star, s_ab)
 }
 

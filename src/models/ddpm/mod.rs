@@ -566,7 +566,14 @@ fn cap_alpha(
     alpha_max: f64,
     closed: bool,
 ) -> (f64, u64) {
-    let (raw, smoothed): (f64, f64) = (raw.iter().sum(), alpha.iter().sum());
+    // Both sums in one loop, each in cell order from −0 as `Iterator::sum` adds (two
+    // independent chains of additions the processor overlaps).
+    let (mut raw_sum, mut smoothed) = (-0.0, -0.0);
+    for (r, a) in raw.iter().zip(&alpha[..raw.len()]) {
+        raw_sum += r;
+        smoothed += a;
+    }
+    let raw = raw_sum;
     let error = if raw > 0.0 {
         (smoothed - raw) / raw
     } else {
