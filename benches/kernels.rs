@@ -200,7 +200,11 @@ fn bench(c: &mut Criterion) {
         let (q, mass) = (&m.alpha_s_raw.data, &count);
         let weights = minimum_us(2000, || sm.weights(black_box(&count), &mut w));
         let extensive = minimum_us(2000, || sm.extensive(&w, black_box(q), &mut out));
-        let adjoint = minimum_us(2000, || sm.extensive_adjoint(&w, black_box(q), &mut out));
+        let mut y = q.clone();
+        let adjoint = minimum_us(2000, || {
+            y.copy_from_slice(q);
+            sm.extensive_adjoint(&w, black_box(&mut y), &mut out)
+        });
         let intensive = minimum_us(2000, || sm.intensive(&w, mass, black_box(q), &mut out));
         eprintln!(
             "smoothing one by one, min: weights {weights:.1} µs, extensive {extensive:.1}, \
@@ -216,9 +220,11 @@ fn bench(c: &mut Criterion) {
     });
     let y: Vec<f64> = (0..g.n_cells()).map(|c| (c % 17) as f64 - 8.0).collect();
     sm.weights(&count, &mut w);
+    let mut yy = y.clone();
     group.bench_function("smoothing_transpose_one_field_67x133_cells", |bch| {
         bch.iter(|| {
-            sm.extensive_adjoint(&w, &y, &mut out);
+            yy.copy_from_slice(&y);
+            sm.extensive_adjoint(&w, &mut yy, &mut out);
             black_box(out[0])
         })
     });

@@ -30,6 +30,10 @@ pub struct Neighbours {
     /// inner cells' four neighbours are then at c ∓ 1 and in those rows, and the passes
     /// take them on slices.
     rows: Vec<Option<(usize, usize)>>,
+    /// Per cell, itself and its neighbours in increasing number (a neighbour listed
+    /// twice twice, [`NONE`] after the last): the order in which a scatter over the
+    /// cells in order reaches it, for the gathers that keep that order.
+    givers: Vec<[u32; 5]>,
 }
 
 pub const NONE: u32 = u32::MAX;
@@ -95,11 +99,27 @@ impl Neighbours {
                 below.zip(above).map(|(s, n)| (s * g.nx, n * g.nx))
             })
             .collect();
+        let givers = nb
+            .iter()
+            .enumerate()
+            .map(|(c, of)| {
+                let mut g = [NONE; 5];
+                g[0] = c as u32;
+                let mut m = 1;
+                for &k in of.iter().filter(|&&k| k != NONE) {
+                    g[m] = k;
+                    m += 1;
+                }
+                g[..m].sort_unstable();
+                g
+            })
+            .collect();
         Neighbours {
             nb,
             count,
             nx: g.nx,
             rows,
+            givers,
         }
     }
 
@@ -239,8 +259,108 @@ impl Smoother<'_> {
 
     /// The transpose of [`Smoother::extensive`]: `out = Sᵀ y`. A force that the gas
     /// assigns to the smoothed α_s is carried back to the parcels through it, so that
-    /// gas and parcels together feel it exactly once.
-    pub fn extensive_adjoint(&self, w: &[f64], y: &[f64], out: &mut [f64]) {
+    /// gas and parcels together feel it exactly once. `y` is overwritten (with each
+    /// cell's share a = y / (1 + k w) it keeps, y itself where w = 0).
+    ///
+    /// Cell c gives a to itself and w a to each of its neighbours. Each cell gathers
+    /// what it is given, adding it from 0 in the order of the giving cells' numbers: the
+    /// sums of the form that scatters the cells in order ([`Self::adjoint_by_scatter`],
+    /// the reference), bit for bit. The inner cells of a row with neighbours below and
+    /// above, whose givers in order are below, c − 1, c, c + 1 and above (or, across a
+    /// periodic seam, those rows' order turned), take them on slices.
+    pub fn extensive_adjoint(&self, w: &[f64], y: &mut [f64], out: &mut [f64]) {
+        let n = y.len();
+        let (w, count) = (&w[..n], &self.neighbours.count[..n]);
+        for c in 0..n {
+            let a = y[c] / (1.0 + count[c] * w[c]);
+            y[c] = if w[c] == 0.0 { y[c] } else { a };
+        }
+        let a = &*y;
+        self.neighbours.each(
+            out,
+            |c| self.adjoint_cell(w, a, c),
+            |o, c0, below, above| {
+                let m = o.len();
+                let at = |f, o| span(f, o, m);
+                let (ws, wwst, weast, wn) =
+                    (at(w, below), at(w, c0 - 1), at(w, c0 + 1), at(w, above));
+                let (as_, awst, ac, aeast, an) = (
+                    at(a, below),
+                    at(a, c0 - 1),
+                    at(a, c0),
+                    at(a, c0 + 1),
+                    at(a, above),
+                );
+                let g = |w: f64, a: f64| if w == 0.0 { 0.0 } else { w * a };
+                // The givers in increasing number: below, c − 1, c, c + 1, above; across a
+                // periodic seam the row below (of the first row) comes last, or the row
+                // above (of the last row) first.
+                match (below < c0, above > c0) {
+                    (true, true) => {
+                        for i in 0..m {
+                            o[i] = 0.0
+                                + g(ws[i], as_[i])
+                                + g(wwst[i], awst[i])
+                                + ac[i]
+                                + g(weast[i], aeast[i])
+                                + g(wn[i], an[i]);
+                        }
+                    }
+                    (false, true) => {
+                        for i in 0..m {
+                            o[i] = 0.0
+                                + g(wwst[i], awst[i])
+                                + ac[i]
+                                + g(weast[i], aeast[i])
+                                + g(wn[i], an[i])
+                                + g(ws[i], as_[i]);
+                        }
+                    }
+                    (true, false) => {
+                        for i in 0..m {
+                            o[i] = 0.0
+                                + g(wn[i], an[i])
+                                + g(ws[i], as_[i])
+                                + g(wwst[i], awst[i])
+                                + ac[i]
+                                + g(weast[i], aeast[i]);
+                        }
+                    }
+                    (false, false) => {
+                        for (i, o) in o.iter_mut().enumerate() {
+                            *o = self.adjoint_cell(w, a, c0 + i);
+                        }
+                    }
+                }
+            },
+        );
+    }
+
+    /// What cell c gathers in [`Self::extensive_adjoint`] from the shares `a`: from each
+    /// of its givers in increasing number.
+    #[inline(always)]
+    fn adjoint_cell(&self, w: &[f64], a: &[f64], c: usize) -> f64 {
+        let mut sum = 0.0;
+        for &k in &self.neighbours.givers[c] {
+            if k == NONE {
+                break;
+            }
+            let k = k as usize;
+            sum += if k == c {
+                a[c]
+            } else if w[k] == 0.0 {
+                0.0
+            } else {
+                w[k] * a[k]
+            };
+        }
+        sum
+    }
+
+    /// [`Self::extensive_adjoint`] as a scatter over the cells in order: the reference
+    /// the gather is tested against.
+    #[cfg(test)]
+    fn adjoint_by_scatter(&self, w: &[f64], y: &[f64], out: &mut [f64]) {
         for c in 0..y.len() {
             out[c] = 0.0;
         }
@@ -399,6 +519,71 @@ mod tests {
         }
     }
 
+    /// The gathered transpose is the scattered one, bit for bit: walls and periodic
+    /// sides in both directions, grids two cells wide or high (a neighbour listed
+    /// twice), weights with zeros.
+    #[test]
+    fn adjoint_gather_is_the_scatter() {
+        use crate::boundary::Boundary;
+        let wall = Boundary::NoSlipWall;
+        let periodic = Boundaries::periodic();
+        let sides = [
+            periodic,
+            Boundaries {
+                left: wall,
+                right: wall,
+                ..periodic
+            },
+            Boundaries {
+                bottom: wall,
+                top: wall,
+                ..periodic
+            },
+            Boundaries {
+                left: wall,
+                right: wall,
+                bottom: wall,
+                top: wall,
+            },
+        ];
+        for (nx, ny) in [(7, 6), (9, 8), (2, 5), (5, 2), (3, 3), (2, 2)] {
+            let g = Grid::new(nx, ny, 1.0, 1.0);
+            let n = nx * ny;
+            for bc in sides {
+                let nb = Neighbours::new(&g, &bc);
+                let sm = Smoother {
+                    neighbours: &nb,
+                    n_min: 10.0,
+                };
+                // Any weights give the same sums both ways: every fifth zero (a full
+                // cell), the others of any size.
+                let w: Vec<f64> = (0..n)
+                    .map(|k| {
+                        if k % 5 == 0 {
+                            0.0
+                        } else {
+                            0.1 + (k as f64 * 1.3).sin().abs()
+                        }
+                    })
+                    .collect();
+                // Values whose sums round, so that their order shows.
+                let y: Vec<f64> = (0..n).map(|k| (k as f64 * 0.77).sin() * 3.1).collect();
+                let (mut gathered, mut scattered) = (vec![0.0; n], vec![0.0; n]);
+                sm.adjoint_by_scatter(&w, &y, &mut scattered);
+                sm.extensive_adjoint(&w, &mut y.clone(), &mut gathered);
+                for c in 0..n {
+                    assert_eq!(
+                        gathered[c].to_bits(),
+                        scattered[c].to_bits(),
+                        "{nx}×{ny} {bc:?} cell {c}: {} against {}",
+                        gathered[c],
+                        scattered[c]
+                    );
+                }
+            }
+        }
+    }
+
     #[test]
     fn adjoint_is_the_transpose() {
         let g = Grid::new(5, 4, 5.0, 4.0);
@@ -427,7 +612,7 @@ mod tests {
         sm.weights(&count, &mut w);
         let (mut sq, mut sty) = (vec![0.0; 20], vec![0.0; 20]);
         sm.extensive(&w, &q, &mut sq);
-        sm.extensive_adjoint(&w, &y, &mut sty);
+        sm.extensive_adjoint(&w, &mut y.clone(), &mut sty);
         let lhs: f64 = sq.iter().zip(&y).map(|(a, b)| a * b).sum();
         let rhs: f64 = q.iter().zip(&sty).map(|(a, b)| a * b).sum();
         assert!((lhs - rhs).abs() < 1e-12, "{lhs} vs {rhs}");
