@@ -78,14 +78,32 @@ impl Stencil5 {
                     .find(|&p| self.anb[d][p] != 0.0)
                     .map_or(r, |p| self.nb[d][p] as usize / len);
             }
-            rs.regular[r] = (1..len - 1).all(|a| {
-                let p = a + len * r;
-                let at = |d: usize, q: usize| self.anb[d][p] == 0.0 || self.nb[d][p] as usize == q;
-                at(W, p - 1)
-                    && at(E, p + 1)
-                    && at(S, a + len * rs.south[r])
-                    && at(N, a + len * rs.north[r])
-            });
+            // Every inner unknown tested, without stopping at the first that fails (a
+            // loop the compiler runs vector-wide; the same answer).
+            let (base, south, north) = (len * r, len * rs.south[r], len * rs.north[r]);
+            let inner = base + 1..base + len - 1;
+            let (aw, ae, as_, an) = (
+                &self.anb[W][inner.clone()],
+                &self.anb[E][inner.clone()],
+                &self.anb[S][inner.clone()],
+                &self.anb[N][inner.clone()],
+            );
+            let (nw, ne, ns, nn) = (
+                &self.nb[W][inner.clone()],
+                &self.nb[E][inner.clone()],
+                &self.nb[S][inner.clone()],
+                &self.nb[N][inner.clone()],
+            );
+            let mut regular = true;
+            for k in 0..len - 2 {
+                let (p, a) = (base + 1 + k, 1 + k);
+                let at = |c: f64, i: u32, q: usize| c == 0.0 || i as usize == q;
+                regular &= at(aw[k], nw[k], p - 1)
+                    & at(ae[k], ne[k], p + 1)
+                    & at(as_[k], ns[k], a + south)
+                    & at(an[k], nn[k], a + north);
+            }
+            rs.regular[r] = regular;
         }
         self.rows = Some(rs);
     }
