@@ -1281,12 +1281,7 @@ fn explicit_fluxes(
     fc: &mut [f64],
     fk: &mut [f64],
 ) {
-    let ex = Explicit {
-        fr,
-        inp,
-        mu: set.viscosity,
-        conv: set.convection,
-    };
+    let ex = Explicit::new(fr, inp, set);
     // Cell centres (a, b), a ∈ 0..na: between normal faces a and a+1. Inner: the
     // faces a − 1 and a + 2 of the correction exist and none wraps.
     let inner = 1..fr.na.saturating_sub(2);
@@ -1362,12 +1357,7 @@ fn explicit_fluxes_by_position(
     fc: &mut [f64],
     fk: &mut [f64],
 ) {
-    let ex = Explicit {
-        fr,
-        inp,
-        mu: set.viscosity,
-        conv: set.convection,
-    };
+    let ex = Explicit::new(fr, inp, set);
     for b in 0..fr.nb {
         for a in 0..fr.na {
             fc[fr.c(a, b)] = ex.cell_at(a, b);
@@ -1409,6 +1399,17 @@ struct Explicit<'a> {
     inp: &'a FrameInputs<'a>,
     mu: f64,
     conv: Convection,
+}
+
+impl<'a> Explicit<'a> {
+    fn new(fr: &'a Frame, inp: &'a FrameInputs<'a>, set: &GasSettings) -> Self {
+        Explicit {
+            fr,
+            inp,
+            mu: set.viscosity,
+            conv: set.convection,
+        }
+    }
 }
 
 impl Explicit<'_> {
@@ -1545,6 +1546,31 @@ struct Assembly<'a> {
     g_mean: f64,
 }
 
+impl<'a> Assembly<'a> {
+    fn new(
+        fr: &'a Frame,
+        inp: &'a FrameInputs<'a>,
+        set: &GasSettings,
+        dt: f64,
+        bdf: (f64, f64, f64),
+        g_mean: f64,
+        (fc, fk): (&'a [f64], &'a [f64]),
+    ) -> Self {
+        Assembly {
+            fr,
+            inp,
+            fc,
+            fk,
+            rho: set.density,
+            mu: set.viscosity,
+            dt,
+            bdf,
+            gravity: set.gravity[fr.comp],
+            g_mean,
+        }
+    }
+}
+
 impl Assembly<'_> {
     /// The row of normal face (a, b), a ∈ 0..nua, its reach found with the wrapping
     /// tests; on a non-periodic a's end, the fixed value of the face.
@@ -1668,18 +1694,7 @@ fn assemble(
     st: &mut Stencil5,
     indices: bool,
 ) {
-    let asm = Assembly {
-        fr,
-        inp,
-        fc,
-        fk,
-        rho: set.density,
-        mu: set.viscosity,
-        dt,
-        bdf: (a0, a1, a2),
-        gravity: set.gravity[fr.comp],
-        g_mean,
-    };
+    let asm = Assembly::new(fr, inp, set, dt, (a0, a1, a2), g_mean, (fc, fk));
     let inner = fr.inner_faces();
     // The y component's face rows whose rows b ± 1 exist without wrapping.
     let inner_b = 1..fr.nb.saturating_sub(1);
@@ -1721,18 +1736,7 @@ fn assemble_by_position(
     fk: &[f64],
     st: &mut Stencil5,
 ) {
-    let asm = Assembly {
-        fr,
-        inp,
-        fc,
-        fk,
-        rho: set.density,
-        mu: set.viscosity,
-        dt,
-        bdf,
-        gravity: set.gravity[fr.comp],
-        g_mean,
-    };
+    let asm = Assembly::new(fr, inp, set, dt, bdf, g_mean, (fc, fk));
     for b in 0..fr.nb {
         for a in 0..fr.nua() {
             asm.face_at(st, a, b);
@@ -1870,16 +1874,6 @@ mod tests {
             (wall, wall, wall, wall),
             (wall, Boundary::FreeSlipWall, inlet, outlet),
         ];
-        let schemes = [
-            Convection::Upwind,
-            Convection::Central,
-            Convection::Quick,
-            Convection::BoundedQuick,
-            Convection::VanLeer,
-            Convection::Minmod,
-            Convection::Koren,
-            Convection::Superbee,
-        ];
         let mut rng = Stream::new(11, Purpose::Injection, 0);
         let mut draw = |n: usize, lo: f64, hi: f64| -> Vec<f64> {
             (0..n)
@@ -1927,7 +1921,7 @@ mod tests {
                         k: &k,
                         us: &us,
                     };
-                    for conv in schemes {
+                    for conv in strips::SCHEMES {
                         let set = GasSettings {
                             convection: conv,
                             viscosity: 0.37,

@@ -25,7 +25,7 @@ const _: () = assert!(W == 0 && E == 1 && S == 2 && N == 3);
 
 /// The convection schemes by a number, for the strip loops' constant parameter (a
 /// scheme known at compile time, so that the limiter's `match` folds away).
-const SCHEMES: [Convection; 8] = [
+pub(super) const SCHEMES: [Convection; 8] = [
     Convection::Upwind,
     Convection::Central,
     Convection::Quick,
@@ -76,16 +76,25 @@ fn corrected(conv: Convection, flux: f64, pos: (f64, f64, f64), neg: (f64, f64, 
 /// direction, into `out` (which starts at the first): cells whose faces a − 1 and a + 2
 /// exist without wrapping.
 pub(super) fn cells(ex: &Explicit, a: usize, b: usize, len: usize, out: &mut [f64]) {
-    let mut k0 = 0;
-    while k0 < len {
-        let m = (len - k0).min(STRIP);
-        let mut buf = [0.0; STRIP];
+    by_buffers(len, out, |k0, m, buf| {
         let (a, b) = if ex.fr.comp == 0 {
             (a + k0, b)
         } else {
             (a, b + k0)
         };
-        by_scheme!(ex.conv, cells_with(ex, a, b, m, &mut buf));
+        by_scheme!(ex.conv, cells_with(ex, a, b, m, buf));
+    });
+}
+
+/// `out[..len]` from buffers of at most [`STRIP`] entries: `fill(k0, m, buf)` writes
+/// entries k0..k0 + m into `buf[..m]`.
+#[inline(always)]
+fn by_buffers(len: usize, out: &mut [f64], mut fill: impl FnMut(usize, usize, &mut [f64; STRIP])) {
+    let mut k0 = 0;
+    while k0 < len {
+        let m = (len - k0).min(STRIP);
+        let mut buf = [0.0; STRIP];
+        fill(k0, m, &mut buf);
         out[k0..k0 + m].copy_from_slice(&buf[..m]);
         k0 += m;
     }
@@ -132,10 +141,7 @@ pub(super) fn nodes(
     len: usize,
     out: &mut [f64],
 ) {
-    let mut k0 = 0;
-    while k0 < len {
-        let m = (len - k0).min(STRIP);
-        let mut buf = [0.0; STRIP];
+    by_buffers(len, out, |k0, m, buf| {
         // Along b every row moves with the node; along a none does.
         let (a, (b, bw, bm, b2, b1, bt)) = if ex.fr.comp == 0 {
             (a + k0, (b, bw, bm, b2, b1, bt))
@@ -143,10 +149,8 @@ pub(super) fn nodes(
             (a, (b + k0, bw + k0, bm + k0, b2 + k0, b1 + k0, bt + k0))
         };
         let rows = (bw, bm, b2, b1);
-        by_scheme!(ex.conv, nodes_with(ex, (a, b), rows, bt, m, &mut buf));
-        out[k0..k0 + m].copy_from_slice(&buf[..m]);
-        k0 += m;
-    }
+        by_scheme!(ex.conv, nodes_with(ex, (a, b), rows, bt, m, buf));
+    });
 }
 
 /// [`nodes`] for the scheme `SCHEMES[C]`, `len` ≤ [`STRIP`] nodes into a buffer.
