@@ -48,7 +48,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::boundary::{Boundaries, Boundary, Side};
 use crate::fields::state::{StateError, StateReader, StateWriter};
-use crate::fields::{CellField, XFaceField, YFaceField};
+use crate::fields::{CellField, XFaceField, YFaceField, span};
 use crate::grid::{Grid, wrap_once};
 use crate::models::ROWS_MIN;
 use crate::operators::Convection;
@@ -857,10 +857,25 @@ impl GasSolver {
         // pressure's increment beside the y component; each side then looks for the first
         // non-finite value of its fields.
         let not_finite = |f: &[f64]| f.iter().position(|x| !x.is_finite());
+        // A row's inner faces (x) and the inner rows (y) on slices, with no branch; the
+        // same expressions as the faces at the sides.
         let (x_bad, (y_bad, p_bad)) = rayon::join(
             || {
+                let (nx, dx) = (g.nx, g.dx);
                 for j in 0..g.ny {
-                    for i in 0..=g.nx {
+                    let (f0, c0) = (g.xface(1, j), g.cell(0, j));
+                    let m = nx - 1;
+                    let (us, be) = (span(&w.u_star.data, f0, m), span(&w.beta_x.data, f0, m));
+                    let (pe, pw) = (span(phi, c0 + 1, m), span(phi, c0, m));
+                    let (u, u_prev) = (
+                        &mut self.u.data[f0..f0 + m],
+                        &mut self.u_prev.data[f0..f0 + m],
+                    );
+                    for k in 0..m {
+                        u_prev[k] = u[k];
+                        u[k] = us[k] - be[k] * (pe[k] - pw[k]) / dx;
+                    }
+                    for i in [0, nx] {
                         let f = g.xface(i, j);
                         let val = if bc.periodic_x() || (i > 0 && i < g.nx) {
                             let (ie, iw) =
@@ -883,7 +898,21 @@ impl GasSolver {
                 not_finite(&self.u.data)
             },
             || {
-                for j in 0..=g.ny {
+                let (nx, dy) = (g.nx, g.dy);
+                for j in 1..g.ny {
+                    let (f0, c0) = (g.yface(0, j), g.cell(0, j));
+                    let (vs, be) = (span(&w.v_star.data, f0, nx), span(&w.beta_y.data, f0, nx));
+                    let (pn, ps) = (span(phi, c0, nx), span(phi, c0 - nx, nx));
+                    let (v, v_prev) = (
+                        &mut self.v.data[f0..f0 + nx],
+                        &mut self.v_prev.data[f0..f0 + nx],
+                    );
+                    for k in 0..nx {
+                        v_prev[k] = v[k];
+                        v[k] = vs[k] + be[k] * (dg - (pn[k] - ps[k]) / dy);
+                    }
+                }
+                for j in [0, g.ny] {
                     for i in 0..g.nx {
                         let f = g.yface(i, j);
                         let val = if bc.periodic_y() || (j > 0 && j < g.ny) {
