@@ -46,9 +46,17 @@ pub fn cap(
             s = total / sum;
         }
         // Newton's steps; the capped set only grows, so there are at most as many
-        // as cells; the bound stops a set that round-off made flicker.
+        // as cells; the bound stops a set that round-off made flicker. Where no cell
+        // reaches the cap at s₀ (its largest a, found in any order, times s₀: the
+        // product is monotonic in a), the first step would count none and stop: it is
+        // skipped.
         let mut n_prev = 0u64;
-        for _ in 0..64 {
+        let steps = if largest(alpha) * s > alpha_max {
+            64
+        } else {
+            0
+        };
+        for _ in 0..steps {
             let (mut free, mut n) = (0.0, 0u64);
             for &a in alpha.iter() {
                 if a * s > alpha_max {
@@ -79,6 +87,24 @@ pub fn cap(
     n
 }
 
+/// The largest value of `a` (−∞ for none; a NaN is passed over, as the cap's
+/// comparisons pass it), four lanes of selects, which the compiler runs vector-wide.
+fn largest(a: &[f64]) -> f64 {
+    let pick = |m: f64, x: f64| if x > m { x } else { m };
+    let mut m = [f64::NEG_INFINITY; 4];
+    let blocks = a.chunks_exact(4);
+    let rest = blocks.remainder();
+    for b in blocks {
+        for l in 0..4 {
+            m[l] = pick(m[l], b[l]);
+        }
+    }
+    rest.iter()
+        .fold(m.into_iter().fold(f64::NEG_INFINITY, pick), |m, &x| {
+            pick(m, x)
+        })
+}
+
 #[cfg(test)]
 mod tests {
     use super::cap;
@@ -104,6 +130,22 @@ mod tests {
         assert_eq!(cap(&mut a, &mut f, 0.6, None), 1);
         assert_eq!(a, [0.6, 0.5, 0.1, 0.1]);
         assert_eq!(f, [0.6 / 0.9, 1.0, 1.0, 1.0]);
+    }
+
+    /// The largest value, whatever the length and wherever it sits, NaN passed over.
+    #[test]
+    fn largest_is_the_maximum() {
+        assert_eq!(super::largest(&[]), f64::NEG_INFINITY);
+        for n in 1..11 {
+            for at in 0..n {
+                let mut a: Vec<f64> = (0..n).map(|k| 0.1 * k as f64 - 0.5).collect();
+                a[at] = 2.0;
+                if n > 2 {
+                    a[(at + 1) % n] = f64::NAN;
+                }
+                assert_eq!(super::largest(&a), 2.0, "{n} {at}");
+            }
+        }
     }
 
     /// Below the cap the closed-domain cap is the plain rescaling, bit for bit.
