@@ -24,14 +24,8 @@ use std::hint::black_box;
 use std::time::{Duration, Instant};
 
 /// The shortest of `reps` timings of `f`, in µs.
-fn minimum_us(reps: usize, mut f: impl FnMut()) -> f64 {
-    (0..reps)
-        .map(|_| {
-            let start = Instant::now();
-            f();
-            start.elapsed().as_secs_f64() * 1e6
-        })
-        .fold(f64::INFINITY, f64::min)
+fn minimum_us(reps: usize, f: impl FnMut()) -> f64 {
+    ddpm::cli::sorted_timings(reps, f)[0] * 1e6
 }
 
 fn bench(c: &mut Criterion) {

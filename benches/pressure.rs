@@ -12,7 +12,6 @@
 use criterion::{Criterion, criterion_group, criterion_main};
 use ddpm::solvers::poisson::{PoissonSolver, Preconditioner};
 use std::hint::black_box;
-use std::time::Instant;
 
 fn solver(pre: Preconditioner) -> PoissonSolver {
     let (nx, ny) = (67, 133);
@@ -36,15 +35,8 @@ fn solver(pre: Preconditioner) -> PoissonSolver {
 }
 
 /// Minimum, tenth percentile and median of `reps` timings of `f`, in seconds.
-fn spread(reps: usize, mut f: impl FnMut()) -> [f64; 3] {
-    let mut t: Vec<f64> = (0..reps)
-        .map(|_| {
-            let start = Instant::now();
-            f();
-            start.elapsed().as_secs_f64()
-        })
-        .collect();
-    t.sort_by(f64::total_cmp);
+fn spread(reps: usize, f: impl FnMut()) -> [f64; 3] {
+    let t = ddpm::cli::sorted_timings(reps, f);
     [t[0], t[reps / 10], t[reps / 2]]
 }
 

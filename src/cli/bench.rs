@@ -264,14 +264,21 @@ fn parallel_copy_rate(bytes: f64, reps: usize) -> f64 {
 
 fn median_rate(bytes: f64, reps: usize, mut copy: impl FnMut()) -> f64 {
     copy();
+    let t = sorted_timings(reps, copy);
+    let n = (bytes / 16.0).max(1.0).floor() * 16.0;
+    n / t[t.len() / 2] / 1e9
+}
+
+/// `reps` wall times of `f`, in seconds, shortest first (for the minima, percentiles
+/// and medians of the benches: a slower phase of the machine only adds time).
+pub fn sorted_timings(reps: usize, mut f: impl FnMut()) -> Vec<f64> {
     let mut t: Vec<f64> = (0..reps)
         .map(|_| {
-            let t0 = Instant::now();
-            copy();
-            t0.elapsed().as_secs_f64()
+            let start = Instant::now();
+            f();
+            start.elapsed().as_secs_f64()
         })
         .collect();
     t.sort_by(f64::total_cmp);
-    let n = (bytes / 16.0).max(1.0).floor() * 16.0;
-    n / t[t.len() / 2] / 1e9
+    t
 }

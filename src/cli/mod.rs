@@ -2,6 +2,8 @@
 
 mod bench;
 
+pub use bench::sorted_timings;
+
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;

@@ -111,7 +111,14 @@ fn exp_power(ln_re: f64) -> f64 {
 /// (1 + 0.15 (α_g Re)^0.687); finite as slip → 0.
 #[inline(always)]
 fn wen_yu_unhindered(s: &DragState) -> f64 {
-    stokes_rate(s) * reynolds_correction(reynolds(s)) / s.alpha_g.max(ALPHA_G_MIN)
+    let re = reynolds(s);
+    wen_yu_unhindered_of(s, re, elementary::ln(re))
+}
+
+/// [`wen_yu_unhindered`] with Re and ln Re given.
+#[inline(always)]
+fn wen_yu_unhindered_of(s: &DragState, re: f64, ln_re: f64) -> f64 {
+    stokes_rate(s) * reynolds_correction_of(re, exp_power(ln_re)) / s.alpha_g.max(ALPHA_G_MIN)
 }
 
 /// The Reynolds number of Wen–Yu, α_g ρ_g d |slip| / μ, α_g at the laws' floor.
@@ -250,9 +257,7 @@ impl DragLaw {
                     }
                     for k in 0..m {
                         let s = state(start + k);
-                        let c = reynolds_correction_of(re[k], exp_power(ln_re[k]));
-                        out[start + k] =
-                            stokes_rate(&s) * c / s.alpha_g.max(ALPHA_G_MIN) * h[start + k];
+                        out[start + k] = wen_yu_unhindered_of(&s, re[k], ln_re[k]) * h[start + k];
                     }
                 }
             }

@@ -875,9 +875,10 @@ impl GasSolver {
                         u_prev[k] = u[k];
                         u[k] = us[k] - be[k] * (pe[k] - pw[k]) / dx;
                     }
+                    // The faces at the sides (one face, the seam, where periodic).
                     for i in [0, nx] {
                         let f = g.xface(i, j);
-                        let val = if bc.periodic_x() || (i > 0 && i < g.nx) {
+                        let val = if bc.periodic_x() {
                             let (ie, iw) =
                                 (wrap_once(i, g.nx), if i == 0 { g.nx - 1 } else { i - 1 });
                             w.u_star.data[f]
@@ -912,10 +913,11 @@ impl GasSolver {
                         v[k] = vs[k] + be[k] * (dg - (pn[k] - ps[k]) / dy);
                     }
                 }
+                // The face rows at the sides (one row, the seam, where periodic).
                 for j in [0, g.ny] {
                     for i in 0..g.nx {
                         let f = g.yface(i, j);
-                        let val = if bc.periodic_y() || (j > 0 && j < g.ny) {
+                        let val = if bc.periodic_y() {
                             let (jn, js) =
                                 (wrap_once(j, g.ny), if j == 0 { g.ny - 1 } else { j - 1 });
                             w.v_star.data[f]
@@ -1439,9 +1441,7 @@ impl<'a> Explicit<'a> {
             conv: set.convection,
         }
     }
-}
 
-impl Explicit<'_> {
     /// The flux at cell centre (a, b), its faces along found with the wrapping tests.
     #[inline(always)]
     fn cell_at(&self, a: usize, b: usize) -> f64 {
@@ -1598,9 +1598,7 @@ impl<'a> Assembly<'a> {
             g_mean,
         }
     }
-}
 
-impl Assembly<'_> {
     /// The row of normal face (a, b), a ∈ 0..nua, its reach found with the wrapping
     /// tests; on a non-periodic a's end, the fixed value of the face.
     #[inline(always)]
@@ -1823,9 +1821,7 @@ impl Frame {
             runs.into_iter().flatten()
         })
     }
-}
 
-impl Frame {
     /// Node row b + 1 as stored (row 0 past the last on a periodic side).
     #[inline(always)]
     fn node_row_above(&self, b: usize) -> usize {
@@ -1926,16 +1922,14 @@ mod tests {
                 };
                 for (comp, fr) in [Frame::x(&g, &bc), Frame::y(&g, &bc)].iter().enumerate() {
                     let (nn, nt) = if comp == 0 { (nxf, nyf) } else { (nyf, nxf) };
-                    let vel =
-                        |draw: &mut dyn FnMut(usize, f64, f64) -> Vec<f64>, n| draw(n, -1.0, 1.0);
-                    let (un, up, uext) =
-                        (vel(&mut draw, nn), vel(&mut draw, nn), vel(&mut draw, nn));
-                    let wext = vel(&mut draw, nt);
+                    // Velocities and fluxes of both signs.
+                    let (un, up) = (draw(nn, -1.0, 1.0), draw(nn, -1.0, 1.0));
+                    let (uext, wext) = (draw(nn, -1.0, 1.0), draw(nt, -1.0, 1.0));
                     let al: [Vec<f64>; 3] = std::array::from_fn(|_| draw(nn, 0.4, 1.0));
-                    let (fn_, ft) = (vel(&mut draw, nn), vel(&mut draw, nt));
+                    let (fn_, ft) = (draw(nn, -1.0, 1.0), draw(nt, -1.0, 1.0));
                     let (a_cell, a_corner) = (draw(ncell, 0.4, 1.0), draw(ncorner, 0.4, 1.0));
                     let p = draw(ncell, -50.0, 50.0);
-                    let (k, us) = (draw(nn, 0.0, 300.0), vel(&mut draw, nn));
+                    let (k, us) = (draw(nn, 0.0, 300.0), draw(nn, -1.0, 1.0));
                     let inp = FrameInputs {
                         un: &un,
                         up: &up,

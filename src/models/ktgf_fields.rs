@@ -439,11 +439,7 @@ impl KtgfFields {
                 );
                 let hy = fy * g.dy;
                 for i in 0..m {
-                    let dtxy = if full {
-                        0.5 * ((nw[i] - sw[i]) / hy + (ne[i] - se[i]) / hy)
-                    } else {
-                        0.0
-                    };
+                    let dtxy = cross_term(full, [nw[i] - sw[i], ne[i] - se[i]], hy);
                     let (p, t, a) = ([pw[i], pe[i]], [tw[i], te[i]], [aw[i], ae[i]]);
                     out[i] = face_accel(p, t, a, g.dx, dtxy, full, rho);
                 }
@@ -500,11 +496,7 @@ impl KtgfFields {
                 );
                 let hx = 2.0 * g.dx;
                 for i in 0..m {
-                    let dtxy = if full {
-                        0.5 * ((se[i] - sw[i]) / hx + (ne[i] - nw[i]) / hx)
-                    } else {
-                        0.0
-                    };
+                    let dtxy = cross_term(full, [se[i] - sw[i], ne[i] - nw[i]], hx);
                     let (p, t, a) = ([ps_s[i], ps_n[i]], [ts[i], tn[i]], [as_[i], an[i]]);
                     out[i] = face_accel(p, t, a, g.dy, dtxy, full, rho);
                 }
@@ -695,6 +687,17 @@ fn gradient(
         (at(vs, e) - at(vs, w)) / (fx * g.dx),
         (at(vs, n) - at(vs, s)) / (fy * g.dy),
     ]
+}
+
+/// The cross term of an inner face's force density with the full stress: the mean of
+/// the two cells' differences `d` of τ_xy across, each over `h`; 0 without it.
+#[inline(always)]
+fn cross_term(full: bool, d: [f64; 2], h: f64) -> f64 {
+    if full {
+        0.5 * (d[0] / h + d[1] / h)
+    } else {
+        0.0
+    }
 }
 
 /// The KTGF force density on the face between cells a and b, h apart, over α_s,f ρ_s:

@@ -177,6 +177,13 @@ pub struct Smoother<'a> {
     pub n_min: f64,
 }
 
+/// What a cell of weight w and share a gives each neighbour in the transpose: w a, or
+/// nothing from a cell the smoothing leaves alone (w = 0).
+#[inline(always)]
+fn given(w: f64, a: f64) -> f64 {
+    if w == 0.0 { 0.0 } else { w * a }
+}
+
 impl Smoother<'_> {
     /// The neighbour weight of cell c.
     #[inline(always)]
@@ -291,7 +298,7 @@ impl Smoother<'_> {
                     at(a, c0 + 1),
                     at(a, above),
                 );
-                let g = |w: f64, a: f64| if w == 0.0 { 0.0 } else { w * a };
+                let g = given;
                 // The givers in increasing number: below, c − 1, c, c + 1, above; across a
                 // periodic seam the row below (of the first row) comes last, or the row
                 // above (of the last row) first.
@@ -326,6 +333,8 @@ impl Smoother<'_> {
                                 + g(weast[i], aeast[i]);
                         }
                     }
+                    // Below after and above before: a row both first and last, which
+                    // a grid of at least two rows never has; cell by cell all the same.
                     (false, false) => {
                         for (i, o) in o.iter_mut().enumerate() {
                             *o = self.adjoint_cell(w, a, c0 + i);
@@ -346,13 +355,7 @@ impl Smoother<'_> {
                 break;
             }
             let k = k as usize;
-            sum += if k == c {
-                a[c]
-            } else if w[k] == 0.0 {
-                0.0
-            } else {
-                w[k] * a[k]
-            };
+            sum += if k == c { a[c] } else { given(w[k], a[k]) };
         }
         sum
     }

@@ -36,18 +36,20 @@ pub(super) const SCHEMES: [Convection; 8] = [
     Convection::Superbee,
 ];
 
-/// `$f::<C>($args)` with C the number of `$conv` in [`SCHEMES`].
+/// `$f::<C>($args)` with C the number of `$conv` in [`SCHEMES`]. The match names every
+/// scheme, so that a new one does not compile until it has its number here (the test
+/// of the strips runs every entry of [`SCHEMES`] against the plain functions).
 macro_rules! by_scheme {
     ($conv:expr, $f:ident($($arg:expr),* $(,)?)) => {
-        match SCHEMES.iter().position(|&s| s == $conv) {
-            Some(0) => $f::<0>($($arg),*),
-            Some(1) => $f::<1>($($arg),*),
-            Some(2) => $f::<2>($($arg),*),
-            Some(3) => $f::<3>($($arg),*),
-            Some(4) => $f::<4>($($arg),*),
-            Some(5) => $f::<5>($($arg),*),
-            Some(6) => $f::<6>($($arg),*),
-            _ => $f::<7>($($arg),*),
+        match $conv {
+            Convection::Upwind => $f::<0>($($arg),*),
+            Convection::Central => $f::<1>($($arg),*),
+            Convection::Quick => $f::<2>($($arg),*),
+            Convection::BoundedQuick => $f::<3>($($arg),*),
+            Convection::VanLeer => $f::<4>($($arg),*),
+            Convection::Minmod => $f::<5>($($arg),*),
+            Convection::Koren => $f::<6>($($arg),*),
+            Convection::Superbee => $f::<7>($($arg),*),
         }
     };
 }
@@ -293,15 +295,13 @@ pub(super) fn x_row(
         for d in 0..4 {
             st.anb[d][range.clone()].copy_from_slice(&buf[2 + d][..len]);
         }
-        if !indices {
-            a += len;
-            continue;
-        }
-        for (k, row) in range.enumerate() {
-            st.nb[W][row] = (row - 1) as u32;
-            st.nb[E][row] = (row + 1) as u32;
-            st.nb[S][row] = (a + k + nua * south) as u32;
-            st.nb[N][row] = (a + k + nua * north) as u32;
+        if indices {
+            for (k, row) in range.enumerate() {
+                st.nb[W][row] = (row - 1) as u32;
+                st.nb[E][row] = (row + 1) as u32;
+                st.nb[S][row] = (a + k + nua * south) as u32;
+                st.nb[N][row] = (a + k + nua * north) as u32;
+            }
         }
         a += len;
     }
