@@ -18,7 +18,7 @@ from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent / "dt-check"))
-from distances import MEASURES, summary  # noqa: E402
+from distances import MEASURES, measure  # noqa: E402
 from groups import difference  # noqa: E402
 
 
@@ -26,10 +26,9 @@ def main(args):
     cases = args or sorted(p.name for p in HERE.iterdir() if (p / "summary.json").exists())
     rel = {key: [] for key, _ in MEASURES}
     for case in cases:
-        a, b = summary(HERE.parent / "ddpm-study" / case), summary(HERE / case)
         parts = []
         for key, name in MEASURES:
-            (x, sx), (y, sy) = (a[key]["mean"], a[key]["stderr"]), (b[key]["mean"], b[key]["stderr"])
+            (x, sx), (y, sy) = measure(HERE.parent / "ddpm-study" / case, key), measure(HERE / case, key)
             rel[key].append((y - x) / x)
             parts.append(f"{name} {100 * (y - x) / x:+.2f} % ({(y - x) / math.hypot(sx, sy):+.2f})")
         print(f"{case}: " + ", ".join(parts))
