@@ -14,6 +14,6 @@ pub mod io;
 pub mod models;
 pub mod operators;
 pub mod parcels;
-pub mod simd;
+pub mod platform;
 pub mod simulation;
 pub mod solvers;

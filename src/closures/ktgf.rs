@@ -14,7 +14,7 @@
 //! Near α_max the radial distribution diverges; every closure evaluates g0 at
 //! α_s ≤ `g0_alpha_cap` (a named limiter, counted by the caller when it acts).
 
-use super::elementary;
+use crate::platform::elementary;
 use serde::Deserialize;
 use std::f64::consts::PI;
 
@@ -160,39 +160,34 @@ impl Ktgf {
         AtAlpha { k: self, alpha, g0 }
     }
 
-    /// [`Ktgf::g0`] of each α_s of `alpha`, into `out` (of its length), bit for bit.
-    /// Lun et al.'s cube root goes four or eight wide where the processor has FMA and
-    /// AVX2 or AVX-512 ([`elementary::cbrt_fast`], the correctly rounded root as
-    /// `f64::cbrt` gives it, which takes a cell at a time longer than the rest of the
-    /// cell's closures together); the other distributions, and the few roots the fast
-    /// path is not sure of, one by one.
-    pub fn g0_into(&self, alpha: &[f64], out: &mut [f64]) {
-        #[cfg(target_arch = "x86_64")]
-        if self.radial == RadialDistribution::LunEtAl && std::arch::is_x86_feature_detected!("fma")
-        {
-            match crate::simd::width() {
-                // SAFETY: `width` gives the widths the processor supports, and FMA is
-                // there.
-                crate::simd::Width::Avx512 => return unsafe { self.g0_lun_avx512(alpha, out) },
-                crate::simd::Width::Avx2 => return unsafe { self.g0_lun_avx2(alpha, out) },
-                crate::simd::Width::Plain => {}
-            }
-        }
+    crate::by_width! {
+        /// [`Ktgf::g0`] of each α_s of `alpha`, into `out` (of its length), bit for bit.
+        /// Lun et al.'s cube root goes four or eight wide where the processor has FMA and
+        /// AVX2 or AVX-512 ([`elementary::cbrt_fast`], the correctly rounded root as
+        /// `f64::cbrt` gives it, which takes a cell at a time longer than the rest of the
+        /// cell's closures together); the other distributions, and the few roots the fast
+        /// path is not sure of, one by one.
+        pub fn g0_into(&self, alpha: &[f64], out: &mut [f64]) = g0_into_wide;
+        g0_lun_avx2, g0_lun_avx512; extra "fma"; else g0_each
+    }
+
+    /// [`Ktgf::g0`] one cell at a time.
+    #[inline(always)]
+    fn g0_each(&self, alpha: &[f64], out: &mut [f64]) {
         for (o, &a) in out.iter_mut().zip(alpha) {
             *o = self.g0(a);
         }
     }
 
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx512f,avx512dq,avx512vl,fma")]
-    fn g0_lun_avx512(&self, alpha: &[f64], out: &mut [f64]) {
-        self.g0_lun_fma(alpha, out);
-    }
-
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2,fma")]
-    fn g0_lun_avx2(&self, alpha: &[f64], out: &mut [f64]) {
-        self.g0_lun_fma(alpha, out);
+    /// The body the wide versions of [`Ktgf::g0_into`] run: Lun et al.'s through the
+    /// fast cube root, any other distribution one cell at a time.
+    #[inline(always)]
+    fn g0_into_wide(&self, alpha: &[f64], out: &mut [f64]) {
+        if self.radial == RadialDistribution::LunEtAl {
+            self.g0_lun_fma(alpha, out)
+        } else {
+            self.g0_each(alpha, out)
+        }
     }
 
     /// Lun et al.'s g0 with the fast cube root, for a caller compiled with FMA (without

@@ -2,5 +2,4 @@
 //! inlines into cell and parcel loops. The same closures serve the DDPM and the TFM.
 
 pub mod drag;
-pub mod elementary;
 pub mod ktgf;

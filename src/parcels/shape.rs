@@ -273,30 +273,12 @@ impl NearestBatch {
 }
 
 impl Shapes {
-    /// [`Shapes::all_parts`] with the nearest cell for the positions (x, y), at most
-    /// [`BATCH`] of them, bit for bit. Where the processor has AVX2 the positions go
-    /// four at a time.
-    pub fn nearest_batch(&self, x: &[f64], y: &[f64], out: &mut NearestBatch) {
-        #[cfg(target_arch = "x86_64")]
-        match crate::simd::width() {
-            // SAFETY: `width` gives the widths the processor supports.
-            crate::simd::Width::Avx512 => return unsafe { self.nearest_batch_avx512(x, y, out) },
-            crate::simd::Width::Avx2 => return unsafe { self.nearest_batch_avx2(x, y, out) },
-            crate::simd::Width::Plain => {}
-        }
-        self.nearest_batch_plain(x, y, out);
-    }
-
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx512f,avx512dq,avx512vl")]
-    fn nearest_batch_avx512(&self, x: &[f64], y: &[f64], out: &mut NearestBatch) {
-        self.nearest_batch_plain(x, y, out);
-    }
-
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    fn nearest_batch_avx2(&self, x: &[f64], y: &[f64], out: &mut NearestBatch) {
-        self.nearest_batch_plain(x, y, out);
+    crate::by_width! {
+        /// [`Shapes::all_parts`] with the nearest cell for the positions (x, y), at most
+        /// [`BATCH`] of them, bit for bit. Where the processor has AVX2 the positions go
+        /// four at a time.
+        pub fn nearest_batch(&self, x: &[f64], y: &[f64], out: &mut NearestBatch) = nearest_batch_plain;
+        nearest_batch_avx2, nearest_batch_avx512
     }
 
     /// The batch without branches, for positions within half a cell of the grid (every
@@ -649,13 +631,13 @@ mod tests {
                     // Every width this processor has, not only the one dispatched.
                     let mut wide = vec![];
                     #[cfg(target_arch = "x86_64")]
-                    for w in [crate::simd::Width::Avx2, crate::simd::Width::Avx512] {
-                        if crate::simd::supports(w) {
+                    for w in [crate::platform::simd::Width::Avx2, crate::platform::simd::Width::Avx512] {
+                        if crate::platform::simd::supports(w) {
                             let mut o = NearestBatch::default();
                             // SAFETY: the processor supports the width (checked).
                             unsafe {
                                 match w {
-                                    crate::simd::Width::Avx2 => {
+                                    crate::platform::simd::Width::Avx2 => {
                                         sh.nearest_batch_avx2(&x, &y, &mut o)
                                     }
                                     _ => sh.nearest_batch_avx512(&x, &y, &mut o),

@@ -535,30 +535,12 @@ struct Ahead<'a> {
     pos: [&'a [f64]; 4],
 }
 
-/// The heights `ya` and nearest cells `cell` half a step ahead of the parcels of `a`, as
-/// [`ahead`] and [`Shapes::nearest_cell`] give them, bit for bit. Where the processor
-/// has AVX2 the parcels go four at a time, with AVX-512 eight.
-fn nearest_ahead(a: &Ahead, ya: &mut [f64], cell: &mut [u32]) {
-    #[cfg(target_arch = "x86_64")]
-    match crate::simd::width() {
-        // SAFETY: `width` gives the widths the processor supports.
-        crate::simd::Width::Avx512 => return unsafe { nearest_ahead_avx512(a, ya, cell) },
-        crate::simd::Width::Avx2 => return unsafe { nearest_ahead_avx2(a, ya, cell) },
-        crate::simd::Width::Plain => {}
-    }
-    nearest_ahead_plain(a, ya, cell);
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f,avx512dq,avx512vl")]
-fn nearest_ahead_avx512(a: &Ahead, ya: &mut [f64], cell: &mut [u32]) {
-    nearest_ahead_plain(a, ya, cell);
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-fn nearest_ahead_avx2(a: &Ahead, ya: &mut [f64], cell: &mut [u32]) {
-    nearest_ahead_plain(a, ya, cell);
+crate::by_width! {
+    /// The heights `ya` and nearest cells `cell` half a step ahead of the parcels of `a`, as
+    /// [`ahead`] and [`Shapes::nearest_cell`] give them, bit for bit. Where the processor
+    /// has AVX2 the parcels go four at a time, with AVX-512 eight.
+    fn nearest_ahead(a: &Ahead, ya: &mut [f64], cell: &mut [u32]) = nearest_ahead_plain;
+    nearest_ahead_avx2, nearest_ahead_avx512
 }
 
 /// [`nearest_ahead`] in batches: a batch whose positions all stay inside the domain
@@ -1242,10 +1224,10 @@ mod tests {
                 type Wide = unsafe fn(&Ahead, &mut [f64], &mut [u32]);
                 #[cfg(target_arch = "x86_64")]
                 for (w, wide) in [
-                    (crate::simd::Width::Avx2, nearest_ahead_avx2 as Wide),
-                    (crate::simd::Width::Avx512, nearest_ahead_avx512),
+                    (crate::platform::simd::Width::Avx2, nearest_ahead_avx2 as Wide),
+                    (crate::platform::simd::Width::Avx512, nearest_ahead_avx512),
                 ] {
-                    if crate::simd::supports(w) {
+                    if crate::platform::simd::supports(w) {
                         let (mut ya_w, mut cell_w) = (vec![0.0; n], vec![0u32; n]);
                         // SAFETY: the processor supports the width (checked).
                         unsafe { wide(&a, &mut ya_w, &mut cell_w) };

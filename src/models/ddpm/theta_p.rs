@@ -34,30 +34,10 @@ pub struct ThetaBatch<'a> {
     pub theta_max: f64,
 }
 
-/// Advances the batch's Θ_p by one step; returns how many reached Θ_max (clipped).
-pub fn advance(b: &ThetaBatch, theta: &mut [f64]) -> u64 {
-    #[cfg(target_arch = "x86_64")]
-    match crate::simd::width() {
-        // SAFETY: `width` gives the widths the processor supports.
-        crate::simd::Width::Avx512 => return unsafe { advance_avx512(b, theta) },
-        crate::simd::Width::Avx2 => return unsafe { advance_avx2(b, theta) },
-        crate::simd::Width::Plain => {}
-    }
-    advance_plain(b, theta)
-}
-
-/// [`advance`] compiled for AVX-512.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f,avx512dq,avx512vl")]
-fn advance_avx512(b: &ThetaBatch, theta: &mut [f64]) -> u64 {
-    advance_plain(b, theta)
-}
-
-/// [`advance`] compiled for AVX2 (no FMA: Rust fuses no multiply and add by itself).
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-fn advance_avx2(b: &ThetaBatch, theta: &mut [f64]) -> u64 {
-    advance_plain(b, theta)
+crate::by_width! {
+    /// Advances the batch's Θ_p by one step; returns how many reached Θ_max (clipped).
+    pub fn advance(b: &ThetaBatch, theta: &mut [f64]) -> u64 = advance_plain;
+    advance_avx2, advance_avx512
 }
 
 /// [`advance`] for the build's baseline target.
@@ -179,12 +159,12 @@ mod tests {
         #[cfg(target_arch = "x86_64")]
         for (w, wide) in [
             (
-                crate::simd::Width::Avx2,
+                crate::platform::simd::Width::Avx2,
                 advance_avx2 as unsafe fn(&ThetaBatch, &mut [f64]) -> u64,
             ),
-            (crate::simd::Width::Avx512, advance_avx512),
+            (crate::platform::simd::Width::Avx512, advance_avx512),
         ] {
-            if crate::simd::supports(w) {
+            if crate::platform::simd::supports(w) {
                 let mut theta = theta0.clone();
                 // SAFETY: the processor supports the width (checked).
                 assert_eq!(unsafe { wide(&b, &mut theta) }, want_clips, "{w:?}");

@@ -6,7 +6,7 @@
 
 use serde::Deserialize;
 
-use super::elementary;
+use crate::platform::elementary;
 
 /// The drag laws a case can choose.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
@@ -91,7 +91,7 @@ fn reynolds_correction_of(re: f64, re_power: f64) -> f64 {
 }
 
 /// Re^0.687 as exp(0.687 ln Re) with the branch-free ln and exp of
-/// [`super::elementary`] (fdlibm's, below one ulp each): the same bits on every
+/// [`crate::platform::elementary`] (fdlibm's, below one ulp each): the same bits on every
 /// processor and vector width, within a few ulp of `powf` for 0 ≤ Re < 1000 (the
 /// error of ln is multiplied by 0.687 |ln Re| ≤ 4.8), far below the correlation's own
 /// accuracy. Re = 0 gives 0, as `powf` does.
@@ -193,42 +193,21 @@ impl DragLaw {
         }
     }
 
-    /// F_D of a batch of parcels in one gas, into `out` (of the batch's length): bit for
-    /// bit [`DragLaw::f_d_hindered`] (with the batch's hindrance) or [`DragLaw::f_d`]
-    /// (without) of each. The loop has no branch for the Wen–Yu laws with the hindrance
-    /// given, so that it runs four parcels wide on a processor with AVX2 and eight with
-    /// AVX-512 (detected when the program runs, [`crate::simd`]; the same operations, so
-    /// the same bits, as the plain loop).
-    pub fn f_d_batch(self, b: &DragBatch, out: &mut [f64]) {
-        #[cfg(target_arch = "x86_64")]
-        match crate::simd::width() {
-            // SAFETY: `width` gives the widths the processor supports.
-            crate::simd::Width::Avx512 => return unsafe { self.f_d_batch_avx512(b, out) },
-            crate::simd::Width::Avx2 => return unsafe { self.f_d_batch_avx2(b, out) },
-            crate::simd::Width::Plain => {}
-        }
-        self.f_d_batch_plain(b, out);
-    }
-
-    /// [`DragLaw::f_d_batch`] compiled for AVX-512, eight parcels wide.
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx512f,avx512dq,avx512vl")]
-    pub(crate) fn f_d_batch_avx512(self, b: &DragBatch, out: &mut [f64]) {
-        self.f_d_batch_plain(b, out);
-    }
-
-    /// [`DragLaw::f_d_batch`] compiled for AVX2. Without FMA: Rust fuses no multiply
-    /// and add by itself, so the roundings are those of the plain loop.
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    pub(crate) fn f_d_batch_avx2(self, b: &DragBatch, out: &mut [f64]) {
-        self.f_d_batch_plain(b, out);
+    crate::by_width! {
+        /// F_D of a batch of parcels in one gas, into `out` (of the batch's length): bit for
+        /// bit [`DragLaw::f_d_hindered`] (with the batch's hindrance) or [`DragLaw::f_d`]
+        /// (without) of each. The loop has no branch for the Wen–Yu laws with the hindrance
+        /// given, so that it runs four parcels wide on a processor with AVX2 and eight with
+        /// AVX-512 (detected when the program runs, [`crate::platform::simd`]; the same operations, so
+        /// the same bits, as the plain loop).
+        pub fn f_d_batch(&self, b: &DragBatch, out: &mut [f64]) = f_d_batch_plain;
+        f_d_batch_avx2, f_d_batch_avx512
     }
 
     /// [`DragLaw::f_d_batch`] compiled for the build's own target only (what
     /// runs where the processor lacks AVX2; public for the benchmarks).
     #[inline(always)]
-    pub fn f_d_batch_plain(self, b: &DragBatch, out: &mut [f64]) {
+    pub fn f_d_batch_plain(&self, b: &DragBatch, out: &mut [f64]) {
         let n = out.len();
         let (ag, slip2, d, rho_p) = (&b.alpha_g[..n], &b.slip2[..n], &b.d[..n], &b.rho_p[..n]);
         let state = |k: usize| DragState {
@@ -412,16 +391,16 @@ mod tests {
                 }
                 // Every width this processor has, not only the one dispatched.
                 #[cfg(target_arch = "x86_64")]
-                type Wide = unsafe fn(DragLaw, &DragBatch, &mut [f64]);
+                type Wide = unsafe fn(&DragLaw, &DragBatch, &mut [f64]);
                 #[cfg(target_arch = "x86_64")]
                 for (w, wide) in [
-                    (crate::simd::Width::Avx2, DragLaw::f_d_batch_avx2 as Wide),
-                    (crate::simd::Width::Avx512, DragLaw::f_d_batch_avx512),
+                    (crate::platform::simd::Width::Avx2, DragLaw::f_d_batch_avx2 as Wide),
+                    (crate::platform::simd::Width::Avx512, DragLaw::f_d_batch_avx512),
                 ] {
-                    if crate::simd::supports(w) {
+                    if crate::platform::simd::supports(w) {
                         let mut out = vec![f64::NAN; n];
                         // SAFETY: the processor supports the width (checked).
-                        unsafe { wide(law, &b, &mut out) };
+                        unsafe { wide(&law, &b, &mut out) };
                         let same = out
                             .iter()
                             .zip(&plain)

@@ -2,8 +2,8 @@
 //! runs: AVX-512 where the processor has it, else AVX2, else the build's baseline.
 //!
 //! Each such loop is one `#[inline(always)]` body compiled into a function per width
-//! (`#[target_feature]`), and every width performs the same IEEE operations in the same
-//! order (ARCHITECTURE.md, "Processor features, and the same numbers on any
+//! (`#[target_feature]`) by [`crate::by_width!`], and every width performs the same IEEE
+//! operations in the same order (`docs/THREADS.md`, "The same numbers on any
 //! processor"), so the choice changes the speed and not a bit of the results.
 
 /// A vector width the processor supports.
@@ -47,6 +47,116 @@ pub fn width() -> Width {
             .find(|&w| supports(w))
             .unwrap_or(Width::Plain)
     })
+}
+
+/// Whether this processor has each of `extra` (the features a kernel needs beyond its
+/// width, as [`crate::by_width!`] names them). Known names only: any other is a
+/// programming error.
+#[inline]
+pub fn has_all(extra: &[&str]) -> bool {
+    extra.iter().all(|&f| match f {
+        #[cfg(target_arch = "x86_64")]
+        "fma" => std::arch::is_x86_feature_detected!("fma"),
+        #[cfg(not(target_arch = "x86_64"))]
+        "fma" => false,
+        other => panic!("by_width!: no detection for the feature {other}"),
+    })
+}
+
+/// One loop body compiled at every vector width, and the function that runs the widest
+/// the processor has. Given the body `plain` (an `#[inline(always)]` function or
+/// method, written for the build's baseline), it defines `name` (the dispatcher, with
+/// the doc comment given) and `name_avx2`, `name_avx512` (the body compiled with
+/// `#[target_feature]`, private, so that the module's tests can run every width the
+/// processor has against `plain`). `extra "fma"` adds a feature to both wide versions and takes
+/// them only where the processor has those too; `else` names the body the baseline and
+/// the processors without the extras run, if not `plain`.
+///
+/// ```ignore
+/// by_width! {
+///     /// Advances the batch by one step.
+///     pub fn advance(b: &Batch, theta: &mut [f64]) -> u64 = advance_plain;
+///     advance_avx2, advance_avx512
+/// }
+/// ```
+///
+/// Methods take `&self` or `self` as the first parameter, written as such.
+#[macro_export]
+macro_rules! by_width {
+    // A free function.
+    (
+        $(#[$meta:meta])*
+        $vis:vis fn $name:ident($($arg:ident: $ty:ty),* $(,)?) $(-> $ret:ty)? = $plain:ident;
+        $avx2:ident, $avx512:ident $(; extra $feat:literal)? $(; else $base:ident)?
+    ) => {
+        $(#[$meta])*
+        $vis fn $name($($arg: $ty),*) $(-> $ret)? {
+            #[cfg(target_arch = "x86_64")]
+            if $crate::platform::simd::has_all(&[$($feat)?]) {
+                match $crate::platform::simd::width() {
+                    // SAFETY: `width` gives the widths the processor supports, and
+                    // `has_all` the extra features.
+                    $crate::platform::simd::Width::Avx512 => return unsafe { $avx512($($arg),*) },
+                    $crate::platform::simd::Width::Avx2 => return unsafe { $avx2($($arg),*) },
+                    $crate::platform::simd::Width::Plain => {}
+                }
+            }
+            $crate::by_width!(@call $plain $($base)?; $($arg),*)
+        }
+        /// The dispatcher's body compiled for AVX-512 (F, DQ, VL).
+        #[cfg(target_arch = "x86_64")]
+        #[target_feature(enable = "avx512f,avx512dq,avx512vl")]
+        $(#[target_feature(enable = $feat)])?
+        fn $avx512($($arg: $ty),*) $(-> $ret)? {
+            $plain($($arg),*)
+        }
+        /// The dispatcher's body compiled for AVX2 (without FMA unless named: Rust fuses
+        /// no multiply and add by itself).
+        #[cfg(target_arch = "x86_64")]
+        #[target_feature(enable = "avx2")]
+        $(#[target_feature(enable = $feat)])?
+        fn $avx2($($arg: $ty),*) $(-> $ret)? {
+            $plain($($arg),*)
+        }
+    };
+    // A method taking `&self`.
+    (
+        $(#[$meta:meta])*
+        $vis:vis fn $name:ident(&self $(, $arg:ident: $ty:ty)* $(,)?) $(-> $ret:ty)? = $plain:ident;
+        $avx2:ident, $avx512:ident $(; extra $feat:literal)? $(; else $base:ident)?
+    ) => {
+        $(#[$meta])*
+        $vis fn $name(&self $(, $arg: $ty)*) $(-> $ret)? {
+            #[cfg(target_arch = "x86_64")]
+            if $crate::platform::simd::has_all(&[$($feat)?]) {
+                match $crate::platform::simd::width() {
+                    // SAFETY: as for a free function.
+                    $crate::platform::simd::Width::Avx512 => return unsafe { self.$avx512($($arg),*) },
+                    $crate::platform::simd::Width::Avx2 => return unsafe { self.$avx2($($arg),*) },
+                    $crate::platform::simd::Width::Plain => {}
+                }
+            }
+            $crate::by_width!(@call_method self, $plain $($base)?; $($arg),*)
+        }
+        /// The dispatcher's body compiled for AVX-512 (F, DQ, VL).
+        #[cfg(target_arch = "x86_64")]
+        #[target_feature(enable = "avx512f,avx512dq,avx512vl")]
+        $(#[target_feature(enable = $feat)])?
+        fn $avx512(&self $(, $arg: $ty)*) $(-> $ret)? {
+            self.$plain($($arg),*)
+        }
+        /// The dispatcher's body compiled for AVX2.
+        #[cfg(target_arch = "x86_64")]
+        #[target_feature(enable = "avx2")]
+        $(#[target_feature(enable = $feat)])?
+        fn $avx2(&self $(, $arg: $ty)*) $(-> $ret)? {
+            self.$plain($($arg),*)
+        }
+    };
+    (@call $plain:ident; $($arg:ident),*) => { $plain($($arg),*) };
+    (@call $plain:ident $base:ident; $($arg:ident),*) => { $base($($arg),*) };
+    (@call_method $s:tt, $plain:ident; $($arg:ident),*) => { $s.$plain($($arg),*) };
+    (@call_method $s:tt, $plain:ident $base:ident; $($arg:ident),*) => { $s.$base($($arg),*) };
 }
 
 /// An instruction-set extension this build may have been compiled to use beyond
