@@ -61,3 +61,40 @@ for r, v, c in combos:
 with open("validation/ktgf_values.in", "w") as f:
     f.write("[\n" + "\n".join(rows) + "\n]\n")
 print("\n".join(rows))
+
+# The frictional stress (src/closures/frictional): p_fr, dp_fr/dalpha and the total
+# viscosity alpha_s mu_fr at the plane strain rate below, alpha_min = 0.5,
+# alpha_max = 0.63, phi = 28.5 degrees, written from Schaeffer (1987) and Johnson &
+# Jackson (1987) with the constants of src/closures/frictional (A = 1e24 Pa, n = 10;
+# Fr = 0.05 Pa, eta = 2, p = 5, gap floor 0.05).
+from math import sin, radians
+
+AMIN, PHI = 0.5, radians(28.5)
+DUDX, DUDY, DVDX, DVDY = 0.3, 2.0, -0.5, -0.1
+
+
+def i2d():
+    d11, d22, d33, d12 = DUDX, DVDY, 0.0, 0.5 * (DUDY + DVDX)
+    return ((d11 - d22) ** 2 + (d22 - d33) ** 2 + (d33 - d11) ** 2) / 6 + d12 ** 2
+
+
+def friction(law, a):
+    x = max(a - AMIN, 0.0)
+    if law == "Schaeffer":
+        p, dp = 1e24 * x ** 10, 10 * 1e24 * x ** 9
+    else:
+        g = AMAX - a
+        if g > 0.05:
+            p, dp = 0.05 * x ** 2 / g ** 5, 0.05 * (2 * x * g + 5 * x ** 2) / g ** 6
+        else:
+            p, dp = 0.05 * x ** 2 / 0.05 ** 5, 0.05 * 2 * x / 0.05 ** 5
+    return [p, dp, p * sin(PHI) / (2 * sqrt(max(i2d(), 1e-6)))]
+
+
+frows = []
+for law in ("Schaeffer", "JohnsonJackson"):
+    for a in (0.45, 0.55, 0.6, 0.62, 0.64):
+        frows.append(f"    (F::{law}, {a}, [{', '.join(repr(v) for v in friction(law, a))}]),")
+with open("validation/frictional_values.in", "w") as f:
+    f.write(f"// I_2D = {i2d()!r}\n[\n" + "\n".join(frows) + "\n]\n")
+print("\n".join(frows))

@@ -13,52 +13,18 @@
 //!
 //! Near α_max the radial distribution diverges; every closure evaluates g0 at
 //! α_s ≤ `g0_alpha_cap` (a named limiter, counted by the caller when it acts).
+//!
+//! [`Ktgf`] puts together one law of each kind a case selects (the folders beside
+//! this file: [`super::radial`], [`super::pressure`], [`super::viscosity`],
+//! [`super::conductivity`], [`super::dissipation`]) and evaluates g0 once for all of
+//! them at a volume fraction ([`AtAlpha`]); the algebraic granular temperature of
+//! MODEL.md 3b is the balance of those closures.
 
+pub use super::conductivity::Conductivity;
+pub use super::radial::RadialDistribution;
+pub use super::viscosity::Viscosity;
+use super::{dissipation, pressure, viscosity};
 use crate::platform::elementary;
-use serde::Deserialize;
-use std::f64::consts::PI;
-
-/// Radial distribution functions g0(α_s).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum RadialDistribution {
-    /// Lun et al. (1984), Fluent's "lun-et-al", OpenFOAM's "SinclairJackson":
-    /// g0 = [1 − (α/α_max)^{1/3}]^{−1}.
-    LunEtAl,
-    /// Carnahan & Starling (1969): g0 = 1/(1−α) + 3α/(2(1−α)²) + α²/(2(1−α)³);
-    /// diverges at α = 1, not at α_max.
-    CarnahanStarling,
-    /// Lun & Savage (1986): g0 = (1 − α/α_max)^{−2.5 α_max}.
-    LunSavage,
-    /// Syamlal, Rogers & O'Brien (1993, MFiX): g0 = 1/(1−α) + 3α/(2(1−α)²).
-    #[serde(rename = "syamlal-obrien")]
-    SyamlalOBrien,
-    /// Ma & Ahmadi (1986): g0 = (1 + 2.5α + 4.5904α² + 4.515439α³) / [1 − (α/α_max)³]^0.67802.
-    MaAhmadi,
-}
-
-/// Shear viscosity closures.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum Viscosity {
-    /// Gidaspow (1994), collisional + kinetic (MODEL.md Section 4).
-    Gidaspow,
-    /// Syamlal, Rogers & O'Brien (1993), Fluent's form: the collisional part of
-    /// Gidaspow and μ_kin = α d ρ √(Θπ) / (6(3−e)) · [1 + ⅖(1+e)(3e−1) α g0].
-    #[serde(rename = "syamlal-rogers-obrien")]
-    SyamlalRogersOBrien,
-}
-
-/// Granular conductivity closures.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum Conductivity {
-    /// Gidaspow (1994) (MODEL.md Section 4).
-    Gidaspow,
-    /// Syamlal, Rogers & O'Brien (1993), Fluent's form with η = (1+e)/2:
-    /// k = 15 d ρ α √(Θπ) / (4(41−33η)) · [1 + 12/5 η²(4η−3) α g0 + 16/(15π)(41−33η) η α g0].
-    Syamlal,
-}
 
 /// The KTGF closures of one case.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -80,24 +46,7 @@ impl Ktgf {
     /// g0(α_s), with α_s capped at `g0_alpha_cap`.
     #[inline(always)]
     pub fn g0(&self, alpha: f64) -> f64 {
-        let a = alpha.clamp(0.0, self.g0_alpha_cap);
-        let am = self.alpha_max;
-        match self.radial {
-            RadialDistribution::LunEtAl => 1.0 / (1.0 - (a / am).cbrt()),
-            RadialDistribution::CarnahanStarling => {
-                let g = 1.0 - a;
-                1.0 / g + 3.0 * a / (2.0 * g * g) + a * a / (2.0 * g * g * g)
-            }
-            RadialDistribution::LunSavage => (1.0 - a / am).powf(-2.5 * am),
-            RadialDistribution::SyamlalOBrien => {
-                let g = 1.0 - a;
-                1.0 / g + 3.0 * a / (2.0 * g * g)
-            }
-            RadialDistribution::MaAhmadi => {
-                (1.0 + 2.5 * a + 4.5904 * a * a + 4.515439 * a * a * a)
-                    / (1.0 - (a / am).powi(3)).powf(0.67802)
-            }
-        }
+        self.radial.g0(alpha.clamp(0.0, self.g0_alpha_cap), self.alpha_max)
     }
 
     /// dg0/dα, analytic, at α_s capped at `g0_alpha_cap` as g0 is (so the left
@@ -106,44 +55,10 @@ impl Ktgf {
         self.dg0_with(alpha.clamp(0.0, self.g0_alpha_cap), self.g0(alpha))
     }
 
-    /// dg0/dα at the capped α `a`, given g0 there (the Lun et al. derivative follows
-    /// from g0 alone: with c = (a/α_max)^{1/3} = 1 − 1/g0, dg0/dα = g0² c/(3a)). At
-    /// a = 0 the Lun et al. derivative diverges as a^{−2/3}; it is taken at a = 1e-12
-    /// there, where it only ever multiplies α_s².
+    /// dg0/dα at the capped α `a`, given g0 there.
     #[inline(always)]
     fn dg0_with(&self, a: f64, g0: f64) -> f64 {
-        let am = self.alpha_max;
-        match self.radial {
-            RadialDistribution::LunEtAl => {
-                if a > 1e-12 {
-                    g0 * g0 * (1.0 - 1.0 / g0) / (3.0 * a)
-                } else {
-                    let c = (1e-12 / am).cbrt();
-                    c / ((1.0 - c) * (1.0 - c) * 3e-12)
-                }
-            }
-            RadialDistribution::CarnahanStarling => {
-                let g = 1.0 - a;
-                1.0 / (g * g)
-                    + 1.5 / (g * g)
-                    + 3.0 * a / (g * g * g)
-                    + a / (g * g * g)
-                    + 1.5 * a * a / (g * g * g * g)
-            }
-            RadialDistribution::LunSavage => 2.5 * g0 / (1.0 - a / am),
-            RadialDistribution::SyamlalOBrien => {
-                let g = 1.0 - a;
-                2.5 / (g * g) + 3.0 * a / (g * g * g)
-            }
-            RadialDistribution::MaAhmadi => {
-                let n = 1.0 + 2.5 * a + 4.5904 * a * a + 4.515439 * a * a * a;
-                let dn = 2.5 + 2.0 * 4.5904 * a + 3.0 * 4.515439 * a * a;
-                let q = 1.0 - (a / am).powi(3);
-                let den = q.powf(0.67802);
-                let dden = 0.67802 * den / q * (-3.0 * a * a / (am * am * am));
-                dn / den - n * dden / (den * den)
-            }
-        }
+        self.radial.dg0(a, g0, self.alpha_max)
     }
 
     /// The closures at one α_s, with g0 evaluated once for all of them.
@@ -336,84 +251,49 @@ impl AtAlpha<'_> {
     /// p_s / Θ.
     #[inline(always)]
     pub fn pressure_coefficient(&self) -> f64 {
-        let (k, alpha) = (self.k, self.alpha);
-        alpha * k.rho * (1.0 + 2.0 * (1.0 + k.restitution) * alpha * self.g0)
+        pressure::lun::coefficient(self.alpha, self.g0, self.k.restitution, self.k.rho)
     }
 
     /// c² = (1/ρ) ∂p_s/∂α at fixed Θ.
     #[inline(always)]
     pub fn sound_speed_squared(&self, theta: f64) -> f64 {
-        let (k, alpha) = (self.k, self.alpha);
-        let e = k.restitution;
-        theta
-            * (1.0
-                + 4.0 * (1.0 + e) * alpha * self.g0
-                + 2.0 * (1.0 + e) * alpha * alpha * self.dg0())
+        pressure::lun::sound_speed_squared(self.alpha, self.g0, self.dg0(), self.k.restitution, theta)
     }
 
     /// μ_s / √Θ.
     #[inline(always)]
     pub fn mu_coefficient(&self) -> f64 {
-        let (k, alpha, g0) = (self.k, self.alpha, self.g0);
-        let (e, rho, d) = (k.restitution, k.rho, k.d);
-        let col = 0.8 * alpha * rho * d * g0 * (1.0 + e) / PI.sqrt();
-        let kin = match k.viscosity {
-            Viscosity::Gidaspow => {
-                if alpha <= 0.0 {
-                    return col;
-                }
-                10.0 * rho * d * PI.sqrt() / (96.0 * alpha * (1.0 + e) * g0)
-                    * (1.0 + 0.8 * g0 * alpha * (1.0 + e)).powi(2)
-            }
-            Viscosity::SyamlalRogersOBrien => {
-                alpha * d * rho * PI.sqrt() / (6.0 * (3.0 - e))
-                    * (1.0 + 0.4 * (1.0 + e) * (3.0 * e - 1.0) * alpha * g0)
-            }
-        };
-        col + kin
+        let k = self.k;
+        k.viscosity.coefficient(self.alpha, self.g0, k.restitution, k.rho, k.d)
     }
 
     /// λ_s / √Θ.
     #[inline(always)]
     pub fn lambda_coefficient(&self) -> f64 {
         let k = self.k;
-        4.0 / 3.0 * self.alpha * k.rho * k.d * self.g0 * (1.0 + k.restitution) / PI.sqrt()
+        viscosity::bulk_lun::coefficient(self.alpha, self.g0, k.restitution, k.rho, k.d)
     }
 
     /// k_Θ.
     #[inline(always)]
     pub fn conductivity(&self, theta: f64) -> f64 {
-        let (k, alpha, g0) = (self.k, self.alpha, self.g0);
-        let (e, rho, d) = (k.restitution, k.rho, k.d);
-        let sq = theta.max(0.0).sqrt();
-        match k.conductivity {
-            Conductivity::Gidaspow => {
-                150.0 * rho * d * (PI.sqrt() * sq) / (384.0 * (1.0 + e) * g0)
-                    * (1.0 + 1.2 * alpha * g0 * (1.0 + e)).powi(2)
-                    + 2.0 * rho * alpha * alpha * d * (1.0 + e) * g0 * sq / PI.sqrt()
-            }
-            Conductivity::Syamlal => {
-                let eta = 0.5 * (1.0 + e);
-                15.0 * d * rho * alpha * PI.sqrt() * sq / (4.0 * (41.0 - 33.0 * eta))
-                    * (1.0
-                        + 2.4 * eta * eta * (4.0 * eta - 3.0) * alpha * g0
-                        + 16.0 / (15.0 * PI) * (41.0 - 33.0 * eta) * eta * alpha * g0)
-            }
-        }
+        let k = self.k;
+        let sqrt_theta = theta.max(0.0).sqrt();
+        k.conductivity.conductivity(self.alpha, self.g0, k.restitution, k.rho, k.d, sqrt_theta)
     }
 
     /// γ_Θ / Θ^{3/2}.
     #[inline(always)]
     pub fn dissipation_coefficient(&self) -> f64 {
-        let (k, alpha) = (self.k, self.alpha);
-        let e = k.restitution;
-        12.0 * (1.0 - e * e) * self.g0 / (k.d * PI.sqrt()) * k.rho * alpha * alpha
+        let k = self.k;
+        dissipation::lun::coefficient(self.alpha, self.g0, k.restitution, k.rho, k.d)
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::f64::consts::PI;
 
     fn ktgf(radial: RadialDistribution, viscosity: Viscosity, conductivity: Conductivity) -> Ktgf {
         Ktgf {
@@ -514,13 +394,7 @@ mod tests {
         );
     }
 
-    const RADIAL: [RadialDistribution; 5] = [
-        RadialDistribution::LunEtAl,
-        RadialDistribution::CarnahanStarling,
-        RadialDistribution::LunSavage,
-        RadialDistribution::SyamlalOBrien,
-        RadialDistribution::MaAhmadi,
-    ];
+    const RADIAL: [RadialDistribution; 5] = RadialDistribution::ALL;
 
     /// g0_into gives g0 of each α_s bit for bit, for every radial distribution (Lun et
     /// al.'s through the fast cube root where the processor has FMA): empty cells, α_s

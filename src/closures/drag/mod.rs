@@ -1,5 +1,7 @@
 //! Gas–solid drag: the interphase momentum exchange coefficient K_gs (kg/m³s) and its
-//! per-particle form F_D = K_gs / (α_s ρ_p) (1/s), MODEL.md Section 2.
+//! per-particle form F_D = K_gs / (α_s ρ_p) (1/s), MODEL.md Section 2. One file a law
+//! (its equation in its header); [`DragLaw`] selects one by the name a case gives, and
+//! [`DragLaw::f_d_batch`] evaluates a batch of parcels at every vector width.
 //!
 //! A parcel feels F_D (u_g − u_p) per unit mass; the gas K_gs (u_s − u_g) per unit
 //! volume. F_D is written without α_s so that it stays finite for an isolated parcel.
@@ -7,6 +9,11 @@
 use serde::Deserialize;
 
 use crate::platform::elementary;
+
+mod gidaspow;
+mod schiller_naumann;
+mod syamlal_obrien;
+mod wen_yu;
 
 /// The drag laws a case can choose.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
@@ -106,27 +113,6 @@ fn exp_power(ln_re: f64) -> f64 {
     elementary::exp(0.687 * ln_re)
 }
 
-/// Wen–Yu without its hindrance factor: ¾ C_D ρ_g |slip| / (ρ_p d) with
-/// C_D = 24/(α_g Re)·(1 + 0.15 (α_g Re)^0.687), i.e. 18 μ / (ρ_p d² α_g) ·
-/// (1 + 0.15 (α_g Re)^0.687); finite as slip → 0.
-#[inline(always)]
-fn wen_yu_unhindered(s: &DragState) -> f64 {
-    let re = reynolds(s);
-    wen_yu_unhindered_of(s, re, elementary::ln(re))
-}
-
-/// [`wen_yu_unhindered`] with Re and ln Re given.
-#[inline(always)]
-fn wen_yu_unhindered_of(s: &DragState, re: f64, ln_re: f64) -> f64 {
-    stokes_rate(s) * reynolds_correction_of(re, exp_power(ln_re)) / s.alpha_g.max(ALPHA_G_MIN)
-}
-
-/// The Reynolds number of Wen–Yu, α_g ρ_g d |slip| / μ, α_g at the laws' floor.
-#[inline(always)]
-fn reynolds(s: &DragState) -> f64 {
-    s.alpha_g.max(ALPHA_G_MIN) * s.rho_g * s.d * s.slip / s.mu_g
-}
-
 impl DragLaw {
     /// F_D, 1/s.
     #[inline(always)]
@@ -134,37 +120,11 @@ impl DragLaw {
         let ag = s.alpha_g.max(ALPHA_G_MIN);
         match self {
             DragLaw::WenYu | DragLaw::WenYuLiteral => {
-                wen_yu_unhindered(s) * self.hindrance(ag).expect("a Wen–Yu law")
+                wen_yu::unhindered(s) * self.hindrance(ag).expect("a Wen–Yu law")
             }
-            DragLaw::Gidaspow => {
-                if ag < 0.8 {
-                    let alpha_s = 1.0 - ag;
-                    150.0 * alpha_s * s.mu_g / (ag * s.d * s.d * s.rho_p)
-                        + 1.75 * s.rho_g * s.slip / (s.d * s.rho_p)
-                } else {
-                    wen_yu_unhindered(s) * ag.powf(-1.65)
-                }
-            }
-            DragLaw::SyamlalOBrien => {
-                let re = s.rho_g * s.d * s.slip / s.mu_g;
-                let a = ag.powf(4.14);
-                let b = if ag <= 0.85 {
-                    0.8 * ag.powf(1.28)
-                } else {
-                    ag.powf(2.65)
-                };
-                let vr = 0.5
-                    * (a - 0.06 * re
-                        + ((0.06 * re).powi(2) + 0.12 * re * (2.0 * b - a) + a * a).sqrt());
-                // C_D |slip| without dividing by a vanishing Re: (0.63√(Re/v_r) + 4.8)² μ v_r/(ρ_g d Re)·|slip| …
-                // written as 3 α_g ρ_g C_D |slip| / (4 v_r² d ρ_p) with the Stokes limit kept finite.
-                let x = (re / vr).max(0.0);
-                let cd_slip = (0.63 * x.sqrt() + 4.8).powi(2) * s.mu_g * vr / (s.rho_g * s.d);
-                0.75 * ag * s.rho_g * cd_slip / (vr * vr * s.d * s.rho_p)
-            }
-            DragLaw::SchillerNaumann => {
-                stokes_rate(s) * reynolds_correction(s.rho_g * s.d * s.slip / s.mu_g)
-            }
+            DragLaw::Gidaspow => gidaspow::f_d(s, ag),
+            DragLaw::SyamlalOBrien => syamlal_obrien::f_d(s, ag),
+            DragLaw::SchillerNaumann => schiller_naumann::f_d(s),
             DragLaw::None => 0.0,
         }
     }
@@ -177,8 +137,8 @@ impl DragLaw {
     pub fn hindrance(self, alpha_g: f64) -> Option<f64> {
         let ag = alpha_g.max(ALPHA_G_MIN);
         match self {
-            DragLaw::WenYu => Some(ag.powf(-1.65)),
-            DragLaw::WenYuLiteral => Some(ag.powf(-3.65)),
+            DragLaw::WenYu => Some(ag.powf(wen_yu::HINDRANCE_EXPONENT)),
+            DragLaw::WenYuLiteral => Some(ag.powf(wen_yu::LITERAL_HINDRANCE_EXPONENT)),
             _ => None,
         }
     }
@@ -188,7 +148,7 @@ impl DragLaw {
     #[inline(always)]
     pub fn f_d_hindered(self, s: &DragState, hindrance: f64) -> f64 {
         match self {
-            DragLaw::WenYu | DragLaw::WenYuLiteral => wen_yu_unhindered(s) * hindrance,
+            DragLaw::WenYu | DragLaw::WenYuLiteral => wen_yu::unhindered(s) * hindrance,
             _ => self.f_d(s),
         }
     }
@@ -220,7 +180,7 @@ impl DragLaw {
         };
         match (self, b.hindrance) {
             (DragLaw::WenYu | DragLaw::WenYuLiteral, Some(h)) => {
-                // [`wen_yu_unhindered`] in two loops, split at ln Re: each loop body
+                // [`wen_yu::unhindered`] in two loops, split at ln Re: each loop body
                 // is then short enough for the processor to overlap the long latency
                 // chains (a root, a logarithm, an exponential, divisions) of
                 // successive iterations. The same operations, so the same bits.
@@ -231,12 +191,12 @@ impl DragLaw {
                     let m = (n - start).min(BLOCK);
                     for k in 0..m {
                         let s = state(start + k);
-                        re[k] = reynolds(&s);
+                        re[k] = wen_yu::reynolds(&s);
                         ln_re[k] = elementary::ln(re[k]);
                     }
                     for k in 0..m {
                         let s = state(start + k);
-                        out[start + k] = wen_yu_unhindered_of(&s, re[k], ln_re[k]) * h[start + k];
+                        out[start + k] = wen_yu::unhindered_of(&s, re[k], ln_re[k]) * h[start + k];
                     }
                 }
             }
