@@ -8,8 +8,10 @@ use std::time::Instant;
 use rayon::prelude::*;
 use serde_json::json;
 
-use super::{BAD_INPUT, load, on_pool, refuse, restore};
+use super::run::on_pool;
+use super::{BAD_INPUT, load, refuse};
 use crate::io::case::{self, Case};
+use crate::io::writers::restore;
 use crate::io::{checkpoint, setup};
 use crate::models::SolidsTimings;
 use crate::models::ddpm::PARCEL_BYTES_PER_STEP;

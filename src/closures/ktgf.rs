@@ -46,7 +46,8 @@ impl Ktgf {
     /// g0(α_s), with α_s capped at `g0_alpha_cap`.
     #[inline(always)]
     pub fn g0(&self, alpha: f64) -> f64 {
-        self.radial.g0(alpha.clamp(0.0, self.g0_alpha_cap), self.alpha_max)
+        self.radial
+            .g0(alpha.clamp(0.0, self.g0_alpha_cap), self.alpha_max)
     }
 
     /// dg0/dα, analytic, at α_s capped at `g0_alpha_cap` as g0 is (so the left
@@ -257,14 +258,21 @@ impl AtAlpha<'_> {
     /// c² = (1/ρ) ∂p_s/∂α at fixed Θ.
     #[inline(always)]
     pub fn sound_speed_squared(&self, theta: f64) -> f64 {
-        pressure::lun::sound_speed_squared(self.alpha, self.g0, self.dg0(), self.k.restitution, theta)
+        pressure::lun::sound_speed_squared(
+            self.alpha,
+            self.g0,
+            self.dg0(),
+            self.k.restitution,
+            theta,
+        )
     }
 
     /// μ_s / √Θ.
     #[inline(always)]
     pub fn mu_coefficient(&self) -> f64 {
         let k = self.k;
-        k.viscosity.coefficient(self.alpha, self.g0, k.restitution, k.rho, k.d)
+        k.viscosity
+            .coefficient(self.alpha, self.g0, k.restitution, k.rho, k.d)
     }
 
     /// λ_s / √Θ.
@@ -279,7 +287,8 @@ impl AtAlpha<'_> {
     pub fn conductivity(&self, theta: f64) -> f64 {
         let k = self.k;
         let sqrt_theta = theta.max(0.0).sqrt();
-        k.conductivity.conductivity(self.alpha, self.g0, k.restitution, k.rho, k.d, sqrt_theta)
+        k.conductivity
+            .conductivity(self.alpha, self.g0, k.restitution, k.rho, k.d, sqrt_theta)
     }
 
     /// γ_Θ / Θ^{3/2}.

@@ -9,3 +9,4 @@ pub mod picture;
 pub mod report;
 pub mod setup;
 pub mod vtk;
+pub mod writers;

@@ -8,7 +8,14 @@
 use std::f64::consts::PI;
 
 #[inline(always)]
-pub fn conductivity(alpha: f64, g0: f64, restitution: f64, rho: f64, d: f64, sqrt_theta: f64) -> f64 {
+pub fn conductivity(
+    alpha: f64,
+    g0: f64,
+    restitution: f64,
+    rho: f64,
+    d: f64,
+    sqrt_theta: f64,
+) -> f64 {
     let (e, sq) = (restitution, sqrt_theta);
     150.0 * rho * d * (PI.sqrt() * sq) / (384.0 * (1.0 + e) * g0)
         * (1.0 + 1.2 * alpha * g0 * (1.0 + e)).powi(2)

@@ -33,8 +33,12 @@ impl Conductivity {
         sqrt_theta: f64,
     ) -> f64 {
         match self {
-            Conductivity::Gidaspow => gidaspow::conductivity(alpha, g0, restitution, rho, d, sqrt_theta),
-            Conductivity::Syamlal => syamlal::conductivity(alpha, g0, restitution, rho, d, sqrt_theta),
+            Conductivity::Gidaspow => {
+                gidaspow::conductivity(alpha, g0, restitution, rho, d, sqrt_theta)
+            }
+            Conductivity::Syamlal => {
+                syamlal::conductivity(alpha, g0, restitution, rho, d, sqrt_theta)
+            }
         }
     }
 }
@@ -54,7 +58,11 @@ mod tests {
             for (r, _, _, alpha, want) in mine {
                 let g0 = r.g0(*alpha, ALPHA_MAX);
                 let got = law.conductivity(*alpha, g0, E, RHO, D, THETA.sqrt());
-                assert!(close(got, want[4]), "{law:?} α = {alpha}: {got} vs {}", want[4]);
+                assert!(
+                    close(got, want[4]),
+                    "{law:?} α = {alpha}: {got} vs {}",
+                    want[4]
+                );
             }
         }
     }

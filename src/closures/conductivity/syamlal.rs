@@ -8,7 +8,14 @@
 use std::f64::consts::PI;
 
 #[inline(always)]
-pub fn conductivity(alpha: f64, g0: f64, restitution: f64, rho: f64, d: f64, sqrt_theta: f64) -> f64 {
+pub fn conductivity(
+    alpha: f64,
+    g0: f64,
+    restitution: f64,
+    rho: f64,
+    d: f64,
+    sqrt_theta: f64,
+) -> f64 {
     let eta = 0.5 * (1.0 + restitution);
     15.0 * d * rho * alpha * PI.sqrt() * sqrt_theta / (4.0 * (41.0 - 33.0 * eta))
         * (1.0

@@ -354,8 +354,14 @@ mod tests {
                 type Wide = unsafe fn(&DragLaw, &DragBatch, &mut [f64]);
                 #[cfg(target_arch = "x86_64")]
                 for (w, wide) in [
-                    (crate::platform::simd::Width::Avx2, DragLaw::f_d_batch_avx2 as Wide),
-                    (crate::platform::simd::Width::Avx512, DragLaw::f_d_batch_avx512),
+                    (
+                        crate::platform::simd::Width::Avx2,
+                        DragLaw::f_d_batch_avx2 as Wide,
+                    ),
+                    (
+                        crate::platform::simd::Width::Avx512,
+                        DragLaw::f_d_batch_avx512,
+                    ),
                 ] {
                     if crate::platform::simd::supports(w) {
                         let mut out = vec![f64::NAN; n];

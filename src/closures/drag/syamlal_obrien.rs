@@ -19,9 +19,8 @@ pub fn f_d(s: &DragState, ag: f64) -> f64 {
     } else {
         ag.powf(2.65)
     };
-    let vr = 0.5
-        * (a - 0.06 * re
-            + ((0.06 * re).powi(2) + 0.12 * re * (2.0 * b - a) + a * a).sqrt());
+    let vr =
+        0.5 * (a - 0.06 * re + ((0.06 * re).powi(2) + 0.12 * re * (2.0 * b - a) + a * a).sqrt());
     // C_D |slip| without dividing by a vanishing Re: (0.63√(Re/v_r) + 4.8)² μ v_r/(ρ_g d Re)·|slip| …
     // written as 3 α_g ρ_g C_D |slip| / (4 v_r² d ρ_p) with the Stokes limit kept finite.
     let x = (re / vr).max(0.0);

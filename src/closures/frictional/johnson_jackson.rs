@@ -39,6 +39,7 @@ pub fn pressure_derivative(alpha: f64, alpha_min: f64, alpha_max: f64) -> f64 {
                 + p * excess.powi(NUMERATOR_EXPONENT))
             / gap.powi(DENOMINATOR_EXPONENT + 1)
     } else {
-        COEFFICIENT * eta * excess.powi(NUMERATOR_EXPONENT - 1) / GAP_FLOOR.powi(DENOMINATOR_EXPONENT)
+        COEFFICIENT * eta * excess.powi(NUMERATOR_EXPONENT - 1)
+            / GAP_FLOOR.powi(DENOMINATOR_EXPONENT)
     }
 }

@@ -133,14 +133,24 @@ mod tests {
             }
             for &&(_, alpha, [p, dp, mu]) in &rows {
                 let f = frictional(law);
-                let got = [f.pressure(alpha), f.pressure_derivative(alpha), f.viscosity_total(alpha, i2d)];
+                let got = [
+                    f.pressure(alpha),
+                    f.pressure_derivative(alpha),
+                    f.viscosity_total(alpha, i2d),
+                ];
                 for (g, x) in got.iter().zip([p, dp, mu]) {
-                    assert!((g - x).abs() <= 1e-12 * x.abs(), "{law:?} α = {alpha}: {g} vs {x}");
+                    assert!(
+                        (g - x).abs() <= 1e-12 * x.abs(),
+                        "{law:?} α = {alpha}: {g} vs {x}"
+                    );
                 }
             }
         }
         let off = frictional(F::None);
-        assert_eq!((off.pressure(0.62), off.pressure_derivative(0.62)), (0.0, 0.0));
+        assert_eq!(
+            (off.pressure(0.62), off.pressure_derivative(0.62)),
+            (0.0, 0.0)
+        );
         assert_eq!(off.viscosity_total(0.62, 1.0), 0.0);
     }
 
@@ -149,13 +159,19 @@ mod tests {
     /// on both sides of the Johnson–Jackson gap's floor.
     #[test]
     fn the_derivative_is_that_of_the_pressure() {
-        for law in [FrictionalStress::Schaeffer, FrictionalStress::JohnsonJackson] {
+        for law in [
+            FrictionalStress::Schaeffer,
+            FrictionalStress::JohnsonJackson,
+        ] {
             let f = frictional(law);
             for alpha in [0.51, 0.53, 0.56, 0.575, 0.59, 0.61, 0.65] {
                 let h = 1e-7;
                 let fd = (f.pressure(alpha + h) - f.pressure(alpha - h)) / (2.0 * h);
                 let an = f.pressure_derivative(alpha);
-                assert!((an - fd).abs() < 1e-6 * an.abs(), "{law:?} at α = {alpha}: {an} vs {fd}");
+                assert!(
+                    (an - fd).abs() < 1e-6 * an.abs(),
+                    "{law:?} at α = {alpha}: {an} vs {fd}"
+                );
             }
         }
     }

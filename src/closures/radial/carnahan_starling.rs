@@ -15,6 +15,9 @@ pub fn g0(a: f64) -> f64 {
 #[inline(always)]
 pub fn dg0(a: f64) -> f64 {
     let g = 1.0 - a;
-    1.0 / (g * g) + 1.5 / (g * g) + 3.0 * a / (g * g * g) + a / (g * g * g)
+    1.0 / (g * g)
+        + 1.5 / (g * g)
+        + 3.0 * a / (g * g * g)
+        + a / (g * g * g)
         + 1.5 * a * a / (g * g * g * g)
 }

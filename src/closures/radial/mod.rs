@@ -80,7 +80,11 @@ mod tests {
             assert_eq!(rows.len(), 3, "{law:?}");
             for (_, _, _, alpha, want) in rows {
                 let got = law.g0(alpha, ALPHA_MAX);
-                assert!(close(got, want[0]), "{law:?} α = {alpha}: {got} vs {}", want[0]);
+                assert!(
+                    close(got, want[0]),
+                    "{law:?} α = {alpha}: {got} vs {}",
+                    want[0]
+                );
             }
         }
     }

@@ -63,12 +63,21 @@ mod tests {
             for (r, _, _, alpha, want) in mine {
                 let g0 = r.g0(*alpha, ALPHA_MAX);
                 let got = law.coefficient(*alpha, g0, E, RHO, D) * THETA.sqrt();
-                assert!(close(got, want[2]), "{law:?} α = {alpha}: {got} vs {}", want[2]);
+                assert!(
+                    close(got, want[2]),
+                    "{law:?} α = {alpha}: {got} vs {}",
+                    want[2]
+                );
             }
         }
         for (r, _, _, alpha, want) in &rows {
-            let got = bulk_lun::coefficient(*alpha, r.g0(*alpha, ALPHA_MAX), E, RHO, D) * THETA.sqrt();
-            assert!(close(got, want[3]), "λ_s at α = {alpha}: {got} vs {}", want[3]);
+            let got =
+                bulk_lun::coefficient(*alpha, r.g0(*alpha, ALPHA_MAX), E, RHO, D) * THETA.sqrt();
+            assert!(
+                close(got, want[3]),
+                "λ_s at α = {alpha}: {got} vs {}",
+                want[3]
+            );
         }
     }
 }
