@@ -21,27 +21,20 @@ fn bench(c: &mut Criterion) {
         b.iter(|| m.step(case.dt).unwrap())
     });
     group.finish();
-    let (mut gas, mut sol, mut wall) = (
-        ddpm::models::gas::GasTimings::default(),
-        ddpm::models::SolidsTimings::default(),
-        0.0,
-    );
+    let (mut times, mut wall) = (ddpm::models::stages::StageTimes::default(), 0.0);
     let n = 100;
     let start = std::time::Instant::now();
     for _ in 0..n {
-        let r = m.step(case.dt).unwrap();
-        gas.add(&r.gas_timings);
-        sol.add(&r.solids_timings);
+        times.add_all(&m.step(case.dt).unwrap().times);
     }
     wall += start.elapsed().as_secs_f64();
     let ms = |x: f64| 1e3 * x / n as f64;
     eprintln!(
-        "stages (ms/step, mean of {n}): deposit {:.2}, smoothing {:.2}, drag {:.2}, gas {:.2}, push {:.2}; total {:.2}; {:.3e} parcel steps/s",
-        ms(sol.deposit),
-        ms(sol.smoothing),
-        ms(sol.drag),
-        ms(gas.total()),
-        ms(sol.push),
+        "stages (ms/step, mean of {n}): gas {:.2} ({}), solids {:.2} ({}); total {:.2}; {:.3e} parcel steps/s",
+        ms(times.total_of("gas")),
+        times.describe("gas", ms(1.0)),
+        ms(times.total_of("solids")),
+        times.describe("solids", ms(1.0)),
         ms(wall),
         m.parcels.len() as f64 * n as f64 / wall
     );

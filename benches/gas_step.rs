@@ -55,7 +55,7 @@ fn bench(c: &mut Criterion) {
         )
     });
     // Stage split, averaged over 200 steps.
-    let mut t = ddpm::models::gas::GasTimings::default();
+    let mut t = ddpm::models::stages::StageTimes::default();
     let mut it = 0;
     let mut mit = 0;
     for _ in 0..200 {
@@ -63,21 +63,17 @@ fn bench(c: &mut Criterion) {
         let r = gas
             .step(1e-4, &strands(&grid, n as f64 * 1e-4), &coupling)
             .unwrap();
-        t.add(&r.timings);
+        t.add_all(&r.times);
         it += r.pressure_iterations;
         mit += r.momentum_iterations[0] + r.momentum_iterations[1];
     }
     let ms = |x: f64| x / 200.0 * 1e3;
     eprintln!(
-        "stages (ms/step): momentum assembly {:.3}, momentum solve {:.3} ({:.1} BiCGSTAB iterations, both components), pressure setup {:.3}, pressure solve {:.3} ({:.1} CG iterations), correction {:.3}; total {:.3}",
-        ms(t.momentum_assembly),
-        ms(t.momentum_solve),
+        "stages (ms/step): {}; total {:.3} ({:.1} BiCGSTAB iterations, both components, {:.1} CG iterations)",
+        t.describe("gas", ms(1.0)),
+        ms(t.total_of("gas")),
         mit as f64 / 200.0,
-        ms(t.pressure_setup),
-        ms(t.pressure_solve),
         it as f64 / 200.0,
-        ms(t.correction),
-        ms(t.total())
     );
 }
 

@@ -13,9 +13,8 @@ use super::{BAD_INPUT, load, refuse};
 use crate::io::case::{self, Case};
 use crate::io::writers::restore;
 use crate::io::{checkpoint, setup};
-use crate::models::SolidsTimings;
+use crate::models::stages::StageTimes;
 use crate::models::ddpm::PARCEL_BYTES_PER_STEP;
-use crate::models::gas::GasTimings;
 use crate::simulation::{Schedule, Simulation, step_awake};
 
 /// Where the timed steps start.
@@ -106,16 +105,14 @@ fn time_steps(
             return ExitCode::FAILURE;
         }
     }
-    let (mut gas, mut solids, mut parcel_steps) =
-        (GasTimings::default(), SolidsTimings::default(), 0u64);
+    let (mut times, mut parcel_steps) = (StageTimes::default(), 0u64);
     let mut per_step = Vec::with_capacity(steps as usize);
     for _ in 0..steps {
         let t0 = Instant::now();
         match step_awake(&mut model, case.dt) {
             Ok(r) => {
                 per_step.push(t0.elapsed().as_secs_f64());
-                gas.add(&r.gas_timings);
-                solids.add(&r.solids_timings);
+                times.add_all(&r.times);
                 parcel_steps += r.parcels as u64;
             }
             Err(e) => {
@@ -143,26 +140,14 @@ fn time_steps(
         ms(total),
         parcel_steps as f64 / total
     );
-    println!(
-        "  gas: momentum {:.3} + {:.3} solve, pressure {:.3} + {:.3} solve, correction {:.3} ms",
-        ms(gas.momentum_assembly),
-        ms(gas.momentum_solve),
-        ms(gas.pressure_setup),
-        ms(gas.pressure_solve),
-        ms(gas.correction)
-    );
-    println!(
-        "  solids: deposit {:.3}, smoothing {:.3}, KTGF {:.3}, drag {:.3}, push {:.3} ms; \
-         Θ_p {:.3} ms beside the pressure solve",
-        ms(solids.deposit),
-        ms(solids.smoothing),
-        ms(solids.ktgf),
-        ms(solids.drag),
-        ms(solids.push),
-        ms(solids.theta_p)
-    );
+    for group in times.groups() {
+        println!(
+            "  {group}: {} ms",
+            times.describe(group, 1e3 / steps.max(1) as f64)
+        );
+    }
     let parcels = parcel_steps as f64 / steps.max(1) as f64;
-    let memory = (copy && parcels > 0.0).then(|| memory_report(parcels, &solids, steps));
+    let memory = (copy && parcels > 0.0).then(|| memory_report(parcels, &times, steps));
     if let Some(m) = &memory {
         println!(
             "  memory: copy {:.1} GB/s on 1 thread, {:.1} GB/s on {} (buffers of {:.0} MB); \
@@ -187,14 +172,9 @@ fn time_steps(
         "case": case.name, "from_time_s": from_time, "steps": steps, "warmup": warmup, "threads": rayon::current_num_threads(),
         "ms_per_step_median": 1e3 * median, "ms_per_step_mean": ms(total),
         "parcel_steps_per_second": parcel_steps as f64 / total,
-        "stages_ms": {
-            "gas_momentum_assembly": ms(gas.momentum_assembly), "gas_momentum_solve": ms(gas.momentum_solve),
-            "gas_pressure_setup": ms(gas.pressure_setup), "gas_pressure_solve": ms(gas.pressure_solve),
-            "gas_correction": ms(gas.correction), "deposit": ms(solids.deposit), "smoothing": ms(solids.smoothing),
-            "ktgf": ms(solids.ktgf), "drag": ms(solids.drag), "push": ms(solids.push),
-        },
-        // Not a stage of the split: it runs beside the pressure solve.
-        "theta_p_beside_pressure_solve_ms": ms(solids.theta_p),
+        "stages_ms": stage_map(&times, false, ms),
+        // Not stages of the split: they run beside others.
+        "beside_ms": stage_map(&times, true, ms),
         "memory": memory.as_ref().map(|m| json!({
             "copy_gb_s_1_thread": m.dram_1, "copy_gb_s_all_threads": m.dram_n, "copy_bytes": m.dram_bytes,
             "cached_copy_gb_s_1_thread": m.cached_1, "cached_copy_gb_s_all_threads": m.cached_n,
@@ -218,7 +198,7 @@ struct Memory {
     passes_rate: f64,
 }
 
-fn memory_report(parcels: f64, solids: &SolidsTimings, steps: u64) -> Memory {
+fn memory_report(parcels: f64, times: &StageTimes, steps: u64) -> Memory {
     // Buffers well beyond any cache for main memory (the last-level cache of a server
     // can hold a few hundred MB); the parcels' own footprint (ten arrays of 8 bytes and
     // the four per-parcel values of the chunks) for the cache-resident rate.
@@ -230,7 +210,8 @@ fn memory_report(parcels: f64, solids: &SolidsTimings, steps: u64) -> Memory {
         parallel_copy_rate(cached_bytes, 50),
     );
     let pass_seconds =
-        (solids.deposit + solids.drag + solids.theta_p + solids.push) / steps.max(1) as f64;
+        (times.get("deposit") + times.get("drag") + times.get("theta_p") + times.get("push"))
+            / steps.max(1) as f64;
     Memory {
         dram_1,
         dram_n,
@@ -283,4 +264,15 @@ pub fn sorted_timings(reps: usize, mut f: impl FnMut()) -> Vec<f64> {
         .collect();
     t.sort_by(f64::total_cmp);
     t
+}
+
+/// The stages of `times` (those beside others, or those of the split) by key, each
+/// through `ms`.
+fn stage_map(times: &StageTimes, beside: bool, ms: impl Fn(f64) -> f64) -> serde_json::Value {
+    times
+        .iter()
+        .filter(|e| e.0.beside == beside)
+        .map(|e| (e.0.key.to_string(), json!(ms(e.1))))
+        .collect::<serde_json::Map<_, _>>()
+        .into()
 }

@@ -226,27 +226,22 @@ pub(crate) fn print_summary<M: crate::models::Model>(
     let t = &sim.totals;
     let per = |x: f64| 1e3 * x / t.steps.max(1) as f64;
     println!(
-        "\n  {} steps to t = {:.6} s in {:.2} s of wall time ({:.3} ms/step: momentum {:.3} + {:.3} solve, pressure {:.3} + {:.3} solve, correction {:.3})",
+        "\n  {} steps to t = {:.6} s in {:.2} s of wall time ({:.3} ms/step)",
         t.steps,
         sim.time,
         t.wall_seconds,
         per(t.wall_seconds),
-        per(t.gas.momentum_assembly),
-        per(t.gas.momentum_solve),
-        per(t.gas.pressure_setup),
-        per(t.gas.pressure_solve),
-        per(t.gas.correction)
     );
+    for group in t.times.groups() {
+        println!(
+            "  {group} {:.3} ms/step: {}",
+            per(t.times.total_of(group)),
+            t.times.describe(group, per(1.0))
+        );
+    }
     if t.parcel_steps > 0 {
         println!(
-            "  solids {:.3} ms/step: deposit {:.3}, smoothing {:.3}, KTGF {:.3}, drag {:.3}, push {:.3} (Θ_p {:.3} beside the pressure solve); {:.3e} parcel steps/s",
-            per(t.solids.total()),
-            per(t.solids.deposit),
-            per(t.solids.smoothing),
-            per(t.solids.ktgf),
-            per(t.solids.drag),
-            per(t.solids.push),
-            per(t.solids.theta_p),
+            "  {:.3e} parcel steps/s",
             t.parcel_steps as f64 / t.wall_seconds
         );
     }

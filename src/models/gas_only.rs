@@ -37,7 +37,7 @@ impl Model for GasOnly {
         self.last = StepReport {
             pressure_iterations: r.pressure_iterations,
             momentum_iterations: r.momentum_iterations[0] + r.momentum_iterations[1],
-            gas_timings: r.timings,
+            times: r.times,
             ..StepReport::default()
         };
         Ok(self.last)

@@ -6,9 +6,10 @@ pub mod ddpm;
 pub mod gas;
 pub mod gas_only;
 pub mod ktgf_fields;
+pub mod stages;
 
 use crate::fields::state::{StateError, StateReader, StateWriter};
-use gas::GasTimings;
+use stages::StageTimes;
 
 /// A named scalar a model reports every monitor interval; the name carries the SI
 /// unit (`superficial_velocity_m_s`).
@@ -78,46 +79,10 @@ pub enum OutputField {
 pub struct StepReport {
     pub pressure_iterations: usize,
     pub momentum_iterations: usize,
-    pub gas_timings: GasTimings,
-    pub solids_timings: SolidsTimings,
+    /// The wall time of the step's stages, named by the model ([`stages`]).
+    pub times: StageTimes,
     /// Parcels advanced in this step.
     pub parcels: usize,
-}
-
-/// Wall time (s) of the solids stages of one step.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct SolidsTimings {
-    /// Parcels → raw cell fields (with `mid-step`, also the count and volume of the
-    /// parcels half a step ahead).
-    pub deposit: f64,
-    /// The minimum-parcel smoothing and the cap of the deposited fields (of both
-    /// deposits with `mid-step`), and the pressure gradient the parcels feel at tⁿ.
-    pub smoothing: f64,
-    /// The KTGF fields (stress, force, Θ terms).
-    pub ktgf: f64,
-    /// Drag linearisation and its deposition to the faces (before the gas).
-    pub drag: f64,
-    /// Velocity update, move, boundaries, injection, sorting (after the gas).
-    pub push: f64,
-    /// The Θ_p update, its own time. It runs beside the gas's pressure solve, on
-    /// another thread where one is free, so it is not in [`SolidsTimings::total`] (nor
-    /// in the step's time, where it overlaps the solve).
-    pub theta_p: f64,
-}
-
-impl SolidsTimings {
-    pub fn total(&self) -> f64 {
-        self.deposit + self.smoothing + self.ktgf + self.drag + self.push
-    }
-
-    pub fn add(&mut self, o: &SolidsTimings) {
-        self.deposit += o.deposit;
-        self.smoothing += o.smoothing;
-        self.ktgf += o.ktgf;
-        self.drag += o.drag;
-        self.push += o.push;
-        self.theta_p += o.theta_p;
-    }
 }
 
 /// Why a step failed.

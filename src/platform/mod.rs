@@ -6,11 +6,11 @@
 //!   (plain, AVX2, AVX-512) and dispatches to the widest the processor has.
 //! - [`elementary`]: ln, exp and the cube root written as fixed sequences of IEEE
 //!   operations, the same bits at every vector width.
-//! - [`awake`]: a second worker of the pool kept awake through a step's serial
-//!   stretches.
+//! - [`threads`]: a second worker of the pool kept awake through a step's serial
+//!   stretches, and work run beside a serial stage.
 //!
 //! Threading and bit-reproducibility are described in `docs/THREADS.md`.
 
-pub mod awake;
 pub mod elementary;
 pub mod simd;
+pub mod threads;

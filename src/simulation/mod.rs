@@ -9,9 +9,9 @@ pub mod verification;
 use std::time::Instant;
 
 use crate::fields::state::{StateError, StateReader, StateWriter};
-use crate::platform::awake::awake;
-use crate::models::gas::GasTimings;
-use crate::models::{Model, ModelError, Monitor, SolidsTimings, StepReport};
+use crate::platform::threads::awake;
+use crate::models::stages::StageTimes;
+use crate::models::{Model, ModelError, Monitor, StepReport};
 
 /// When something happens during a run.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -70,8 +70,8 @@ pub struct RunError {
 pub struct RunTotals {
     pub steps: u64,
     pub wall_seconds: f64,
-    pub gas: GasTimings,
-    pub solids: SolidsTimings,
+    /// The wall time of each stage over the steps.
+    pub times: StageTimes,
     /// Σ over steps of the parcels advanced.
     pub parcel_steps: u64,
     pub pressure_iterations: u64,
@@ -264,8 +264,7 @@ impl<M: Model> Simulation<M> {
             self.time = self.time_of(ticks);
             self.last_dt = dt;
             self.totals.steps += 1;
-            self.totals.gas.add(&report.gas_timings);
-            self.totals.solids.add(&report.solids_timings);
+            self.totals.times.add_all(&report.times);
             self.totals.parcel_steps += report.parcels as u64;
             self.totals.pressure_iterations += report.pressure_iterations as u64;
             self.totals.momentum_iterations += report.momentum_iterations as u64;

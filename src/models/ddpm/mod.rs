@@ -68,7 +68,25 @@ use rayon::prelude::*;
 use super::gas::{Coupling, GasSolver};
 use super::gas_only::gas_monitors;
 use super::ktgf_fields::{KtgfFields, KtgfSettings};
-use super::{Model, ModelError, Monitor, OutputField, ROWS_MIN, SolidsTimings, StepReport};
+use super::stages::{Stage, StageTimes, Stopwatch};
+use super::{Model, ModelError, Monitor, OutputField, ROWS_MIN, StepReport};
+use crate::platform::threads::beside;
+
+/// The DDPM's stages of a step (the gas times its own).
+/// Parcels → raw cell fields (with `mid-step`, also the count and volume of the
+/// parcels half a step ahead).
+pub const DEPOSIT: Stage = Stage::new("solids", "deposit", "deposit");
+/// The minimum-parcel smoothing and the cap of the deposited fields (of both deposits
+/// with `mid-step`), and the pressure gradient the parcels feel at tⁿ.
+pub const SMOOTHING: Stage = Stage::new("solids", "smoothing", "smoothing");
+/// The KTGF fields (stress, force, Θ terms).
+pub const KTGF: Stage = Stage::new("solids", "KTGF", "ktgf");
+/// Drag linearisation and its deposition to the faces (before the gas).
+pub const DRAG: Stage = Stage::new("solids", "drag", "drag");
+/// Velocity update, move, boundaries, injection, sorting (after the gas).
+pub const PUSH: Stage = Stage::new("solids", "push", "push");
+/// The Θ_p update, beside the gas's pressure solve.
+pub const THETA_P: Stage = Stage::beside("solids", "Θ_p", "theta_p");
 use crate::boundary::{Boundaries, Side};
 use crate::closures::drag::DragLaw;
 use crate::fields::state::{StateError, StateReader, StateWriter};
@@ -642,31 +660,15 @@ fn sync_seams(
     }
 }
 
-impl Model for Ddpm {
-    fn step(&mut self, dt: f64) -> Result<StepReport, ModelError> {
-        let g = self.gas.grid.clone();
-        let grav = self.gas.settings.gravity;
-        let (rho_g, mu_g) = (self.gas.settings.density, self.gas.settings.viscosity);
-        let drag = self.solids.drag;
-
-        let mut t = SolidsTimings::default();
-        let mut clock = Instant::now();
-        let mut lap = |slot: &mut f64| {
-            let now = Instant::now();
-            *slot += (now - clock).as_secs_f64();
-            clock = now;
-        };
-
-        // 1. Parcels → grid, and the pressure gradient the solids feel at tⁿ.
-        self.deposit();
-        lap(&mut t.deposit);
-        self.smooth();
-        self.parcel_pressure_gradient(false);
-        lap(&mut t.smoothing);
+impl Ddpm {
+    /// Step 1's KTGF fields on the grid (with `[ktgf]`) and the acceleration they give
+    /// the parcels.
+    fn ktgf_terms(&mut self, dt: f64) {
+        let g = &self.gas.grid;
         if let Some(set) = &self.ktgf {
             let f = &mut self.ktgf_fields;
             f.update(
-                &g,
+                g,
                 &self.gas.boundaries,
                 set,
                 &self.alpha_s,
@@ -680,9 +682,15 @@ impl Model for Ddpm {
             self.counters.theta_clip += f.theta_clipped;
             self.parcel_ktgf_acceleration();
         }
-        lap(&mut t.ktgf);
+    }
 
-        // 2. Implicit drag, linearised: β̃ and ũ_old per parcel, deposited to the faces.
+    /// Step 2: the drag of each parcel linearised (β̃ and ũ_old), deposited to the faces
+    /// as the gas's K_gs and u_s.
+    fn drag_coupling(&mut self, dt: f64) {
+        let g = self.gas.grid.clone();
+        let grav = self.gas.settings.gravity;
+        let (rho_g, mu_g) = (self.gas.settings.density, self.gas.settings.viscosity);
+        let drag = self.solids.drag;
         let hoisted =
             self.solids.deposition == Deposition::NearestCell && drag.hindrance(1.0).is_some();
         if hoisted {
@@ -751,20 +759,19 @@ impl Model for Ddpm {
         sync_seams(&g, &self.gas.boundaries, &mut c.k_x, &mut c.k_y);
         sync_seams(&g, &self.gas.boundaries, &mut c.us_x, &mut c.us_y);
 
-        lap(&mut t.drag);
-        let mid = self.solids.gas_alpha_at == GasAlphaAt::MidStep;
-        if mid {
-            self.deposit_ahead(dt);
-            lap(&mut t.deposit);
-            self.smooth_ahead();
-            lap(&mut t.smoothing);
-        }
+    }
 
-        // 3. The gas (it times itself), and beside its serial pressure solve Θ_p, which
-        // depends on neither the new gas nor the move (only on this step's KTGF fields
-        // and drag): on two or more threads it takes a thread the solve leaves idle.
-        // Its own time is kept apart (`theta_p`), outside the stages that add up to
-        // the step.
+    /// Step 3: the gas step with K_gs (u_s − u_g^{n+1}) implicit; beside its serial
+    /// pressure solve, each parcel's Θ_p, which depends on neither the new gas nor the
+    /// move (only on this step's KTGF fields and drag): on two or more threads it takes
+    /// a thread the solve leaves idle ([`crate::platform::awake::beside`]). Its time is
+    /// kept apart ([`THETA_P`]), outside the stages that add up to the step.
+    fn gas_step(
+        &mut self,
+        dt: f64,
+        mid: bool,
+        times: &mut StageTimes,
+    ) -> Result<crate::models::gas::GasStepReport, ModelError> {
         let f = &self.ktgf_fields;
         let theta = self.ktgf.as_ref().map(|set| passes::ThetaInputs {
             transported: set.variant.transported(),
@@ -789,22 +796,33 @@ impl Model for Ddpm {
             &self.alpha_g
         };
         let coupling = &self.coupling;
-        let (mut theta_clips, mut theta_s) = (0, 0.0);
-        let report = gas.step_beside(dt, alpha_g, coupling, &mut || {
-            if let Some(t) = &theta {
-                let start = Instant::now();
-                theta_clips = passes::theta(t, nearest, dt, parcels, chunks);
-                theta_s = start.elapsed().as_secs_f64();
-            }
-        })?;
+        let mut pending = gas.predict(dt, alpha_g, coupling)?;
+        let ((), (theta_clips, theta_s)) = beside(
+            || gas.solve_pressure(&mut pending),
+            || match &theta {
+                Some(t) => {
+                    let start = Instant::now();
+                    let clips = passes::theta(t, nearest, dt, parcels, chunks);
+                    (clips, start.elapsed().as_secs_f64())
+                }
+                None => (0, 0.0),
+            },
+        );
+        let report = gas.correct(pending, alpha_g)?;
         self.counters.theta_clip += theta_clips;
-        t.theta_p = theta_s;
-        lap(&mut 0.0);
+        times.add_all(&report.times);
+        times.add(THETA_P, theta_s);
         self.continuity_residual = report.continuity_residual;
+        Ok(report)
+    }
 
-        // 4. Parcel velocities with the new gas, then positions.
+    /// Step 4: each parcel's new velocity from the new gas velocity and pressure, its
+    /// move and the boundaries (wrap, reflect, leave); injection; every `sort_interval`
+    /// steps the re-sort by cell.
+    fn push(&mut self, dt: f64, mid: bool) -> Result<(), ModelError> {
+        let g = self.gas.grid.clone();
+        let grav = self.gas.settings.gravity;
         self.parcel_pressure_gradient(mid);
-        let n = self.parcels.len();
         let ktgf_accel = self
             .ktgf
             .is_some()
@@ -842,13 +860,46 @@ impl Model for Ddpm {
         if let Some((id, x, y)) = pushed.non_finite {
             return Err(ModelError::NonFiniteParcel { id, x, y });
         }
-        lap(&mut t.push);
+        Ok(())
+    }
+}
+
+impl Model for Ddpm {
+    /// One step of the DDPM, the algorithm of the module's header.
+    fn step(&mut self, dt: f64) -> Result<StepReport, ModelError> {
+        let (mut clock, mut times) = (Stopwatch::start(), StageTimes::default());
+        // 1. Parcels → grid, and the pressure gradient the solids feel at tⁿ; the KTGF
+        // fields of the smoothed solids.
+        self.deposit();
+        clock.lap(&mut times, DEPOSIT);
+        self.smooth();
+        self.parcel_pressure_gradient(false);
+        clock.lap(&mut times, SMOOTHING);
+        self.ktgf_terms(dt);
+        clock.lap(&mut times, KTGF);
+        // 2. Implicit drag, linearised: β̃ and ũ_old per parcel, deposited to the faces;
+        // with `mid-step`, the α_g the gas sees from the parcels half a step ahead.
+        self.drag_coupling(dt);
+        clock.lap(&mut times, DRAG);
+        let mid = self.solids.gas_alpha_at == GasAlphaAt::MidStep;
+        if mid {
+            self.deposit_ahead(dt);
+            clock.lap(&mut times, DEPOSIT);
+            self.smooth_ahead();
+            clock.lap(&mut times, SMOOTHING);
+        }
+        // 3. The gas (timed by its stages), Θ_p beside its pressure solve.
+        let gas = self.gas_step(dt, mid, &mut times)?;
+        clock.take();
+        // 4. Parcel velocities with the new gas, then positions, outlets, injection.
+        let parcels = self.parcels.len();
+        self.push(dt, mid)?;
+        clock.lap(&mut times, PUSH);
         self.last = StepReport {
-            pressure_iterations: report.pressure_iterations,
-            momentum_iterations: report.momentum_iterations[0] + report.momentum_iterations[1],
-            gas_timings: report.timings,
-            solids_timings: t,
-            parcels: n,
+            pressure_iterations: gas.pressure_iterations,
+            momentum_iterations: gas.momentum_iterations[0] + gas.momentum_iterations[1],
+            times,
+            parcels,
         };
         Ok(self.last)
     }

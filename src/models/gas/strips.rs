@@ -11,7 +11,7 @@
 //! taken by selects), so it gives the same bits. The positions at a side, at a seam or
 //! past a non-periodic end go by those functions (`explicit_fluxes`, `assemble`).
 
-use super::{Assembly, Explicit};
+use super::momentum::{Assembly, Explicit};
 use crate::fields::span;
 use crate::operators::Convection;
 use crate::solvers::stencil::{E, N, S, Stencil5, W};

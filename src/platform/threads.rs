@@ -1,6 +1,7 @@
-//! A second worker of the rayon pool kept awake through a step, so that the step's
-//! parallel loops do not wait for a sleeping worker to be woken after each serial
-//! stretch.
+//! The thread tricks of a step, in one place: a second worker of the rayon pool kept
+//! awake through the step ([`awake`]), so that the step's parallel loops do not wait
+//! for a sleeping worker to be woken after each serial stretch; and work run beside a
+//! serial stage on a thread it would leave idle ([`beside`]).
 
 /// Runs `f` with a second thread of the pool kept awake until it returns.
 ///
@@ -44,6 +45,18 @@ pub fn awake<R: Send>(f: impl FnOnce() -> R + Send) -> R {
         },
     );
     r
+}
+
+/// Runs `serial` and, beside it, `other` (on another worker where one is free; after
+/// `serial` on one thread), and returns both results. For work that does not depend on
+/// a serial stage (the pressure solve) and so can use the thread it leaves idle; where
+/// neither's result depends on which thread runs what, the results are the same on
+/// any number of threads.
+pub fn beside<A: Send, B: Send>(
+    serial: impl FnOnce() -> A + Send,
+    other: impl FnOnce() -> B + Send,
+) -> (A, B) {
+    rayon::join(serial, other)
 }
 
 #[cfg(test)]
