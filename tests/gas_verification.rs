@@ -334,6 +334,7 @@ fn channel_with_inlet_and_outlet() {
             velocity: [0.0, u_in],
         },
         top: Boundary::PressureOutlet { pressure: 0.0 },
+        ..Boundaries::periodic()
     };
     let settings = GasSettings {
         density: rho,

@@ -460,6 +460,7 @@ mod tests {
             right: Boundary::NoSlipWall,
             bottom: Boundary::NoSlipWall,
             top: Boundary::NoSlipWall,
+            ..Boundaries::periodic()
         }
     }
 

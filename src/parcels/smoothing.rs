@@ -547,6 +547,7 @@ mod tests {
                 right: wall,
                 bottom: wall,
                 top: wall,
+                ..Boundaries::periodic()
             },
         ];
         for (nx, ny) in [(7, 6), (9, 8), (2, 5), (5, 2), (3, 3), (2, 2)] {

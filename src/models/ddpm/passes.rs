@@ -29,7 +29,7 @@
 use rayon::prelude::*;
 
 use super::theta_p;
-use crate::boundary::{Boundaries, Boundary};
+use crate::boundary::{Boundaries, Boundary, Side};
 use crate::closures::drag::{ALPHA_G_MIN, DragBatch, DragLaw};
 use crate::grid::Grid;
 use crate::models::ROWS_MIN;
@@ -478,13 +478,13 @@ pub fn deposit_ahead(
                 ch.y_ahead.clear();
                 for k in 0..len {
                     ch.y_ahead
-                        .push(ahead(y[k], v[k], half_dt, ly, bc.bottom, bc.top));
+                        .push(ahead(y[k], v[k], half_dt, ly, AxisEnds::y(&bc), x[k]));
                 }
             }
             ch.band_ahead = Band::of(g, shapes.periodic_y(), &ch.y_ahead);
             zeroed(&mut ch.cells_ahead, ch.band_ahead.rows * nx, [0.0; 2]);
             let ya = &ch.y_ahead[..len];
-            let xa = |k: usize| ahead(x[k], u[k], half_dt, lx, bc.left, bc.right);
+            let xa = |k: usize| ahead(x[k], u[k], half_dt, lx, AxisEnds::x(&bc), y[k]);
             let (band, cells) = (ch.band_ahead, &mut ch.cells_ahead);
             if nearest {
                 for (k, &cell) in ch.cell_ahead[..len].iter().enumerate() {
@@ -577,8 +577,8 @@ fn nearest_ahead_plain(a: &Ahead, ya: &mut [f64], cell: &mut [u32]) {
             }
         } else {
             for k in start..end {
-                let sx = ahead(x[k], u[k], half_dt, lx, bc.left, bc.right);
-                ya[k] = ahead(y[k], v[k], half_dt, ly, bc.bottom, bc.top);
+                let sx = ahead(x[k], u[k], half_dt, lx, AxisEnds::x(bc), y[k]);
+                ya[k] = ahead(y[k], v[k], half_dt, ly, AxisEnds::y(bc), x[k]);
                 cell[k] = shapes.nearest_cell(sx, ya[k]).idx[0];
             }
         }
@@ -590,18 +590,59 @@ fn nearest_ahead_plain(a: &Ahead, ya: &mut [f64], cell: &mut [u32]) {
 /// reflected at a wall or an inlet, held inside at an outlet (the parcel is still in
 /// the domain at the start of the step).
 #[inline(always)]
-fn ahead(pos: f64, vel: f64, half_dt: f64, len: f64, lo: Boundary, hi: Boundary) -> f64 {
+fn ahead(pos: f64, vel: f64, half_dt: f64, len: f64, ends: AxisEnds, along: f64) -> f64 {
     let s = pos + half_dt * vel;
     if (0.0..len).contains(&s) {
         return s;
     }
-    let (b, at) = if s < 0.0 { (lo, 0.0) } else { (hi, len) };
+    let (b, at) = if s < 0.0 {
+        (ends.lo(along), 0.0)
+    } else {
+        (ends.hi(along), len)
+    };
     let s = match b {
         Boundary::Periodic => s.rem_euclid(len),
         Boundary::PressureOutlet { .. } => s,
         _ => 2.0 * at - s,
     };
     s.clamp(0.0, len * (1.0 - 1e-15))
+}
+
+/// The two sides an axis of the domain ends at, whose conditions a parcel that crosses
+/// one meets where it crosses: at the point `along` of the other axis (a patch's, or the
+/// side's own).
+#[derive(Clone, Copy)]
+struct AxisEnds<'a> {
+    bc: &'a Boundaries,
+    sides: [Side; 2],
+}
+
+impl<'a> AxisEnds<'a> {
+    /// Left and right.
+    fn x(bc: &'a Boundaries) -> Self {
+        AxisEnds {
+            bc,
+            sides: [Side::Left, Side::Right],
+        }
+    }
+
+    /// Bottom and top.
+    fn y(bc: &'a Boundaries) -> Self {
+        AxisEnds {
+            bc,
+            sides: [Side::Bottom, Side::Top],
+        }
+    }
+
+    #[inline]
+    fn lo(&self, along: f64) -> Boundary {
+        self.bc.at(self.sides[0], along)
+    }
+
+    #[inline]
+    fn hi(&self, along: f64) -> Boundary {
+        self.bc.at(self.sides[1], along)
+    }
 }
 
 /// The cell stencil of parcel l of a chunk, from what the drag pass kept of it.
@@ -1041,8 +1082,8 @@ fn push_chunk<const NEAREST: bool>(
                 non_finite = Some((id[l], x[l], y[l]));
             }
             let mut remove = false;
-            remove |= side(&mut x[l], &mut u[l], lx, bc.left, bc.right, inp);
-            remove |= side(&mut y[l], &mut v[l], ly, bc.bottom, bc.top, inp);
+            remove |= side(&mut x[l], &mut u[l], lx, AxisEnds::x(&bc), y[l], inp);
+            remove |= side(&mut y[l], &mut v[l], ly, AxisEnds::y(&bc), x[l], inp);
             if remove {
                 leaving.push(l as u32);
             }
@@ -1135,14 +1176,14 @@ fn side(
     pos: &mut f64,
     vel: &mut f64,
     len: f64,
-    lo: Boundary,
-    hi: Boundary,
+    ends: AxisEnds,
+    along: f64,
     inp: &PushInputs,
 ) -> bool {
     let (b, at) = if *pos < 0.0 {
-        (lo, 0.0)
+        (ends.lo(along), 0.0)
     } else if *pos >= len {
-        (hi, len)
+        (ends.hi(along), len)
     } else {
         return false;
     };
@@ -1180,6 +1221,7 @@ mod tests {
                 velocity: [0.0, 1.0],
             },
             top: Boundary::PressureOutlet { pressure: 0.0 },
+            ..Boundaries::periodic()
         };
         let mut rng = Stream::new(3, Purpose::InitialPositions, 0);
         let n = 5 * crate::parcels::shape::BATCH + 17;
@@ -1238,8 +1280,8 @@ mod tests {
                 }
                 for k in 0..n {
                     let (lx, ly) = (g.lx(), g.ly());
-                    let xa = ahead(p[0][k], p[2][k], half_dt, lx, bc.left, bc.right);
-                    let y = ahead(p[1][k], p[3][k], half_dt, ly, bc.bottom, bc.top);
+                    let xa = ahead(p[0][k], p[2][k], half_dt, lx, AxisEnds::x(&bc), p[1][k]);
+                    let y = ahead(p[1][k], p[3][k], half_dt, ly, AxisEnds::y(&bc), p[0][k]);
                     assert_eq!(ya[k].to_bits(), y.to_bits(), "height of parcel {k}");
                     assert_eq!(cell[k], sh.nearest_cell(xa, y).idx[0], "cell of parcel {k}");
                 }

@@ -324,13 +324,7 @@ impl GasSolver {
             settings,
         };
         // The pressure level is fixed by an outlet; start the field there.
-        if let Some(p_out) = Side::ALL
-            .iter()
-            .find_map(|&side| match s.boundaries.side(side) {
-                Boundary::PressureOutlet { pressure } => Some(*pressure),
-                _ => None,
-            })
-        {
+        if let Some(p_out) = s.boundaries.outlet_pressure() {
             s.p.data.iter_mut().for_each(|v| *v = p_out);
         }
         s.apply_boundary_values();
@@ -417,9 +411,10 @@ impl GasSolver {
                 self.u.set(g.nx, j, v0);
             }
         } else {
-            for (side, i, inner) in [(bc.left, 0, 1), (bc.right, g.nx, g.nx - 1)] {
+            for (side, i, inner) in [(Side::Left, 0, 1), (Side::Right, g.nx, g.nx - 1)] {
                 for j in 0..g.ny {
-                    let val = side.fixed_normal_velocity(0).unwrap_or(self.u.at(inner, j));
+                    let fixed = bc.face(side, j, g.dy).fixed_normal_velocity(0);
+                    let val = fixed.unwrap_or(self.u.at(inner, j));
                     self.u.set(i, j, val);
                 }
             }
@@ -430,9 +425,10 @@ impl GasSolver {
                 self.v.set(i, g.ny, v0);
             }
         } else {
-            for (side, j, inner) in [(bc.bottom, 0, 1), (bc.top, g.ny, g.ny - 1)] {
+            for (side, j, inner) in [(Side::Bottom, 0, 1), (Side::Top, g.ny, g.ny - 1)] {
                 for i in 0..g.nx {
-                    let val = side.fixed_normal_velocity(1).unwrap_or(self.v.at(i, inner));
+                    let fixed = bc.face(side, i, g.dx).fixed_normal_velocity(1);
+                    let val = fixed.unwrap_or(self.v.at(i, inner));
                     self.v.set(i, j, val);
                 }
             }

@@ -6,7 +6,7 @@
 //! explicit evaluation that restores the discrete balance to round-off.
 
 
-use crate::boundary::{Boundaries, Boundary};
+use crate::boundary::{Boundaries, Boundary, Side};
 use crate::fields::CellField;
 use crate::grid::{Grid, wrap_once};
 use crate::operators::Convection;
@@ -31,10 +31,10 @@ pub(super) struct Frame {
     pub(super) nf: (usize, usize),
     pub(super) tf: (usize, usize),
     pub(super) corner: (usize, usize),
-    pub(super) a_lo: Boundary,
-    pub(super) a_hi: Boundary,
-    pub(super) b_lo: Boundary,
-    pub(super) b_hi: Boundary,
+    /// The boundaries, and the sides at the ends of a (low, high) and of b.
+    pub(super) boundaries: Boundaries,
+    pub(super) a_sides: [Side; 2],
+    pub(super) b_sides: [Side; 2],
 }
 
 impl Frame {
@@ -51,10 +51,9 @@ impl Frame {
             nf: (1, g.nx + 1),
             tf: (1, g.nx),
             corner: (1, g.nx + 1),
-            a_lo: bc.left,
-            a_hi: bc.right,
-            b_lo: bc.bottom,
-            b_hi: bc.top,
+            boundaries: *bc,
+            a_sides: [Side::Left, Side::Right],
+            b_sides: [Side::Bottom, Side::Top],
         }
     }
 
@@ -71,11 +70,22 @@ impl Frame {
             nf: (g.nx, 1),
             tf: (g.nx + 1, 1),
             corner: (g.nx + 1, 1),
-            a_lo: bc.bottom,
-            a_hi: bc.top,
-            b_lo: bc.left,
-            b_hi: bc.right,
+            boundaries: *bc,
+            a_sides: [Side::Bottom, Side::Top],
+            b_sides: [Side::Left, Side::Right],
         }
+    }
+
+    /// The condition of the normal face of row b at the low (a = 0) or high (a = na)
+    /// end of a, looked up by the face's centre along its side.
+    pub(super) fn a_end(&self, high: bool, b: usize) -> Boundary {
+        self.boundaries.face(self.a_sides[high as usize], b, self.hb)
+    }
+
+    /// The condition at the low or high end of b beside the normal face a (at a·ha
+    /// along that side).
+    pub(super) fn b_end(&self, high: bool, a: usize) -> Boundary {
+        self.boundaries.at(self.b_sides[high as usize], a as f64 * self.ha)
     }
 
     /// Number of normal-face positions along a that are unknowns of the stencil.
@@ -262,8 +272,8 @@ impl MomentumStep<'_> {
                 ustar[fr.n(fr.na, b)] = ustar[fr.n(0, b)];
                 beta[fr.n(fr.na, b)] = beta[fr.n(0, b)];
             }
-            for (side, a, inner) in [(fr.a_lo, 0, 1), (fr.a_hi, fr.na, fr.na - 1)] {
-                if matches!(side, Boundary::PressureOutlet { .. }) {
+            for (high, a, inner) in [(false, 0, 1), (true, fr.na, fr.na - 1)] {
+                if matches!(fr.a_end(high, b), Boundary::PressureOutlet { .. }) {
                     let f = fr.n(a, b);
                     ustar[f] = ustar[fr.n(inner, b)];
                     let m = a0 * rho * al[0][f] / dt + kk[f];
@@ -668,9 +678,9 @@ impl<'a> Assembly<'a> {
         // Across: north node b+1 (row b+1), south node b (row b−1); the mass flux
         // through the node face between cells a − 1 and a.
         let across = |node: usize| 0.5 * (inp.ft[fr.t(cw, node)] + inp.ft[fr.t(a, node)]);
-        for (dir, node, fout, next, side) in [
-            (N, b + 1, across(kb1) / hb, r.north, fr.b_hi),
-            (S, b, -across(b) / hb, r.south, fr.b_lo),
+        for (dir, node, fout, next, high) in [
+            (N, b + 1, across(kb1) / hb, r.north, true),
+            (S, b, -across(b) / hb, r.south, false),
         ] {
             let dcoef = inp.a_corner[fr.k(a, node)] * mu / (hb * hb);
             match next {
@@ -682,6 +692,7 @@ impl<'a> Assembly<'a> {
                 None => {
                     st.anb[dir][row] = 0.0;
                     st.nb[dir][row] = row as u32;
+                    let side = fr.b_end(high, a);
                     let ghost = side.tangential_ghost(comp);
                     let inflow = match side {
                         Boundary::VelocityInlet { velocity } => velocity[comp],
@@ -858,6 +869,7 @@ mod tests {
                 right: lr,
                 bottom: bt,
                 top: bt,
+                ..Boundaries::periodic()
             };
             for fr in [Frame::x(&g, &bc), Frame::y(&g, &bc)] {
                 let mut seen = std::collections::BTreeMap::new();
@@ -920,6 +932,7 @@ mod tests {
                     right,
                     bottom,
                     top,
+                    ..Boundaries::periodic()
                 };
                 for (comp, fr) in [Frame::x(&g, &bc), Frame::y(&g, &bc)].iter().enumerate() {
                     let (nn, nt) = if comp == 0 { (nxf, nyf) } else { (nyf, nxf) };

@@ -69,7 +69,7 @@ impl GasSolver {
                             let boundary = !bc.periodic_x() && (i == 0 || i == g.nx);
                             let c = w.ax[0].data[f] * w.beta_x.data[f] / (g.dx * g.dx);
                             op.cx[f] = if boundary { 0.0 } else { c };
-                            if boundary && is_outlet(if i == 0 { &bc.left } else { &bc.right }) {
+                            if boundary && is_outlet(&bc.face(if i == 0 { Side::Left } else { Side::Right }, j, g.dy)) {
                                 let cell = g.cell(if i == 0 { 0 } else { g.nx - 1 }, j);
                                 op.d[cell] += 2.0 * c;
                             }
@@ -81,7 +81,7 @@ impl GasSolver {
                             let boundary = !bc.periodic_y() && (j == 0 || j == g.ny);
                             let c = w.ay[0].data[f] * w.beta_y.data[f] / (g.dy * g.dy);
                             op.cy[f] = if boundary { 0.0 } else { c };
-                            if boundary && is_outlet(if j == 0 { &bc.bottom } else { &bc.top }) {
+                            if boundary && is_outlet(&bc.face(if j == 0 { Side::Bottom } else { Side::Top }, i, g.dx)) {
                                 let cell = g.cell(i, if j == 0 { 0 } else { g.ny - 1 });
                                 op.d[cell] += 2.0 * c;
                             }
@@ -219,9 +219,9 @@ impl GasSolver {
                             w.u_star.data[f]
                                 - w.beta_x.data[f] * (phi[g.cell(ie, j)] - phi[g.cell(iw, j)])
                                     / g.dx
-                        } else if i == 0 && is_outlet(&bc.left) {
+                        } else if i == 0 && is_outlet(&bc.face(Side::Left, j, g.dy)) {
                             w.u_star.data[f] - w.beta_x.data[f] * 2.0 * phi[g.cell(0, j)] / g.dx
-                        } else if i == g.nx && is_outlet(&bc.right) {
+                        } else if i == g.nx && is_outlet(&bc.face(Side::Right, j, g.dy)) {
                             w.u_star.data[f]
                                 + w.beta_x.data[f] * 2.0 * phi[g.cell(g.nx - 1, j)] / g.dx
                         } else {
@@ -258,9 +258,9 @@ impl GasSolver {
                             w.v_star.data[f]
                                 + w.beta_y.data[f]
                                     * (dg - (phi[g.cell(i, jn)] - phi[g.cell(i, js)]) / g.dy)
-                        } else if j == 0 && is_outlet(&bc.bottom) {
+                        } else if j == 0 && is_outlet(&bc.face(Side::Bottom, i, g.dx)) {
                             w.v_star.data[f] - w.beta_y.data[f] * 2.0 * phi[g.cell(i, 0)] / g.dy
-                        } else if j == g.ny && is_outlet(&bc.top) {
+                        } else if j == g.ny && is_outlet(&bc.face(Side::Top, i, g.dx)) {
                             w.v_star.data[f]
                                 + w.beta_y.data[f] * 2.0 * phi[g.cell(i, g.ny - 1)] / g.dy
                         } else {

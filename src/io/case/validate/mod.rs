@@ -238,6 +238,7 @@ fn boundaries(b: &BoundarySpecs) -> Result<Boundaries, Invalid> {
         right: sides[1],
         bottom: sides[2],
         top: sides[3],
+        ..Boundaries::periodic()
     };
     if let Err(side) = boundaries.check_pairing() {
         let other = match side {
