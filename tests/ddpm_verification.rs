@@ -386,13 +386,11 @@ top = { type = "pressure-outlet" }
 gravity = [0.0, 0.0]
 [solids]
 volume_fraction = 0.0
-[[solids.injection]]
+[[boundaries.patch]]
 side = "bottom"
 start = 0.003
 end = 0.009
-volume_fraction = 0.05
-velocity = [0.0, 1.0]
-parcels_per_cell = 10
+solids = { volume_fraction = 0.05, velocity = [0.0, 1.0], parcels_per_cell = 10 }
 [time]
 dt = 1e-4
 end = 1.0
@@ -429,6 +427,76 @@ end = 1.0
         m.counters.mass_in
     );
     assert!(m.parcels.tag.iter().all(|&t| t == 1));
+}
+
+/// The study's jets enter through a patch that is both a gas inlet and a solids inflow,
+/// on a side that is a wall elsewhere (wall–inlet–wall). The gas takes the patch's
+/// velocity on its faces (and the walls' none beside it); the parcels enter only through
+/// the patch, with its velocity, Θ and tag, at the flux α_s u_n L ρ_p it states (to
+/// within one parcel: the fractional remainder carries over), and the solids in the box
+/// are exactly those that came in less those that left.
+#[test]
+fn an_inlet_patch_lets_in_its_gas_and_its_solids() {
+    let text = r#"
+[case]
+name = "jet"
+model = "ddpm"
+[grid]
+lx = 0.012
+ly = 0.024
+nx = 8
+ny = 16
+[boundaries]
+left = { type = "no-slip-wall" }
+right = { type = "no-slip-wall" }
+bottom = { type = "no-slip-wall" }
+top = { type = "pressure-outlet" }
+[[boundaries.patch]]
+side = "bottom"
+start = 0.0045
+end = 0.0075
+type = "velocity-inlet"
+velocity = [0.0, 0.5]
+solids = { volume_fraction = 0.05, velocity = [0.0, 0.5], theta = 1e-4, parcels_per_cell = 8, tag = 7 }
+[physics]
+gravity = [0.0, 0.0]
+[solids]
+volume_fraction = 0.0
+[time]
+dt = 1e-4
+end = 1.0
+"#;
+    let case = Case::from_str(text, "jet.toml", &[]).unwrap();
+    let mut m = build(&case, None);
+    let (dx, steps) = (0.0015, 300);
+    let (start, end) = (0.0045, 0.0075);
+    for step in 0..steps {
+        // Ids grow: the parcels of this step are those past the largest id before it.
+        let first_new = m.parcels.id.iter().max().map_or(0, |&i| i + 1);
+        m.step(1e-4).unwrap();
+        // The parcels of this step: just inside the patch, with its velocity, Θ and tag.
+        let p = &m.parcels;
+        for k in (0..p.len()).filter(|&k| p.id[k] >= first_new) {
+            assert!(p.x[k] >= start && p.x[k] < end, "step {step}: x = {}", p.x[k]);
+            assert!(p.y[k] > 0.0 && p.y[k] <= 0.5 * 1e-4 + 1e-12, "step {step}: y = {}", p.y[k]);
+            assert_eq!((p.tag[k], p.theta[k], p.u[k], p.v[k]), (7, 1e-4, 0.0, 0.5));
+        }
+        let g = &m.gas;
+        for i in 0..8 {
+            let want = if (3..=4).contains(&i) { 0.5 } else { 0.0 };
+            assert_eq!(g.v.at(i, 0), want, "bottom face {i}");
+        }
+    }
+    let rate = 0.05 * 0.5 * (end - start) * 1500.0;
+    let parcel_mass = 0.05 * dx * dx / 8.0 * 1500.0;
+    let c = &m.counters;
+    assert!(
+        (c.mass_in - rate * steps as f64 * 1e-4).abs() <= 1.001 * parcel_mass,
+        "injected {} vs {}",
+        c.mass_in,
+        rate * steps as f64 * 1e-4
+    );
+    assert!((m.parcels.total_mass() - (c.mass_in - c.mass_out)).abs() < 1e-12 * c.mass_in);
 }
 
 /// A parcel that hits a wall is reflected specularly with the wall's normal

@@ -447,3 +447,55 @@ fn gas_momentum_changes_only_by_the_forces() {
         alpha_old = alpha_new;
     }
 }
+
+/// A bottom side split wall–inlet–wall (a patch of gas inlet over x ∈ [0.006, 0.014) m of
+/// a 0.02 m side: the four faces whose centres lie on it), walls left and right and an
+/// outlet at the top:
+/// the patch's faces carry its velocity and the walls' none, and the gas leaves through
+/// the top exactly at the rate the patch lets it in, every step (incompressible, α = 1:
+/// Σ_top v Δx = v_in · 4Δx to the pressure solve's tolerance, 1e-10 relative). The x
+/// velocity is not zero (the jet spreads).
+#[test]
+fn a_wall_inlet_wall_side_lets_in_the_patchs_flux() {
+    use ddpm::boundary::Patch;
+    let grid = Grid::new(10, 20, 0.02, 0.04);
+    let v_in = 0.4;
+    let bcs = Boundaries {
+        left: Boundary::NoSlipWall,
+        right: Boundary::NoSlipWall,
+        bottom: Boundary::NoSlipWall,
+        top: Boundary::PressureOutlet { pressure: 0.0 },
+        ..Boundaries::periodic()
+    }
+    .with_patch(Patch {
+        side: ddpm::boundary::Side::Bottom,
+        start: 0.006,
+        end: 0.014,
+        gas: Boundary::VelocityInlet {
+            velocity: [0.0, v_in],
+        },
+        solids: None,
+    });
+    let settings = GasSettings {
+        gravity: [0.0, 0.0],
+        ..GasSettings::default()
+    };
+    let alpha = CellField::new(&grid, 1.0);
+    let mut gas = GasSolver::new(grid.clone(), bcs, settings, alpha.clone());
+    let on_patch = |i: usize| (3..=6).contains(&i);
+    for _ in 0..40 {
+        gas.step(1e-3, &alpha, &Coupling::none(&grid)).unwrap();
+        for i in 0..grid.nx {
+            let want = if on_patch(i) { v_in } else { 0.0 };
+            assert_eq!(gas.v.at(i, 0), want, "bottom face {i}");
+        }
+        let inflow: f64 = (0..grid.nx).map(|i| gas.v.at(i, 0) * grid.dx).sum();
+        let outflow: f64 = (0..grid.nx).map(|i| gas.v.at(i, grid.ny) * grid.dx).sum();
+        assert!((inflow - v_in * 4.0 * grid.dx).abs() < 1e-15);
+        assert!(
+            (outflow - inflow).abs() < 1e-9 * inflow,
+            "out {outflow:e} against in {inflow:e}"
+        );
+    }
+    assert!(gas.u.max_abs() > 1e-3 * v_in, "the jet spreads");
+}

@@ -104,7 +104,6 @@ pub fn ddpm(case: &Case, parcels: Option<Parcels>) -> Ddpm {
         parcels,
         solids.settings.clone(),
         case.ktgf.as_ref().map(|k| k.settings),
-        solids.injection.clone(),
         case.seed,
     );
     if let Some(k) = &case.ktgf {

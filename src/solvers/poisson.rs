@@ -212,21 +212,21 @@ impl Poisson5 {
         let (ra, rc) = pair.split_at_mut(nx);
         let c = |jj: usize| nx * jj..nx * (jj + 1);
         PairRows {
-            ra: &mut ra[..nx],
-            rc: &mut rc[..nx],
-            xs: &other(jm)[..nx],
-            xn2: &other(jp2)[..nx],
-            csa: &self.cy[c(j)],
-            cna: &self.cy[c(j + 1)],
-            cnc: &self.cy[c(j + 2)],
-            inva: &self.inv_diag[c(j)],
-            wa: &self.west[c(j)],
-            ea: &self.east[c(j)],
-            invc: &self.inv_diag[c(j + 1)],
-            wc: &self.west[c(j + 1)],
-            ec: &self.east[c(j + 1)],
-            ba: &b[c(j)],
-            bc: &b[c(j + 1)],
+            x_first: &mut ra[..nx],
+            x_second: &mut rc[..nx],
+            x_below: &other(jm)[..nx],
+            x_above: &other(jp2)[..nx],
+            c_south_first: &self.cy[c(j)],
+            c_between: &self.cy[c(j + 1)],
+            c_north_second: &self.cy[c(j + 2)],
+            inv_diag_first: &self.inv_diag[c(j)],
+            west_first: &self.west[c(j)],
+            east_first: &self.east[c(j)],
+            inv_diag_second: &self.inv_diag[c(j + 1)],
+            west_second: &self.west[c(j + 1)],
+            east_second: &self.east[c(j + 1)],
+            b_first: &b[c(j)],
+            b_second: &b[c(j + 1)],
         }
     }
 
@@ -242,21 +242,21 @@ impl Poisson5 {
     fn relax_pair_forward(&self, x: &mut [f64], b: &[f64], s: &mut [f64], j: usize) {
         let nx = self.nx;
         let PairRows {
-            ra,
-            rc,
-            xs,
-            xn2,
-            csa,
-            cna,
-            cnc,
-            inva,
-            wa,
-            ea,
-            invc,
-            wc,
-            ec,
-            ba,
-            bc,
+            x_first: ra,
+            x_second: rc,
+            x_below: xs,
+            x_above: xn2,
+            c_south_first: csa,
+            c_between: cna,
+            c_north_second: cnc,
+            inv_diag_first: inva,
+            west_first: wa,
+            east_first: ea,
+            inv_diag_second: invc,
+            west_second: wc,
+            east_second: ec,
+            b_first: ba,
+            b_second: bc,
         } = self.pair_rows(x, b, j);
         let s = &mut s[..nx];
         // Row j up to its recurrence, as in `relax_row` (its north row j + 1 is old).
@@ -294,21 +294,21 @@ impl Poisson5 {
     fn relax_pair_backward(&self, x: &mut [f64], b: &[f64], s: &mut [f64], j: usize) {
         let nx = self.nx;
         let PairRows {
-            ra,
-            rc,
-            xs,
-            xn2,
-            csa,
-            cna,
-            cnc,
-            inva,
-            wa,
-            ea,
-            invc,
-            wc,
-            ec,
-            ba,
-            bc,
+            x_first: ra,
+            x_second: rc,
+            x_below: xs,
+            x_above: xn2,
+            c_south_first: csa,
+            c_between: cna,
+            c_north_second: cnc,
+            inv_diag_first: inva,
+            west_first: wa,
+            east_first: ea,
+            inv_diag_second: invc,
+            west_second: wc,
+            east_second: ec,
+            b_first: ba,
+            b_second: bc,
         } = self.pair_rows(x, b, j);
         let s = &mut s[..nx];
         // Row j + 1 up to its recurrence (its south row j is old, its north one new).
@@ -386,21 +386,26 @@ impl Poisson5 {
 /// south of j, between the two and north of j + 1, and per row the inverse diagonal,
 /// c_w/D, c_e/D and b.
 struct PairRows<'a> {
-    ra: &'a mut [f64],
-    rc: &'a mut [f64],
-    xs: &'a [f64],
-    xn2: &'a [f64],
-    csa: &'a [f64],
-    cna: &'a [f64],
-    cnc: &'a [f64],
-    inva: &'a [f64],
-    wa: &'a [f64],
-    ea: &'a [f64],
-    invc: &'a [f64],
-    wc: &'a [f64],
-    ec: &'a [f64],
-    ba: &'a [f64],
-    bc: &'a [f64],
+    /// Row j of x (the first of the pair), and row j + 1 (the second).
+    x_first: &'a mut [f64],
+    x_second: &'a mut [f64],
+    /// The row of x below the pair and the row above it (other rows: ny ≥ 3).
+    x_below: &'a [f64],
+    x_above: &'a [f64],
+    /// The y-face coefficients south of the first row, between the two, north of the second.
+    c_south_first: &'a [f64],
+    c_between: &'a [f64],
+    c_north_second: &'a [f64],
+    /// Per row: the inverse diagonal 1/D, c_w/D and c_e/D of the first row, then of the second.
+    inv_diag_first: &'a [f64],
+    west_first: &'a [f64],
+    east_first: &'a [f64],
+    inv_diag_second: &'a [f64],
+    west_second: &'a [f64],
+    east_second: &'a [f64],
+    /// The right-hand side of the two rows.
+    b_first: &'a [f64],
+    b_second: &'a [f64],
 }
 
 /// Row slices used by the kernels.

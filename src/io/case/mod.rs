@@ -20,7 +20,7 @@ use std::path::Path;
 
 use crate::boundary::Boundaries;
 use crate::grid::Grid;
-use crate::models::ddpm::{InjectionPatch, SolidsSettings};
+use crate::models::ddpm::SolidsSettings;
 use crate::models::gas::GasSettings;
 use crate::models::ktgf_fields::KtgfSettings;
 
@@ -62,7 +62,6 @@ pub struct Solids {
     pub volume_fraction: f64,
     pub parcels_per_cell: f64,
     pub velocity: [f64; 2],
-    pub injection: Vec<InjectionPatch>,
 }
 
 /// The validated KTGF of a case.

@@ -24,6 +24,12 @@ fn default_choice<'de, D: Deserializer<'de>, T: DeserializeOwned>(d: D) -> Resul
     choice(d)
 }
 
+fn optional_choice<'de, D: Deserializer<'de>, T: DeserializeOwned>(
+    d: D,
+) -> Result<Option<T>, D::Error> {
+    choice(d).map(Some)
+}
+
 // ----- The schema -------------------------------------------------------------------
 
 #[derive(Debug, Clone, Deserialize)]
@@ -164,8 +170,6 @@ pub struct SolidsSpec {
     /// Which solids the gas step sees: of the start of the step or half a step ahead.
     #[serde(default = "default_gas_alpha_at", deserialize_with = "default_choice")]
     pub gas_alpha_at: GasAlphaAt,
-    #[serde(default)]
-    pub injection: Vec<InjectionSpec>,
 }
 
 fn default_solids_density() -> f64 {
@@ -208,21 +212,39 @@ pub enum SideName {
     Top,
 }
 
-/// A patch of a side through which parcels enter.
+/// A patch of a side (`[[boundaries.patch]]`): its own condition for the gas over part
+/// of the side and, optionally, solids entering there.
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct InjectionSpec {
+pub struct PatchSpec {
     #[serde(deserialize_with = "choice")]
     pub side: SideName,
     /// Start and end along the side (x for bottom and top, y for left and right), m.
     pub start: f64,
     pub end: f64,
+    /// The gas condition on the patch (default: the side's own).
+    #[serde(rename = "type", default, deserialize_with = "optional_choice")]
+    pub kind: Option<BoundaryKind>,
+    /// Gas velocity of a velocity inlet, m/s.
+    pub velocity: Option<[f64; 2]>,
+    /// Pressure of a pressure outlet, Pa (gauge).
+    pub pressure: Option<f64>,
+    pub solids: Option<SolidsInflowSpec>,
+}
+
+/// The solids entering through a patch.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SolidsInflowSpec {
     pub volume_fraction: f64,
     /// m/s, pointing into the domain.
     pub velocity: [f64; 2],
+    /// Granular temperature of the incoming solids, m²/s².
+    #[serde(default)]
+    pub theta: f64,
     #[serde(default = "default_ppc")]
     pub parcels_per_cell: f64,
-    /// Tag of the injected parcels (default: the patch's position in the list, from 1).
+    /// Tag of the incoming solids (default: the patch's position in the list, from 1).
     pub tag: Option<u32>,
 }
 
@@ -289,6 +311,8 @@ pub struct BoundarySpecs {
     pub right: BoundarySpec,
     pub bottom: BoundarySpec,
     pub top: BoundarySpec,
+    #[serde(default)]
+    pub patch: Vec<PatchSpec>,
 }
 
 #[derive(Debug, Clone, Deserialize)]

@@ -87,7 +87,7 @@ pub const DRAG: Stage = Stage::new("solids", "drag", "drag");
 pub const PUSH: Stage = Stage::new("solids", "push", "push");
 /// The Θ_p update, beside the gas's pressure solve.
 pub const THETA_P: Stage = Stage::beside("solids", "Θ_p", "theta_p");
-use crate::boundary::{Boundaries, Side};
+use crate::boundary::{Boundaries, Patch, Side};
 use crate::closures::drag::DragLaw;
 use crate::fields::state::{StateError, StateReader, StateWriter};
 use crate::fields::{CellField, XFaceField, YFaceField};
@@ -138,34 +138,6 @@ pub struct SolidsSettings {
     pub gas_alpha_at: GasAlphaAt,
 }
 
-/// A boundary patch through which parcels enter.
-#[derive(Debug, Clone, PartialEq)]
-pub struct InjectionPatch {
-    pub side: Side,
-    /// Start and end of the patch along its side (x for bottom/top, y for left/right), m.
-    pub start: f64,
-    pub end: f64,
-    /// Solids volume fraction of the incoming stream.
-    pub volume_fraction: f64,
-    /// Velocity of the incoming parcels, m/s (must point into the domain).
-    pub velocity: [f64; 2],
-    /// Parcels per cell of the incoming stream, which sets the parcel weight.
-    pub parcels_per_cell: f64,
-    pub tag: u32,
-}
-
-impl InjectionPatch {
-    /// Inward normal of the side.
-    pub fn inward(&self) -> [f64; 2] {
-        match self.side {
-            Side::Left => [1.0, 0.0],
-            Side::Right => [-1.0, 0.0],
-            Side::Bottom => [0.0, 1.0],
-            Side::Top => [0.0, -1.0],
-        }
-    }
-}
-
 /// Cumulative counts of what the DDPM clipped, removed or injected.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct DdpmCounters {
@@ -200,7 +172,9 @@ pub struct Ddpm {
     k_cell: Vec<f64>,
     /// The drag law's hindrance factor per cell (nearest-cell kernel).
     hindrance: Vec<f64>,
-    pub patches: Vec<InjectionPatch>,
+    /// The boundary patches with solids coming in, the gas boundaries' (parcels enter
+    /// there at the flux each states).
+    pub inflows: Vec<Patch>,
     patch_carry: Vec<f64>,
     seed: u64,
     step: u64,
@@ -257,10 +231,15 @@ impl Ddpm {
         parcels: Parcels,
         solids: SolidsSettings,
         ktgf: Option<KtgfSettings>,
-        patches: Vec<InjectionPatch>,
         seed: u64,
     ) -> Self {
         let g = gas.grid.clone();
+        let inflows: Vec<Patch> = gas
+            .boundaries
+            .patches()
+            .filter(|p| p.solids.is_some())
+            .copied()
+            .collect();
         let n = g.n_cells();
         let next_id = parcels.id.iter().max().map_or(0, |m| m + 1);
         let mut s = Ddpm {
@@ -289,13 +268,13 @@ impl Ddpm {
             coupling: Coupling::none(&g),
             chunks: Vec::new(),
             leaving: Vec::new(),
-            patch_carry: vec![0.0; patches.len()],
+            patch_carry: vec![0.0; inflows.len()],
             ktgf,
             ktgf_fields: KtgfFields::new(&g),
             granular_cfl: 0.5,
             k_cell: vec![0.0; n],
             hindrance: Vec::new(),
-            patches,
+            inflows,
             seed,
             step: 0,
             next_id,
@@ -503,12 +482,13 @@ impl Ddpm {
     fn inject(&mut self, dt: f64) {
         let g = self.gas.grid.clone();
         let (lx, ly) = (g.lx(), g.ly());
-        for (n, patch) in self.patches.iter().enumerate() {
+        for (n, patch) in self.inflows.iter().enumerate() {
+            let inflow = patch.solids.expect("an inflow patch has solids");
             let nrm = patch.inward();
-            let un = patch.velocity[0] * nrm[0] + patch.velocity[1] * nrm[1];
+            let un = inflow.velocity[0] * nrm[0] + inflow.velocity[1] * nrm[1];
             let length = patch.end - patch.start;
-            let v_parcel = patch.volume_fraction * g.cell_volume() / patch.parcels_per_cell;
-            let want = patch.volume_fraction * un * length * dt / v_parcel + self.patch_carry[n];
+            let v_parcel = inflow.volume_fraction * g.cell_volume() / inflow.parcels_per_cell;
+            let want = inflow.volume_fraction * un * length * dt / v_parcel + self.patch_carry[n];
             let count = want.floor();
             self.patch_carry[n] = want - count;
             let mut rng = Stream::new(self.seed, Purpose::Injection, self.step * 1024 + n as u64);
@@ -527,13 +507,13 @@ impl Ddpm {
                 self.parcels.push(NewParcel {
                     x,
                     y,
-                    u: patch.velocity[0],
-                    v: patch.velocity[1],
+                    u: inflow.velocity[0],
+                    v: inflow.velocity[1],
                     d,
                     rho: self.solids.density,
                     weight,
-                    theta: 0.0,
-                    tag: patch.tag,
+                    theta: inflow.theta,
+                    tag: inflow.tag,
                     id: self.next_id,
                 });
                 self.next_id += 1;

@@ -121,7 +121,7 @@ impl GasSolver {
         {
             fill_face_alpha(a, &g, &bc, &mut w.ax[k], &mut w.ay[k]);
         }
-        node_alpha(alpha_next, &g, &bc, &mut w.a_corner);
+        node_alpha(alpha_next, &g, &bc, &mut w.alpha_node);
         // Extrapolated (advecting) velocity and mass fluxes ρ α u.
         // The two components side by side.
         let ex = if bdf.second_order { 1.0 } else { 0.0 };

@@ -233,7 +233,7 @@ pub struct GasSolver {
 struct Work {
     ax: [XFaceField; 3],
     ay: [YFaceField; 3],
-    a_corner: Vec<f64>,
+    alpha_node: Vec<f64>,
     fx: XFaceField,
     fy: YFaceField,
     u_ext: XFaceField,
@@ -264,13 +264,13 @@ impl GasSolver {
         alpha: CellField,
     ) -> Self {
         let g = &grid;
-        let nu = |f: &Frame| f.nua() * f.nb;
+        let nu = |f: &Frame| f.nua() * f.n_across;
         let (fx_, fy_) = (Frame::x(g, &boundaries), Frame::y(g, &boundaries));
         let ncorner = (g.nx + 1) * (g.ny + 1);
         let work = Work {
             ax: std::array::from_fn(|_| XFaceField::new(g, 0.0)),
             ay: std::array::from_fn(|_| YFaceField::new(g, 0.0)),
-            a_corner: vec![0.0; ncorner],
+            alpha_node: vec![0.0; ncorner],
             fx: XFaceField::new(g, 0.0),
             fy: YFaceField::new(g, 0.0),
             u_ext: XFaceField::new(g, 0.0),

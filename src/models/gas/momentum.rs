@@ -20,17 +20,22 @@ use super::*;
 /// strides map frame indices to the flat layouts of [`crate::grid`].
 #[derive(Debug, Clone, Copy)]
 pub(super) struct Frame {
-    pub(super) comp: usize,
-    pub(super) na: usize,
-    pub(super) nb: usize,
-    pub(super) ha: f64,
-    pub(super) hb: f64,
-    pub(super) pa: bool,
-    pub(super) pb: bool,
+    /// The velocity component, 0 (x) or 1 (y).
+    pub(super) component: usize,
+    /// Cells along a and across (b).
+    pub(super) n_along: usize,
+    pub(super) n_across: usize,
+    /// Cell sizes along a and across, m.
+    pub(super) h_along: f64,
+    pub(super) h_across: f64,
+    pub(super) periodic_along: bool,
+    pub(super) periodic_across: bool,
+    /// Strides (per a, per b) of the cells, the normal faces (this component's), the
+    /// tangential faces (the other component's) and the grid nodes in their flat arrays.
     pub(super) cell: (usize, usize),
-    pub(super) nf: (usize, usize),
-    pub(super) tf: (usize, usize),
-    pub(super) corner: (usize, usize),
+    pub(super) normal_stride: (usize, usize),
+    pub(super) tangential_stride: (usize, usize),
+    pub(super) node_stride: (usize, usize),
     /// The boundaries, and the sides at the ends of a (low, high) and of b.
     pub(super) boundaries: Boundaries,
     pub(super) a_sides: [Side; 2],
@@ -40,17 +45,17 @@ pub(super) struct Frame {
 impl Frame {
     pub(super) fn x(g: &Grid, bc: &Boundaries) -> Self {
         Frame {
-            comp: 0,
-            na: g.nx,
-            nb: g.ny,
-            ha: g.dx,
-            hb: g.dy,
-            pa: bc.periodic_x(),
-            pb: bc.periodic_y(),
+            component: 0,
+            n_along: g.nx,
+            n_across: g.ny,
+            h_along: g.dx,
+            h_across: g.dy,
+            periodic_along: bc.periodic_x(),
+            periodic_across: bc.periodic_y(),
             cell: (1, g.nx),
-            nf: (1, g.nx + 1),
-            tf: (1, g.nx),
-            corner: (1, g.nx + 1),
+            normal_stride: (1, g.nx + 1),
+            tangential_stride: (1, g.nx),
+            node_stride: (1, g.nx + 1),
             boundaries: *bc,
             a_sides: [Side::Left, Side::Right],
             b_sides: [Side::Bottom, Side::Top],
@@ -59,17 +64,17 @@ impl Frame {
 
     pub(super) fn y(g: &Grid, bc: &Boundaries) -> Self {
         Frame {
-            comp: 1,
-            na: g.ny,
-            nb: g.nx,
-            ha: g.dy,
-            hb: g.dx,
-            pa: bc.periodic_y(),
-            pb: bc.periodic_x(),
+            component: 1,
+            n_along: g.ny,
+            n_across: g.nx,
+            h_along: g.dy,
+            h_across: g.dx,
+            periodic_along: bc.periodic_y(),
+            periodic_across: bc.periodic_x(),
             cell: (g.nx, 1),
-            nf: (g.nx, 1),
-            tf: (g.nx + 1, 1),
-            corner: (g.nx + 1, 1),
+            normal_stride: (g.nx, 1),
+            tangential_stride: (g.nx + 1, 1),
+            node_stride: (g.nx + 1, 1),
             boundaries: *bc,
             a_sides: [Side::Bottom, Side::Top],
             b_sides: [Side::Left, Side::Right],
@@ -79,18 +84,18 @@ impl Frame {
     /// The condition of the normal face of row b at the low (a = 0) or high (a = na)
     /// end of a, looked up by the face's centre along its side.
     pub(super) fn a_end(&self, high: bool, b: usize) -> Boundary {
-        self.boundaries.face(self.a_sides[high as usize], b, self.hb)
+        self.boundaries.face(self.a_sides[high as usize], b, self.h_across)
     }
 
     /// The condition at the low or high end of b beside the normal face a (at a·ha
     /// along that side).
     pub(super) fn b_end(&self, high: bool, a: usize) -> Boundary {
-        self.boundaries.at(self.b_sides[high as usize], a as f64 * self.ha)
+        self.boundaries.at(self.b_sides[high as usize], a as f64 * self.h_along)
     }
 
     /// Number of normal-face positions along a that are unknowns of the stencil.
     pub(super) fn nua(&self) -> usize {
-        if self.pa { self.na } else { self.na + 1 }
+        if self.periodic_along { self.n_along } else { self.n_along + 1 }
     }
 
     #[inline(always)]
@@ -99,25 +104,25 @@ impl Frame {
     }
     #[inline(always)]
     pub(super) fn n(&self, a: usize, b: usize) -> usize {
-        a * self.nf.0 + b * self.nf.1
+        a * self.normal_stride.0 + b * self.normal_stride.1
     }
     #[inline(always)]
     pub(super) fn t(&self, a: usize, b: usize) -> usize {
-        a * self.tf.0 + b * self.tf.1
+        a * self.tangential_stride.0 + b * self.tangential_stride.1
     }
     #[inline(always)]
     pub(super) fn k(&self, a: usize, b: usize) -> usize {
-        a * self.corner.0 + b * self.corner.1
+        a * self.node_stride.0 + b * self.node_stride.1
     }
 
     /// Normal-face position a + off, wrapped when periodic; None outside 0..=na.
     #[inline(always)]
     pub(super) fn face_a(&self, a: usize, off: isize) -> Option<usize> {
-        if self.pa {
-            wrap(a, off, self.na, true)
+        if self.periodic_along {
+            wrap(a, off, self.n_along, true)
         } else {
             let x = a as isize + off;
-            if x >= 0 && x <= self.na as isize {
+            if x >= 0 && x <= self.n_along as isize {
                 Some(x as usize)
             } else {
                 None
@@ -125,16 +130,16 @@ impl Frame {
         }
     }
 
-    /// Cell position a + off along a, wrapped when periodic; None outside 0..na.
+    /// Cell position a + off along a, wrapped when periodic; None outside 0..n_along.
     #[inline(always)]
     pub(super) fn cell_a(&self, a: usize, off: isize) -> Option<usize> {
-        wrap(a, off, self.na, self.pa)
+        wrap(a, off, self.n_along, self.periodic_along)
     }
 
     /// Row (cell or normal-face) position b + off across, wrapped when periodic.
     #[inline(always)]
     pub(super) fn row_b(&self, b: usize, off: isize) -> Option<usize> {
-        wrap(b, off, self.nb, self.pb)
+        wrap(b, off, self.n_across, self.periodic_across)
     }
 }
 
@@ -190,7 +195,7 @@ impl MomentumStep<'_> {
         let t0 = Instant::now();
         let (a0, _, _) = self.coefficients;
         let (dt, rho) = (self.dt, self.settings.density);
-        let (al, kk, uext) = (inputs.al, inputs.k, inputs.uext);
+        let (al, kk, uext) = (inputs.alpha_faces, inputs.k, inputs.u_ext);
         explicit_fluxes(
             fr,
             inputs,
@@ -230,7 +235,7 @@ impl MomentumStep<'_> {
         );
         if !stats.converged {
             return Err(GasError::NotConverged {
-                what: if fr.comp == 0 {
+                what: if fr.component == 0 {
                     "x-momentum"
                 } else {
                     "y-momentum"
@@ -267,12 +272,12 @@ impl MomentumStep<'_> {
             }
         }
         // Periodic copy, outlet faces (zero-gradient predictor, β of the face).
-        for b in 0..fr.nb {
-            if fr.pa {
-                ustar[fr.n(fr.na, b)] = ustar[fr.n(0, b)];
-                beta[fr.n(fr.na, b)] = beta[fr.n(0, b)];
+        for b in 0..fr.n_across {
+            if fr.periodic_along {
+                ustar[fr.n(fr.n_along, b)] = ustar[fr.n(0, b)];
+                beta[fr.n(fr.n_along, b)] = beta[fr.n(0, b)];
             }
-            for (high, a, inner) in [(false, 0, 1), (true, fr.na, fr.na - 1)] {
+            for (high, a, inner) in [(false, 0, 1), (true, fr.n_along, fr.n_along - 1)] {
                 if matches!(fr.a_end(high, b), Boundary::PressureOutlet { .. }) {
                     let f = fr.n(a, b);
                     ustar[f] = ustar[fr.n(inner, b)];
@@ -293,18 +298,18 @@ impl MomentumStep<'_> {
 /// The arrays one momentum component is assembled from, in its frame's layouts.
 pub(super) struct FrameInputs<'a> {
     /// Normal velocity at n and n−1, and extrapolated to n+1 (normal faces).
-    pub(super) un: &'a [f64],
-    pub(super) up: &'a [f64],
-    pub(super) uext: &'a [f64],
+    pub(super) u_now: &'a [f64],
+    pub(super) u_prev: &'a [f64],
+    pub(super) u_ext: &'a [f64],
     /// Extrapolated tangential velocity (tangential faces).
-    pub(super) wext: &'a [f64],
+    pub(super) w_ext: &'a [f64],
     /// α on the normal faces at n+1, n, n−1.
-    pub(super) al: [&'a [f64]; 3],
+    pub(super) alpha_faces: [&'a [f64]; 3],
     /// Mass fluxes ρ α u (extrapolated) on normal and tangential faces.
-    pub(super) fn_: &'a [f64],
-    pub(super) ft: &'a [f64],
-    pub(super) a_cell: &'a [f64],
-    pub(super) a_corner: &'a [f64],
+    pub(super) flux_normal: &'a [f64],
+    pub(super) flux_tangential: &'a [f64],
+    pub(super) alpha_cell: &'a [f64],
+    pub(super) alpha_node: &'a [f64],
     pub(super) p: &'a [f64],
     pub(super) k: &'a [f64],
     pub(super) us: &'a [f64],
@@ -326,12 +331,12 @@ pub(super) fn explicit_fluxes(
     fk: &mut [f64],
 ) {
     let ex = Explicit::new(fr, inp, set);
-    // Cell centres (a, b), a ∈ 0..na: between normal faces a and a+1. Inner: the
+    // Cell centres (a, b), a ∈ 0..n_along: between normal faces a and a+1. Inner: the
     // faces a − 1 and a + 2 of the correction exist and none wraps.
-    let inner = 1..fr.na.saturating_sub(2);
-    if fr.comp == 0 {
-        for b in 0..fr.nb {
-            for a in (0..fr.na).filter(|a| !inner.contains(a)) {
+    let inner = 1..fr.n_along.saturating_sub(2);
+    if fr.component == 0 {
+        for b in 0..fr.n_across {
+            for a in (0..fr.n_along).filter(|a| !inner.contains(a)) {
                 fc[fr.c(a, b)] = ex.cell_at(a, b);
             }
             if !inner.is_empty() {
@@ -340,30 +345,30 @@ pub(super) fn explicit_fluxes(
             }
         }
     } else {
-        for a in 0..fr.na {
+        for a in 0..fr.n_along {
             if inner.contains(&a) {
                 let first = fr.c(a, 0);
-                strips::cells(&ex, a, 0, fr.nb, &mut fc[first..]);
+                strips::cells(&ex, a, 0, fr.n_across, &mut fc[first..]);
             } else {
-                for b in 0..fr.nb {
+                for b in 0..fr.n_across {
                     fc[fr.c(a, b)] = ex.cell_at(a, b);
                 }
             }
         }
     }
-    // Nodes (a, b), a ∈ 0..na (a = na is the periodic copy or unused), b ∈ 0..=nb.
-    if fr.comp == 0 {
-        for b in 0..=fr.nb {
+    // Nodes (a, b), a ∈ 0..n_along (a = na is the periodic copy or unused), b ∈ 0..=nb.
+    if fr.component == 0 {
+        for b in 0..=fr.n_across {
             let (bt, across) = fr.node_rows(b);
             fk[fr.k(0, b)] = ex.node_at(0, b);
             match across {
-                Some((bw, bm, Some(b2), Some(b1))) if fr.na > 1 => {
+                Some((bw, bm, Some(b2), Some(b1))) if fr.n_along > 1 => {
                     let first = fr.k(1, b);
                     let rows = (bw, bm, b2, b1);
-                    strips::nodes(&ex, (1, b), rows, bt, fr.na - 1, &mut fk[first..]);
+                    strips::nodes(&ex, (1, b), rows, bt, fr.n_along - 1, &mut fk[first..]);
                 }
                 _ => {
-                    for a in 1..fr.na {
+                    for a in 1..fr.n_along {
                         fk[fr.k(a, b)] = ex.node(a, b, bt, (a - 1, a), across);
                     }
                 }
@@ -372,15 +377,15 @@ pub(super) fn explicit_fluxes(
     } else {
         // Along b, the nodes 2 ≤ b ≤ nb − 2 have their rows of the correction across
         // (b, b − 1, b − 2, b + 1) without wrapping.
-        let inner_b = 2..fr.nb.saturating_sub(1);
-        for a in 0..fr.na {
+        let inner_b = 2..fr.n_across.saturating_sub(1);
+        for a in 0..fr.n_along {
             if a == 0 || inner_b.is_empty() {
-                for b in 0..=fr.nb {
+                for b in 0..=fr.n_across {
                     fk[fr.k(a, b)] = ex.node_at(a, b);
                 }
                 continue;
             }
-            for b in (0..=fr.nb).filter(|b| !inner_b.contains(b)) {
+            for b in (0..=fr.n_across).filter(|b| !inner_b.contains(b)) {
                 fk[fr.k(a, b)] = ex.node_at(a, b);
             }
             let b = inner_b.start;
@@ -402,13 +407,13 @@ pub(super) fn explicit_fluxes_by_position(
     fk: &mut [f64],
 ) {
     let ex = Explicit::new(fr, inp, set);
-    for b in 0..fr.nb {
-        for a in 0..fr.na {
+    for b in 0..fr.n_across {
+        for a in 0..fr.n_along {
             fc[fr.c(a, b)] = ex.cell_at(a, b);
         }
     }
-    for b in 0..=fr.nb {
-        for a in 0..fr.na {
+    for b in 0..=fr.n_across {
+        for a in 0..fr.n_along {
             fk[fr.k(a, b)] = ex.node_at(a, b);
         }
     }
@@ -419,9 +424,9 @@ impl Frame {
     /// (b wrapped, b − 1, b − 2, b + 1; None on a non-periodic side).
     #[inline(always)]
     pub(super) fn node_rows(&self, b: usize) -> (usize, NodeRows) {
-        let interior_b = self.pb || (b > 0 && b < self.nb);
+        let interior_b = self.periodic_across || (b > 0 && b < self.n_across);
         let across = interior_b.then(|| {
-            let bw = wrap_once(b, self.nb);
+            let bw = wrap_once(b, self.n_across);
             (
                 bw,
                 self.row_b(bw, -1).unwrap(),
@@ -429,7 +434,7 @@ impl Frame {
                 self.row_b(bw, 1),
             )
         });
-        let bt = if self.pb { wrap_once(b, self.nb) } else { b };
+        let bt = if self.periodic_across { wrap_once(b, self.n_across) } else { b };
         (bt, across)
     }
 }
@@ -463,7 +468,7 @@ impl<'a> Explicit<'a> {
         self.cell(a, b, along)
     }
 
-    /// The flux at node (a, b), a ∈ 0..na, its cells and rows found with the wrapping
+    /// The flux at node (a, b), a ∈ 0..n_along, its cells and rows found with the wrapping
     /// tests (0 at a = 0 on a non-periodic side).
     #[inline(always)]
     pub(super) fn node_at(&self, a: usize, b: usize) -> f64 {
@@ -471,7 +476,7 @@ impl<'a> Explicit<'a> {
         let (bt, across) = fr.node_rows(b);
         if a > 0 {
             self.node(a, b, bt, (a - 1, a), across)
-        } else if fr.pa {
+        } else if fr.periodic_along {
             self.node(0, b, bt, (fr.cell_a(0, -1).unwrap(), 0), across)
         } else {
             0.0
@@ -483,10 +488,10 @@ impl<'a> Explicit<'a> {
     #[inline(always)]
     pub(super) fn cell(&self, a: usize, b: usize, (a1, am, a2): (usize, Option<usize>, Option<usize>)) -> f64 {
         let Explicit { fr, inp, mu, conv } = *self;
-        let u = inp.uext;
+        let u = inp.u_ext;
         let f0 = fr.n(a, b);
         let f1 = fr.n(a1, b);
-        let flux = 0.5 * (inp.fn_[f0] + inp.fn_[f1]);
+        let flux = 0.5 * (inp.flux_normal[f0] + inp.flux_normal[f1]);
         let corr = if conv == Convection::Upwind {
             0.0
         } else if flux >= 0.0 {
@@ -498,11 +503,11 @@ impl<'a> Explicit<'a> {
                 flux * conv.correction(u[fr.n(a2, b)], u[f1], u[f0])
             })
         };
-        let dudn = (u[f1] - u[f0]) / fr.ha;
+        let dudn = (u[f1] - u[f0]) / fr.h_along;
         // Tangential faces b and b+1 of this cell (row nb is stored for walls and, as a
         // copy of row 0, for a periodic seam).
-        let dwdt = (inp.wext[fr.t(a, b + 1)] - inp.wext[fr.t(a, b)]) / fr.hb;
-        let tau = inp.a_cell[fr.c(a, b)] * mu * (dudn - 2.0 / 3.0 * (dudn + dwdt));
+        let dwdt = (inp.w_ext[fr.t(a, b + 1)] - inp.w_ext[fr.t(a, b)]) / fr.h_across;
+        let tau = inp.alpha_cell[fr.c(a, b)] * mu * (dudn - 2.0 / 3.0 * (dudn + dwdt));
         corr - tau
     }
 
@@ -519,10 +524,10 @@ impl<'a> Explicit<'a> {
         across: NodeRows,
     ) -> f64 {
         let Explicit { fr, inp, mu, conv } = *self;
-        let u = inp.uext;
+        let u = inp.u_ext;
         let corr = match across {
             Some((bw, bm, b2, b1)) if conv != Convection::Upwind => {
-                let flux = 0.5 * (inp.ft[fr.t(am, bw)] + inp.ft[fr.t(ac, bw)]);
+                let flux = 0.5 * (inp.flux_tangential[fr.t(am, bw)] + inp.flux_tangential[fr.t(ac, bw)]);
                 let bc = bw;
                 if flux >= 0.0 {
                     b2.map_or(0.0, |b2| {
@@ -536,8 +541,8 @@ impl<'a> Explicit<'a> {
             }
             _ => 0.0,
         };
-        let dwdn = (inp.wext[fr.t(ac, bt)] - inp.wext[fr.t(am, bt)]) / fr.ha;
-        let tau = inp.a_corner[fr.k(a, b)] * mu * dwdn;
+        let dwdn = (inp.w_ext[fr.t(ac, bt)] - inp.w_ext[fr.t(am, bt)]) / fr.h_along;
+        let tau = inp.alpha_node[fr.k(a, b)] * mu * dwdn;
         corr - tau
     }
 }
@@ -569,7 +574,7 @@ impl Frame {
 
     /// The faces whose reach along a wraps nowhere: 1 ≤ a ≤ na − 2.
     pub(super) fn inner_faces(&self) -> std::ops::Range<usize> {
-        1..self.na.saturating_sub(1)
+        1..self.n_along.saturating_sub(1)
     }
 }
 
@@ -607,7 +612,7 @@ impl<'a> Assembly<'a> {
             mu: set.viscosity,
             dt,
             bdf,
-            gravity: set.gravity[fr.comp],
+            gravity: set.gravity[fr.component],
             g_mean,
         }
     }
@@ -617,14 +622,14 @@ impl<'a> Assembly<'a> {
     #[inline(always)]
     pub(super) fn face_at(&self, st: &mut Stencil5, a: usize, b: usize) {
         let fr = self.fr;
-        if !fr.pa && (a == 0 || a == fr.na) {
+        if !fr.periodic_along && (a == 0 || a == fr.n_along) {
             let row = a + fr.nua() * b;
             for d in 0..4 {
                 st.anb[d][row] = 0.0;
                 st.nb[d][row] = row as u32;
             }
             st.ap[row] = 1.0;
-            st.b[row] = self.inp.un[fr.n(a, b)];
+            st.b[row] = self.inp.u_now[fr.n(a, b)];
             return;
         }
         let (north, south) = (fr.row_b(b, 1), fr.row_b(b, -1));
@@ -647,42 +652,42 @@ impl<'a> Assembly<'a> {
             g_mean,
         } = *self;
         let nua = fr.nua();
-        let (ha, hb) = (fr.ha, fr.hb);
-        let comp = fr.comp;
+        let (ha, hb) = (fr.h_along, fr.h_across);
+        let comp = fr.component;
         let row = a + nua * b;
         let f = fr.n(a, b);
-        let mut ap = a0 * rho * inp.al[0][f] / dt + inp.k[f];
+        let mut ap = a0 * rho * inp.alpha_faces[0][f] / dt + inp.k[f];
         let (ca, cw) = (a, r.cell_w);
-        let mut rhs = -(a1 * rho * inp.al[1][f] * inp.un[f] + a2 * rho * inp.al[2][f] * inp.up[f])
+        let mut rhs = -(a1 * rho * inp.alpha_faces[1][f] * inp.u_now[f] + a2 * rho * inp.alpha_faces[2][f] * inp.u_prev[f])
             / dt
-            - inp.al[0][f] * (inp.p[fr.c(ca, b)] - inp.p[fr.c(cw, b)]) / ha
-            + inp.al[0][f] * rho * gravity
+            - inp.alpha_faces[0][f] * (inp.p[fr.c(ca, b)] - inp.p[fr.c(cw, b)]) / ha
+            + inp.alpha_faces[0][f] * rho * gravity
             + inp.k[f] * inp.us[f];
         if comp == 1 {
-            rhs += inp.al[0][f] * g_mean;
+            rhs += inp.alpha_faces[0][f] * g_mean;
         }
         // Explicit fluxes: along (cells ca, cw) and across (nodes b+1, b).
         rhs -= (fc[fr.c(ca, b)] - fc[fr.c(cw, b)]) / ha + (fk[fr.k(a, kb1)] - fk[fr.k(a, b)]) / hb;
         // Along: east face at cell ca (neighbour face a+1), west at cw (face a−1); the
         // mass flux through the cell-centre face between normal faces a and a+1.
-        let along = |lo: usize, hi: usize| 0.5 * (inp.fn_[fr.n(lo, b)] + inp.fn_[fr.n(hi, b)]);
+        let along = |lo: usize, hi: usize| 0.5 * (inp.flux_normal[fr.n(lo, b)] + inp.flux_normal[fr.n(hi, b)]);
         for (dir, cell, nbface, fout) in [
             (E, ca, r.face_e, along(a, r.face_e) / ha),
             (W, cw, r.face_w, -along(r.face_w, a) / ha),
         ] {
-            let dcoef = inp.a_cell[fr.c(cell, b)] * mu / (ha * ha);
+            let dcoef = inp.alpha_cell[fr.c(cell, b)] * mu / (ha * ha);
             ap += fout.max(0.0) + dcoef;
             st.anb[dir][row] = (-fout).max(0.0) + dcoef;
             st.nb[dir][row] = (nbface + nua * b) as u32;
         }
         // Across: north node b+1 (row b+1), south node b (row b−1); the mass flux
         // through the node face between cells a − 1 and a.
-        let across = |node: usize| 0.5 * (inp.ft[fr.t(cw, node)] + inp.ft[fr.t(a, node)]);
+        let across = |node: usize| 0.5 * (inp.flux_tangential[fr.t(cw, node)] + inp.flux_tangential[fr.t(a, node)]);
         for (dir, node, fout, next, high) in [
             (N, b + 1, across(kb1) / hb, r.north, true),
             (S, b, -across(b) / hb, r.south, false),
         ] {
-            let dcoef = inp.a_corner[fr.k(a, node)] * mu / (hb * hb);
+            let dcoef = inp.alpha_node[fr.k(a, node)] * mu / (hb * hb);
             match next {
                 Some(bn) => {
                     ap += fout.max(0.0) + dcoef;
@@ -738,9 +743,9 @@ pub(super) fn assemble(
     let asm = Assembly::new(fr, inp, set, dt, (a0, a1, a2), g_mean, (fc, fk));
     let inner = fr.inner_faces();
     // The y component's face rows whose rows b ± 1 exist without wrapping.
-    let inner_b = 1..fr.nb.saturating_sub(1);
-    for b in 0..fr.nb {
-        let by_strip = if fr.comp == 0 {
+    let inner_b = 1..fr.n_across.saturating_sub(1);
+    for b in 0..fr.n_across {
+        let by_strip = if fr.component == 0 {
             match (fr.row_b(b, 1), fr.row_b(b, -1)) {
                 (Some(north), Some(south)) => Some((north, south)),
                 _ => None,
@@ -753,11 +758,11 @@ pub(super) fn assemble(
                 asm.face_at(st, a, b);
             }
         }
-        if let (0, Some(rows)) = (fr.comp, by_strip) {
+        if let (0, Some(rows)) = (fr.component, by_strip) {
             strips::x_row(&asm, st, b, fr.node_row_above(b), rows, indices);
         }
     }
-    if fr.comp == 1 && !inner_b.is_empty() {
+    if fr.component == 1 && !inner_b.is_empty() {
         strips::y_columns(&asm, st, inner, indices);
     }
 }
@@ -778,7 +783,7 @@ pub(super) fn assemble_by_position(
     st: &mut Stencil5,
 ) {
     let asm = Assembly::new(fr, inp, set, dt, bdf, g_mean, (fc, fk));
-    for b in 0..fr.nb {
+    for b in 0..fr.n_across {
         for a in 0..fr.nua() {
             asm.face_at(st, a, b);
         }
@@ -803,8 +808,8 @@ impl Frame {
     /// (its ends apart where a is not periodic), columns a along b for the y component.
     pub(super) fn runs(&self) -> impl Iterator<Item = Run> + '_ {
         let nua = self.nua();
-        let (x, pa) = (self.comp == 0, self.pa);
-        let lines = if x { self.nb } else { nua };
+        let (x, pa) = (self.component == 0, self.periodic_along);
+        let lines = if x { self.n_across } else { nua };
         (0..lines).flat_map(move |line| {
             let mut runs = [None; 3];
             if x {
@@ -820,16 +825,16 @@ impl Frame {
                     runs[0] = Some(run(0, nua, false));
                 } else {
                     runs[0] = Some(run(0, 1, true));
-                    runs[1] = Some(run(1, self.na - 1, false));
-                    runs[2] = Some(run(self.na, 1, true));
+                    runs[1] = Some(run(1, self.n_along - 1, false));
+                    runs[2] = Some(run(self.n_along, 1, true));
                 }
             } else {
                 runs[0] = Some(Run {
                     face: self.n(line, 0),
                     row: line,
                     stride: nua,
-                    len: self.nb,
-                    fixed: !pa && (line == 0 || line == self.na),
+                    len: self.n_across,
+                    fixed: !pa && (line == 0 || line == self.n_along),
                 });
             }
             runs.into_iter().flatten()
@@ -839,8 +844,8 @@ impl Frame {
     /// Node row b + 1 as stored (row 0 past the last on a periodic side).
     #[inline(always)]
     pub(super) fn node_row_above(&self, b: usize) -> usize {
-        if self.pb {
-            wrap_once(b + 1, self.nb)
+        if self.periodic_across {
+            wrap_once(b + 1, self.n_across)
         } else {
             b + 1
         }
@@ -880,13 +885,13 @@ mod tests {
                     }
                 }
                 let mut expected = std::collections::BTreeMap::new();
-                for b in 0..fr.nb {
+                for b in 0..fr.n_across {
                     for a in 0..fr.nua() {
-                        let fixed = !fr.pa && (a == 0 || a == fr.na);
+                        let fixed = !fr.periodic_along && (a == 0 || a == fr.n_along);
                         expected.insert(fr.n(a, b), (a + fr.nua() * b, fixed));
                     }
                 }
-                assert_eq!(seen, expected, "component {} {bc:?}", fr.comp);
+                assert_eq!(seen, expected, "component {} {bc:?}", fr.component);
             }
         }
     }
@@ -945,15 +950,15 @@ mod tests {
                     let p = draw(ncell, -50.0, 50.0);
                     let (k, us) = (draw(nn, 0.0, 300.0), draw(nn, -1.0, 1.0));
                     let inp = FrameInputs {
-                        un: &un,
-                        up: &up,
-                        uext: &uext,
-                        wext: &wext,
-                        al: [&al[0], &al[1], &al[2]],
-                        fn_: &fn_,
-                        ft: &ft,
-                        a_cell: &a_cell,
-                        a_corner: &a_corner,
+                        u_now: &un,
+                        u_prev: &up,
+                        u_ext: &uext,
+                        w_ext: &wext,
+                        alpha_faces: [&al[0], &al[1], &al[2]],
+                        flux_normal: &fn_,
+                        flux_tangential: &ft,
+                        alpha_cell: &a_cell,
+                        alpha_node: &a_corner,
                         p: &p,
                         k: &k,
                         us: &us,
@@ -980,7 +985,7 @@ mod tests {
                         };
                         same(fc, fc_ref, "cell");
                         same(fk, fk_ref, "node");
-                        let mut st = Stencil5::new(fr.nua() * fr.nb);
+                        let mut st = Stencil5::new(fr.nua() * fr.n_across);
                         let mut st_ref = st.clone();
                         // Twice: the second assembly writes no strip's indices and
                         // finds the first's (the coefficients written over a first
@@ -1051,15 +1056,15 @@ impl GasSolver {
                 )
             };
             FrameInputs {
-                un,
-                up,
-                uext,
-                wext,
-                al,
-                fn_,
-                ft,
-                a_cell: &alpha_next.data,
-                a_corner: &w.a_corner,
+                u_now: un,
+                u_prev: up,
+                u_ext: uext,
+                w_ext: wext,
+                alpha_faces: al,
+                flux_normal: fn_,
+                flux_tangential: ft,
+                alpha_cell: &alpha_next.data,
+                alpha_node: &w.alpha_node,
                 p: &self.p.data,
                 k: kk,
                 us,

@@ -79,7 +79,7 @@ fn corrected(conv: Convection, flux: f64, pos: (f64, f64, f64), neg: (f64, f64, 
 /// exist without wrapping.
 pub(super) fn cells(ex: &Explicit, a: usize, b: usize, len: usize, out: &mut [f64]) {
     by_buffers(len, out, |k0, m, buf| {
-        let (a, b) = if ex.fr.comp == 0 {
+        let (a, b) = if ex.fr.component == 0 {
             (a + k0, b)
         } else {
             (a, b + k0)
@@ -113,14 +113,14 @@ fn cells_with<const C: usize>(
 ) {
     let conv = SCHEMES[C];
     let Explicit { fr, inp, mu, .. } = *ex;
-    let u = inp.uext;
+    let u = inp.u_ext;
     let sl = |f, i| span(f, i, len);
-    let (fn0, fn1) = (sl(inp.fn_, fr.n(a, b)), sl(inp.fn_, fr.n(a + 1, b)));
+    let (fn0, fn1) = (sl(inp.flux_normal, fr.n(a, b)), sl(inp.flux_normal, fr.n(a + 1, b)));
     let (um, u0) = (sl(u, fr.n(a - 1, b)), sl(u, fr.n(a, b)));
     let (u1, u2) = (sl(u, fr.n(a + 1, b)), sl(u, fr.n(a + 2, b)));
-    let (w0, w1) = (sl(inp.wext, fr.t(a, b)), sl(inp.wext, fr.t(a, b + 1)));
-    let ac = sl(inp.a_cell, fr.c(a, b));
-    let (ha, hb) = (fr.ha, fr.hb);
+    let (w0, w1) = (sl(inp.w_ext, fr.t(a, b)), sl(inp.w_ext, fr.t(a, b + 1)));
+    let ac = sl(inp.alpha_cell, fr.c(a, b));
+    let (ha, hb) = (fr.h_along, fr.h_across);
     for (k, out) in out[..len].iter_mut().enumerate() {
         let flux = 0.5 * (fn0[k] + fn1[k]);
         let corr = corrected(conv, flux, (um[k], u0[k], u1[k]), (u2[k], u1[k], u0[k]));
@@ -145,7 +145,7 @@ pub(super) fn nodes(
 ) {
     by_buffers(len, out, |k0, m, buf| {
         // Along b every row moves with the node; along a none does.
-        let (a, (b, bw, bm, b2, b1, bt)) = if ex.fr.comp == 0 {
+        let (a, (b, bw, bm, b2, b1, bt)) = if ex.fr.component == 0 {
             (a + k0, (b, bw, bm, b2, b1, bt))
         } else {
             (a, (b + k0, bw + k0, bm + k0, b2 + k0, b1 + k0, bt + k0))
@@ -167,14 +167,14 @@ fn nodes_with<const C: usize>(
 ) {
     let conv = SCHEMES[C];
     let Explicit { fr, inp, mu, .. } = *ex;
-    let u = inp.uext;
+    let u = inp.u_ext;
     let sl = |f, i| span(f, i, len);
-    let (ftm, ftc) = (sl(inp.ft, fr.t(a - 1, bw)), sl(inp.ft, fr.t(a, bw)));
+    let (ftm, ftc) = (sl(inp.flux_tangential, fr.t(a - 1, bw)), sl(inp.flux_tangential, fr.t(a, bw)));
     let (u2, um) = (sl(u, fr.n(a, b2)), sl(u, fr.n(a, bm)));
     let (uc, u1) = (sl(u, fr.n(a, bw)), sl(u, fr.n(a, b1)));
-    let (wc, wm) = (sl(inp.wext, fr.t(a, bt)), sl(inp.wext, fr.t(a - 1, bt)));
-    let ak = sl(inp.a_corner, fr.k(a, b));
-    let ha = fr.ha;
+    let (wc, wm) = (sl(inp.w_ext, fr.t(a, bt)), sl(inp.w_ext, fr.t(a - 1, bt)));
+    let ak = sl(inp.alpha_node, fr.k(a, b));
+    let ha = fr.h_along;
     for (k, out) in out[..len].iter_mut().enumerate() {
         let flux = 0.5 * (ftm[k] + ftc[k]);
         let corr = corrected(conv, flux, (u2[k], um[k], uc[k]), (u1[k], uc[k], um[k]));
@@ -205,27 +205,27 @@ fn rows(asm: &Assembly, (a, b): (usize, usize), kb1: usize, len: usize, out: &mu
         gravity,
         g_mean,
     } = *asm;
-    let (ha, hb) = (fr.ha, fr.hb);
-    let comp_y = fr.comp == 1;
+    let (ha, hb) = (fr.h_along, fr.h_across);
+    let comp_y = fr.component == 1;
     let sl = |f, i| span(f, i, len);
     let f = fr.n(a, b);
-    let (al0, al1, al2) = (sl(inp.al[0], f), sl(inp.al[1], f), sl(inp.al[2], f));
-    let (un, up, kk, us) = (sl(inp.un, f), sl(inp.up, f), sl(inp.k, f), sl(inp.us, f));
+    let (al0, al1, al2) = (sl(inp.alpha_faces[0], f), sl(inp.alpha_faces[1], f), sl(inp.alpha_faces[2], f));
+    let (un, up, kk, us) = (sl(inp.u_now, f), sl(inp.u_prev, f), sl(inp.k, f), sl(inp.us, f));
     let (pc, pw) = (sl(inp.p, fr.c(a, b)), sl(inp.p, fr.c(a - 1, b)));
     let (fcc, fcw) = (sl(fc, fr.c(a, b)), sl(fc, fr.c(a - 1, b)));
     let (fkn, fks) = (sl(fk, fr.k(a, kb1)), sl(fk, fr.k(a, b)));
     let (fnc, fne, fnw) = (
-        sl(inp.fn_, f),
-        sl(inp.fn_, fr.n(a + 1, b)),
-        sl(inp.fn_, fr.n(a - 1, b)),
+        sl(inp.flux_normal, f),
+        sl(inp.flux_normal, fr.n(a + 1, b)),
+        sl(inp.flux_normal, fr.n(a - 1, b)),
     );
-    let (acc, acw) = (sl(inp.a_cell, fr.c(a, b)), sl(inp.a_cell, fr.c(a - 1, b)));
-    let (ftnw, ftnc) = (sl(inp.ft, fr.t(a - 1, kb1)), sl(inp.ft, fr.t(a, kb1)));
-    let (ftsw, ftsc) = (sl(inp.ft, fr.t(a - 1, b)), sl(inp.ft, fr.t(a, b)));
+    let (acc, acw) = (sl(inp.alpha_cell, fr.c(a, b)), sl(inp.alpha_cell, fr.c(a - 1, b)));
+    let (ftnw, ftnc) = (sl(inp.flux_tangential, fr.t(a - 1, kb1)), sl(inp.flux_tangential, fr.t(a, kb1)));
+    let (ftsw, ftsc) = (sl(inp.flux_tangential, fr.t(a - 1, b)), sl(inp.flux_tangential, fr.t(a, b)));
     // The volume fraction at node row b + 1 itself (stored past a periodic seam too).
     let (akn, aks) = (
-        sl(inp.a_corner, fr.k(a, b + 1)),
-        sl(inp.a_corner, fr.k(a, b)),
+        sl(inp.alpha_node, fr.k(a, b + 1)),
+        sl(inp.alpha_node, fr.k(a, b)),
     );
     let [ap, rhs, aw, ae, as_, an] = out;
     let (ap, rhs) = (&mut ap[..len], &mut rhs[..len]);
@@ -280,7 +280,7 @@ pub(super) fn x_row(
     indices: bool,
 ) {
     let fr = asm.fr;
-    debug_assert_eq!(fr.comp, 0);
+    debug_assert_eq!(fr.component, 0);
     let nua = fr.nua();
     let inner = fr.inner_faces();
     let mut a = inner.start;
@@ -323,9 +323,9 @@ pub(super) fn y_columns(
     indices: bool,
 ) {
     let fr = asm.fr;
-    debug_assert_eq!(fr.comp, 1);
+    debug_assert_eq!(fr.component, 1);
     let nua = fr.nua();
-    let end_b = fr.nb.saturating_sub(1);
+    let end_b = fr.n_across.saturating_sub(1);
     let mut buf = [[[0.0; STRIP]; 6]; COLUMNS];
     for a0 in faces.clone().step_by(COLUMNS) {
         let width = (faces.end - a0).min(COLUMNS);

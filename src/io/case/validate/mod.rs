@@ -57,7 +57,7 @@ pub(super) fn validate(raw: CaseFile, text: &str) -> Result<Case, Invalid> {
 
     let grid = grid(&raw.grid)?;
 
-    let boundaries = boundaries(&raw.boundaries)?;
+    let mut boundaries = boundaries(&raw.boundaries, &grid)?;
 
     finite("physics.gravity", raw.physics.gravity[0])?;
     finite("physics.gravity", raw.physics.gravity[1])?;
@@ -74,14 +74,27 @@ pub(super) fn validate(raw: CaseFile, text: &str) -> Result<Case, Invalid> {
                 "the gas model has no solids; use model = \"ddpm\"".into(),
             );
         }
-        (ModelKind::Gas, None) => None,
+        (ModelKind::Gas, None) => {
+            if let Some(k) = raw.boundaries.patch.iter().position(|p| p.solids.is_some()) {
+                return bad(
+                    &format!("boundaries.patch[{k}].solids"),
+                    "the gas model has no solids to let in; use model = \"ddpm\"".into(),
+                );
+            }
+            None
+        }
         (ModelKind::Ddpm, None) => {
             return bad(
                 "case.model",
                 "the ddpm model needs a [solids] section".into(),
             );
         }
-        (ModelKind::Ddpm, Some(sp)) => Some(validate_solids(sp, &grid, &boundaries)?),
+        (ModelKind::Ddpm, Some(sp)) => Some(validate_solids(
+            sp,
+            &raw.boundaries.patch,
+            &grid,
+            &mut boundaries,
+        )?),
     };
 
     let ktgf = match (&raw.ktgf, &solids) {
@@ -180,7 +193,7 @@ fn grid(gs: &GridSpec) -> Result<Grid, Invalid> {
 
 /// `[boundaries]`: each side's kind and values, the pairing of periodic sides, and an
 /// outlet wherever the gas enters.
-fn boundaries(b: &BoundarySpecs) -> Result<Boundaries, Invalid> {
+fn boundaries(b: &BoundarySpecs, grid: &Grid) -> Result<Boundaries, Invalid> {
     let mut sides = [Boundary::Periodic; 4];
     for (k, (side, spec)) in [
         (Side::Left, &b.left),
@@ -192,46 +205,7 @@ fn boundaries(b: &BoundarySpecs) -> Result<Boundaries, Invalid> {
     .enumerate()
     {
         let key = |sub: &str| format!("boundaries.{}{}", side.name(), sub);
-        let kind_name = match spec.kind {
-            BoundaryKind::Periodic => "periodic",
-            BoundaryKind::NoSlipWall => "no-slip-wall",
-            BoundaryKind::FreeSlipWall => "free-slip-wall",
-            BoundaryKind::VelocityInlet => "velocity-inlet",
-            BoundaryKind::PressureOutlet => "pressure-outlet",
-        };
-        if spec.velocity.is_some() && spec.kind != BoundaryKind::VelocityInlet {
-            return bad(
-                &key(".velocity"),
-                format!("only a velocity-inlet takes a velocity (this side is {kind_name})"),
-            );
-        }
-        if spec.pressure.is_some() && spec.kind != BoundaryKind::PressureOutlet {
-            return bad(
-                &key(".pressure"),
-                format!("only a pressure-outlet takes a pressure (this side is {kind_name})"),
-            );
-        }
-        sides[k] = match spec.kind {
-            BoundaryKind::Periodic => Boundary::Periodic,
-            BoundaryKind::NoSlipWall => Boundary::NoSlipWall,
-            BoundaryKind::FreeSlipWall => Boundary::FreeSlipWall,
-            BoundaryKind::VelocityInlet => {
-                let Some(v) = spec.velocity else {
-                    return bad(
-                        &key(""),
-                        "a velocity-inlet needs `velocity = [u, v]` (m/s)".into(),
-                    );
-                };
-                finite(&key(".velocity"), v[0])?;
-                finite(&key(".velocity"), v[1])?;
-                Boundary::VelocityInlet { velocity: v }
-            }
-            BoundaryKind::PressureOutlet => {
-                let p = spec.pressure.unwrap_or(0.0);
-                finite(&key(".pressure"), p)?;
-                Boundary::PressureOutlet { pressure: p }
-            }
-        };
+        sides[k] = condition(&key, spec.kind, spec.velocity, spec.pressure)?;
     }
     let boundaries = Boundaries {
         left: sides[0],
@@ -252,16 +226,153 @@ fn boundaries(b: &BoundarySpecs) -> Result<Boundaries, Invalid> {
             format!("must be periodic because boundaries.{other} is"),
         );
     }
-    let has_inlet = Side::ALL
-        .iter()
-        .any(|&s| matches!(boundaries.side(s), Boundary::VelocityInlet { .. }));
-    if has_inlet && !boundaries.fixes_pressure() {
+    let boundaries = patches(b, grid, boundaries)?;
+    if boundaries.has_inlet() && !boundaries.fixes_pressure() {
         return bad(
             "boundaries",
             "a velocity inlet needs a pressure outlet for the gas to leave by".into(),
         );
     }
     Ok(boundaries)
+}
+
+/// `[[boundaries.patch]]`: each patch on a non-periodic side, inside it, overlapping no
+/// other patch of that side, with a gas condition that is no periodic one (the side's
+/// own where the patch names none). Its solids inflow is checked with `[solids]`.
+fn patches(b: &BoundarySpecs, grid: &Grid, mut bc: Boundaries) -> Result<Boundaries, Invalid> {
+    if b.patch.len() > crate::boundary::MAX_PATCHES {
+        return bad(
+            "boundaries.patch",
+            format!(
+                "{} patches are more than a case may have ({})",
+                b.patch.len(),
+                crate::boundary::MAX_PATCHES
+            ),
+        );
+    }
+    for (k, p) in b.patch.iter().enumerate() {
+        let key = |sub: &str| format!("boundaries.patch[{k}]{sub}");
+        let side = side_of(p.side);
+        if bc.side(side).is_periodic() {
+            return bad(
+                &key(".side"),
+                format!("the side {} is periodic: it has no patches", side.name()),
+            );
+        }
+        let length = side_length(grid, side);
+        if !(p.start >= 0.0 && p.end <= length && p.start < p.end) {
+            return bad(
+                &key(".start"),
+                format!(
+                    "the patch [{}, {}] m must lie inside the {} side, [0, {length}] m, with start < end",
+                    p.start,
+                    p.end,
+                    side.name()
+                ),
+            );
+        }
+        if let Some(other) = bc
+            .patches()
+            .position(|q| q.side == side && p.start < q.end && q.start < p.end)
+        {
+            return bad(
+                &key(".start"),
+                format!("the patch overlaps boundaries.patch[{other}] on the {} side", side.name()),
+            );
+        }
+        let gas = match p.kind {
+            Some(BoundaryKind::Periodic) => {
+                return bad(&key(".type"), "a patch cannot be periodic".into());
+            }
+            Some(kind) => condition(&key, kind, p.velocity, p.pressure)?,
+            None => {
+                if p.velocity.is_some() || p.pressure.is_some() {
+                    return bad(
+                        &key(".type"),
+                        "a patch with a velocity or a pressure needs its `type`".into(),
+                    );
+                }
+                *bc.side(side)
+            }
+        };
+        bc = bc.with_patch(crate::boundary::Patch {
+            side,
+            start: p.start,
+            end: p.end,
+            gas,
+            solids: None,
+        });
+    }
+    Ok(bc)
+}
+
+/// The side a case names.
+pub(super) fn side_of(name: SideName) -> Side {
+    match name {
+        SideName::Left => Side::Left,
+        SideName::Right => Side::Right,
+        SideName::Bottom => Side::Bottom,
+        SideName::Top => Side::Top,
+    }
+}
+
+/// The length of `side`, m.
+pub(super) fn side_length(grid: &Grid, side: Side) -> f64 {
+    if matches!(side, Side::Left | Side::Right) {
+        grid.ly()
+    } else {
+        grid.lx()
+    }
+}
+
+/// The condition of a side or patch of kind `kind` with its values; `key` names the
+/// side's or patch's keys.
+fn condition(
+    key: &dyn Fn(&str) -> String,
+    kind: BoundaryKind,
+    velocity: Option<[f64; 2]>,
+    pressure: Option<f64>,
+) -> Result<Boundary, Invalid> {
+    let kind_name = match kind {
+        BoundaryKind::Periodic => "periodic",
+        BoundaryKind::NoSlipWall => "no-slip-wall",
+        BoundaryKind::FreeSlipWall => "free-slip-wall",
+        BoundaryKind::VelocityInlet => "velocity-inlet",
+        BoundaryKind::PressureOutlet => "pressure-outlet",
+    };
+    if velocity.is_some() && kind != BoundaryKind::VelocityInlet {
+        return bad(
+            &key(".velocity"),
+            format!("only a velocity-inlet takes a velocity (this side is {kind_name})"),
+        );
+    }
+    if pressure.is_some() && kind != BoundaryKind::PressureOutlet {
+        return bad(
+            &key(".pressure"),
+            format!("only a pressure-outlet takes a pressure (this side is {kind_name})"),
+        );
+    }
+    Ok(match kind {
+        BoundaryKind::Periodic => Boundary::Periodic,
+        BoundaryKind::NoSlipWall => Boundary::NoSlipWall,
+        BoundaryKind::FreeSlipWall => Boundary::FreeSlipWall,
+        BoundaryKind::VelocityInlet => {
+            let Some(v) = velocity else {
+                return bad(
+                    &key(""),
+                    "a velocity-inlet needs `velocity = [u, v]` (m/s)".into(),
+                );
+            };
+            finite(&key(".velocity"), v[0])?;
+            finite(&key(".velocity"), v[1])?;
+            Boundary::VelocityInlet { velocity: v }
+        }
+        BoundaryKind::PressureOutlet => {
+            let p = pressure.unwrap_or(0.0);
+            finite(&key(".pressure"), p)?;
+            Boundary::PressureOutlet { pressure: p }
+        }
+    })
 }
 
 /// `[gas]`: its properties and how the mean pressure gradient of a periodic domain is

@@ -1,16 +1,17 @@
-//! Validation of the `[solids]` section and its injection patches.
+//! Validation of the `[solids]` section and of the solids entering through patches.
 
-use crate::boundary::{Boundaries, Side};
+use crate::boundary::{Boundaries, Side, SolidsInflow};
 use crate::grid::Grid;
-use crate::models::ddpm::{InjectionPatch, SolidsSettings};
+use crate::models::ddpm::SolidsSettings;
 
-use super::positive;
+use super::{positive, side_of};
 use super::*;
 
 pub(super) fn validate_solids(
     sp: &SolidsSpec,
+    patches: &[PatchSpec],
     grid: &Grid,
-    boundaries: &Boundaries,
+    boundaries: &mut Boundaries,
 ) -> Result<Solids, Invalid> {
     positive("solids.density", sp.density, "kg/m³")?;
     positive("solids.diameter", sp.diameter, "metres")?;
@@ -75,77 +76,12 @@ pub(super) fn validate_solids(
     if !sp.velocity.iter().all(|v| v.is_finite()) {
         return bad("solids.velocity", "must be finite".into());
     }
-    let mut injection = Vec::new();
-    for (k, inj) in sp.injection.iter().enumerate() {
-        let key = |sub: &str| format!("solids.injection[{k}].{sub}");
-        let side = match inj.side {
-            SideName::Left => Side::Left,
-            SideName::Right => Side::Right,
-            SideName::Bottom => Side::Bottom,
-            SideName::Top => Side::Top,
-        };
-        if boundaries.side(side).is_periodic() {
-            return bad(
-                &key("side"),
-                format!(
-                    "parcels cannot be injected through the periodic side {}",
-                    side.name()
-                ),
-            );
+    for (k, p) in patches.iter().enumerate() {
+        if let Some(inflow) = &p.solids {
+            let solids = solids_inflow(k, inflow, side_of(p.side), sp.alpha_max)?;
+            let patch = boundaries.patches[k].as_mut().expect("every patch is in the boundaries");
+            patch.solids = Some(solids);
         }
-        let length = if matches!(side, Side::Left | Side::Right) {
-            grid.ly()
-        } else {
-            grid.lx()
-        };
-        if !(inj.start >= 0.0 && inj.end <= length && inj.start < inj.end) {
-            return bad(
-                &key("start"),
-                format!(
-                    "the patch [{}, {}] m must lie inside the {} side, [0, {length}] m, with start < end",
-                    inj.start,
-                    inj.end,
-                    side.name()
-                ),
-            );
-        }
-        if !(inj.volume_fraction > 0.0 && inj.volume_fraction < sp.alpha_max) {
-            return bad(
-                &key("volume_fraction"),
-                format!(
-                    "must lie in (0, alpha_max = {}), got {}",
-                    sp.alpha_max, inj.volume_fraction
-                ),
-            );
-        }
-        if !(inj.parcels_per_cell.is_finite() && inj.parcels_per_cell > 0.0) {
-            return bad(
-                &key("parcels_per_cell"),
-                format!("must be a positive number, got {}", inj.parcels_per_cell),
-            );
-        }
-        let patch = InjectionPatch {
-            side,
-            start: inj.start,
-            end: inj.end,
-            volume_fraction: inj.volume_fraction,
-            velocity: inj.velocity,
-            parcels_per_cell: inj.parcels_per_cell,
-            tag: inj.tag.unwrap_or(k as u32 + 1),
-        };
-        let n = patch.inward();
-        if !(inj.velocity.iter().all(|v| v.is_finite())
-            && inj.velocity[0] * n[0] + inj.velocity[1] * n[1] > 0.0)
-        {
-            return bad(
-                &key("velocity"),
-                format!(
-                    "must point into the domain through the {} side",
-                    side.name()
-                ),
-            );
-        }
-        injection.push(patch);
     }
     Ok(Solids {
         settings: SolidsSettings {
@@ -162,6 +98,52 @@ pub(super) fn validate_solids(
         volume_fraction: sp.volume_fraction,
         parcels_per_cell: sp.parcels_per_cell,
         velocity: sp.velocity,
-        injection,
+    })
+}
+
+/// The solids entering through `boundaries.patch[k]`: a volume fraction below packing,
+/// a velocity into the domain, Θ ≥ 0, a positive parcel count.
+fn solids_inflow(
+    k: usize,
+    inflow: &SolidsInflowSpec,
+    side: Side,
+    alpha_max: f64,
+) -> Result<SolidsInflow, Invalid> {
+    let key = |sub: &str| format!("boundaries.patch[{k}].solids.{sub}");
+    if !(inflow.volume_fraction > 0.0 && inflow.volume_fraction < alpha_max) {
+        return bad(
+            &key("volume_fraction"),
+            format!(
+                "must lie in (0, alpha_max = {alpha_max}), got {}",
+                inflow.volume_fraction
+            ),
+        );
+    }
+    let n = side.inward();
+    let v = inflow.velocity;
+    if !(v.iter().all(|v| v.is_finite()) && v[0] * n[0] + v[1] * n[1] > 0.0) {
+        return bad(
+            &key("velocity"),
+            format!("must point into the domain through the {} side", side.name()),
+        );
+    }
+    if !(inflow.theta.is_finite() && inflow.theta >= 0.0) {
+        return bad(
+            &key("theta"),
+            format!("must be a granular temperature ≥ 0 (m²/s²), got {}", inflow.theta),
+        );
+    }
+    if !(inflow.parcels_per_cell.is_finite() && inflow.parcels_per_cell > 0.0) {
+        return bad(
+            &key("parcels_per_cell"),
+            format!("must be a positive number, got {}", inflow.parcels_per_cell),
+        );
+    }
+    Ok(SolidsInflow {
+        volume_fraction: inflow.volume_fraction,
+        velocity: v,
+        theta: inflow.theta,
+        parcels_per_cell: inflow.parcels_per_cell,
+        tag: inflow.tag.unwrap_or(k as u32 + 1),
     })
 }
