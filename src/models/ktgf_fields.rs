@@ -539,6 +539,10 @@ struct ImplicitViscous {
     ax: [Vec<f64>; 2],
 }
 
+/// The face α_s below which a face carries no solids acceleration (the stress there
+/// acts on no solids; dividing by it would give an acceleration without bound).
+const FACE_ALPHA_S_FLOOR: f64 = 1e-12;
+
 /// CG tolerance of the implicit viscous solves, relative to ‖b‖ = ‖α ρ_s a‖ (the
 /// force on the solids is kept to round-off whatever it is, see [`solve_one`]).
 const VISCOUS_TOLERANCE: f64 = 1e-8;
@@ -719,7 +723,7 @@ fn face_accel(
         f += (tau[1] - tau[0]) / h + dtxy;
     }
     let af = 0.5 * (alpha[0] + alpha[1]);
-    if af > 1e-12 { f / (af * rho) } else { 0.0 }
+    if af > FACE_ALPHA_S_FLOOR { f / (af * rho) } else { 0.0 }
 }
 
 /// The neighbours of position i along an axis of n cells and the spacing, in cells, of

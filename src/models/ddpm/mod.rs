@@ -138,6 +138,10 @@ pub struct SolidsSettings {
     pub gas_alpha_at: GasAlphaAt,
 }
 
+/// The least depth an injected parcel enters to, as a fraction of the domain's smaller
+/// side (a parcel entered at the side itself would lie on it).
+const INJECTION_DEPTH_FLOOR: f64 = 1e-12;
+
 /// Cumulative counts of what the DDPM clipped, removed or injected.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct DdpmCounters {
@@ -497,7 +501,7 @@ impl Ddpm {
             for _ in 0..count as u64 {
                 let along = patch.start + length * rng.uniform();
                 // Entered at a random instant of the step: up to un Δt inside.
-                let depth = (un * dt * rng.uniform()).max(1e-12 * lx.min(ly));
+                let depth = (un * dt * rng.uniform()).max(INJECTION_DEPTH_FLOOR * lx.min(ly));
                 let (x, y) = match patch.side {
                     Side::Left => (depth, along),
                     Side::Right => (lx - depth, along),

@@ -585,6 +585,10 @@ fn nearest_ahead_plain(a: &Ahead, ya: &mut [f64], cell: &mut [u32]) {
     }
 }
 
+/// The fraction of a side's length a position is clamped below after a wrap or a
+/// reflection, so that it lies inside the domain ([0, L) and not at L).
+const JUST_INSIDE: f64 = 1.0 - 1e-15;
+
 /// The position half a step ahead along one axis, pos + ½Δt vel, brought back into
 /// the domain as the push would take the parcel there: wrapped at a periodic side,
 /// reflected at a wall or an inlet, held inside at an outlet (the parcel is still in
@@ -605,7 +609,7 @@ fn ahead(pos: f64, vel: f64, half_dt: f64, len: f64, ends: AxisEnds, along: f64)
         Boundary::PressureOutlet { .. } => s,
         _ => 2.0 * at - s,
     };
-    s.clamp(0.0, len * (1.0 - 1e-15))
+    s.clamp(0.0, len * JUST_INSIDE)
 }
 
 /// The two sides an axis of the domain ends at, whose conditions a parcel that crosses
@@ -1197,7 +1201,7 @@ fn side(
         }
     }
     // A reflection can only overshoot for a move longer than the domain.
-    *pos = pos.clamp(0.0, len * (1.0 - 1e-15));
+    *pos = pos.clamp(0.0, len * JUST_INSIDE);
     leaves
 }
 

@@ -4,8 +4,8 @@
 //! outflow too, and a negative net source implicit, so that Θ_p stays ≥ 0:
 //!
 //! ```text
-//! C = 1.5 max(α_s, 1e-12) ρ_p
-//! S = c_γ √Θ / C + 2 F_D + b / C + max(−q, 0) / (C max(Θ, 1e-12))
+//! C = 1.5 max(α_s, α_min) ρ_p
+//! S = c_γ √Θ / C + 2 F_D + b / C + max(−q, 0) / (C max(Θ, Θ_min))
 //! Θ ← min((Θ + Δt max(q, 0) / C) / (1 + Δt S), Θ_max)
 //! ```
 //!
@@ -18,6 +18,13 @@
 //! Five divisions and a square root a parcel, independent from parcel to parcel: where
 //! the processor has AVX2 the loop runs four parcels wide (the same IEEE operations in
 //! the same order, so the same bits, as the plain loop).
+
+/// α_min: the volume fraction the heat capacity C is taken at where the grid gives a
+/// parcel's cell none (a cell the smoothing leaves empty).
+pub const ALPHA_S_FLOOR: f64 = 1e-12;
+/// Θ_min, m²/s²: the temperature a negative source is divided by at Θ_p = 0 (it is
+/// then taken implicitly in full).
+pub const THETA_FLOOR: f64 = 1e-12;
 
 /// What the update of a batch reads, per parcel (the grid values gathered at the
 /// parcel's cell stencil).
@@ -55,12 +62,12 @@ fn advance_plain(b: &ThetaBatch, theta: &mut [f64]) -> u64 {
     let (dt, theta_max) = (b.dt, b.theta_max);
     let mut clips = 0;
     for k in 0..n {
-        let cap = 1.5 * alpha_s[k].max(1e-12) * rho[k];
+        let cap = 1.5 * alpha_s[k].max(ALPHA_S_FLOOR) * rho[k];
         let (q, th) = (source[k], theta[k]);
         let sink = diss[k] * th.sqrt() / cap
             + 2.0 * f_d[k]
             + cond[k] / cap
-            + (-q).max(0.0) / (cap * th.max(1e-12));
+            + (-q).max(0.0) / (cap * th.max(THETA_FLOOR));
         let next = (th + dt * q.max(0.0) / cap) / (1.0 + dt * sink);
         let clip = next > theta_max;
         clips += clip as u64;
