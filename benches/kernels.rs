@@ -165,8 +165,8 @@ fn bench(c: &mut Criterion) {
         })
     });
     // The same with the viscous stress implicit, over a step of 6e-4 s.
-    let implicit = ddpm::models::ktgf_fields::KtgfSettings {
-        viscous_stress: ddpm::models::ktgf_fields::ViscousStress::Implicit,
+    let implicit = ddpm::models::granular::KtgfSettings {
+        viscous_stress: ddpm::models::granular::ViscousStress::Implicit,
         ..set
     };
     group.bench_function(

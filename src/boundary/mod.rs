@@ -219,8 +219,11 @@ impl Boundaries {
 
     /// Every condition that occurs on `side` (its own and its patches').
     pub fn conditions_on(&self, side: Side) -> impl Iterator<Item = Boundary> + '_ {
-        std::iter::once(*self.side(side))
-            .chain(self.patches().filter(move |p| p.side == side).map(|p| p.gas))
+        std::iter::once(*self.side(side)).chain(
+            self.patches()
+                .filter(move |p| p.side == side)
+                .map(|p| p.gas),
+        )
     }
 
     pub fn side(&self, side: Side) -> &Boundary {
@@ -329,10 +332,15 @@ mod tests {
         // The same stretch on another side is not patched.
         assert_eq!(b.at(Side::Left, 0.4), wall);
         // Faces of 0.1: the fourth and fifth (centres 0.35 and 0.45) are the inlet's.
-        let on: Vec<usize> = (0..10).filter(|&k| b.face(Side::Bottom, k, 0.1) == inlet).collect();
+        let on: Vec<usize> = (0..10)
+            .filter(|&k| b.face(Side::Bottom, k, 0.1) == inlet)
+            .collect();
         assert_eq!(on, [3, 4]);
         assert!(b.has_inlet() && b.fixes_pressure());
-        assert_eq!(b.conditions_on(Side::Bottom).collect::<Vec<_>>(), [wall, inlet]);
+        assert_eq!(
+            b.conditions_on(Side::Bottom).collect::<Vec<_>>(),
+            [wall, inlet]
+        );
         assert!(!Boundaries::sides(wall, wall, wall, wall).has_inlet());
     }
 }

@@ -4,6 +4,7 @@
 //! taken, and the cost of each run, from the runs' `summary.json` and `monitors.csv`,
 //! as Markdown or CSV.
 
+use crate::models::granular::ThetaModel;
 use std::path::Path;
 
 use serde_json::Value;
@@ -68,7 +69,7 @@ pub fn limiter_warnings(
 ) -> Vec<String> {
     let cells = case.grid.n_cells() as f64;
     let ktgf = case.ktgf.as_ref().map(|k| &k.settings);
-    let transported = ktgf.is_some_and(|k| k.variant.transported());
+    let transported = ktgf.is_some_and(|k| k.theta == ThetaModel::Transported);
     let theta_max = ktgf.map_or(f64::INFINITY, |k| k.theta_max);
     LIMITS
         .iter()

@@ -5,7 +5,7 @@
 pub mod ddpm;
 pub mod gas;
 pub mod gas_only;
-pub mod ktgf_fields;
+pub mod granular;
 pub mod stages;
 
 use crate::fields::state::{StateError, StateReader, StateWriter};

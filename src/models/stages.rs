@@ -185,11 +185,25 @@ mod tests {
         let mut u = StageTimes::default();
         u.add(B, 1.0);
         t.add_all(&u);
-        assert_eq!(t.iter().map(|e| e.0.key).collect::<Vec<_>>(), ["gas_momentum", "push", "theta_p"]);
-        assert_eq!((t.get("gas_momentum"), t.get("push"), t.get("theta_p"), t.get("none")), (1.5, 3.0, 4.0, 0.0));
+        assert_eq!(
+            t.iter().map(|e| e.0.key).collect::<Vec<_>>(),
+            ["gas_momentum", "push", "theta_p"]
+        );
+        assert_eq!(
+            (
+                t.get("gas_momentum"),
+                t.get("push"),
+                t.get("theta_p"),
+                t.get("none")
+            ),
+            (1.5, 3.0, 4.0, 0.0)
+        );
         assert_eq!(t.groups(), ["gas", "solids"]);
         assert_eq!((t.total_of("gas"), t.total_of("solids")), (1.5, 3.0));
-        assert_eq!(t.describe("solids", 1e3), "push 3000.000 (Θ_p 4000.000 beside)");
+        assert_eq!(
+            t.describe("solids", 1e3),
+            "push 3000.000 (Θ_p 4000.000 beside)"
+        );
         assert_eq!(t.describe("gas", 1.0), "momentum 1.500");
     }
 }

@@ -22,7 +22,7 @@ use crate::boundary::Boundaries;
 use crate::grid::Grid;
 use crate::models::ddpm::SolidsSettings;
 use crate::models::gas::GasSettings;
-use crate::models::ktgf_fields::KtgfSettings;
+use crate::models::granular::KtgfSettings;
 
 /// A refused case file: where, which key, and why.
 #[derive(Debug, Clone, PartialEq)]

@@ -8,7 +8,8 @@ use crate::closures::drag::DragLaw;
 use crate::closures::ktgf::{Conductivity, RadialDistribution, Viscosity};
 use crate::models::ddpm::GasAlphaAt;
 use crate::models::gas::{GasSettings, TimeScheme};
-use crate::models::ktgf_fields::{KtgfVariant, ViscousStress};
+use crate::models::ddpm::KtgfVariant;
+use crate::models::granular::ViscousStress;
 use crate::operators::Convection;
 use crate::parcels::shape::Deposition;
 

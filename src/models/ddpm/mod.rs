@@ -55,7 +55,7 @@
 //! the walls, to round-off.
 //!
 //! The KTGF force on the solids (equation 8) goes the same way: the face accelerations
-//! a_f = F_f / (α_s,f ρ_s) of the solids stress (`ktgf_fields`) are averaged to the cells,
+//! a_f = F_f / (α_s,f ρ_s) of the solids stress (`models::granular`) are averaged to the cells,
 //! and each parcel feels m_p [Dᵀ Sᵀ C a]_p. Summed over the parcels that is
 //! Σ_c α_s,c ρ_s V a_c = V Σ_f F_f, each face's force once, which is zero on a periodic
 //! domain: the stress is internal to the solids. (Interpolating a_f to the parcels with
@@ -67,7 +67,7 @@ use rayon::prelude::*;
 
 use super::gas::{Coupling, GasSolver};
 use super::gas_only::gas_monitors;
-use super::ktgf_fields::{KtgfFields, KtgfSettings};
+use super::granular::{KtgfFields, KtgfSettings, ThetaModel};
 use super::stages::{Stage, StageTimes, Stopwatch};
 use super::{Model, ModelError, Monitor, OutputField, ROWS_MIN, StepReport};
 use crate::platform::threads::beside;
@@ -100,6 +100,9 @@ use std::time::Instant;
 
 mod passes;
 mod theta_p;
+mod variant;
+
+pub use variant::KtgfVariant;
 
 pub use passes::PARCEL_BYTES_PER_STEP;
 
@@ -695,7 +698,7 @@ impl Ddpm {
             .is_some()
             .then(|| [&self.ktgf_accel[0][..], &self.ktgf_accel[1][..]]);
         // K_gs per cell feeds only the algebraic Θ (at the next step).
-        let want_k = self.ktgf.as_ref().is_some_and(|s| !s.variant.transported());
+        let want_k = self.ktgf.as_ref().is_some_and(|s| s.theta == ThetaModel::Algebraic);
         let c = &mut self.coupling;
         let floor_hits = passes::drag(
             &passes::DragInputs {
@@ -758,7 +761,7 @@ impl Ddpm {
     ) -> Result<crate::models::gas::GasStepReport, ModelError> {
         let f = &self.ktgf_fields;
         let theta = self.ktgf.as_ref().map(|set| passes::ThetaInputs {
-            transported: set.variant.transported(),
+            transported: set.theta == ThetaModel::Transported,
             theta_max: set.theta_max,
             alpha_s: if mid {
                 &self.ahead.alpha_s

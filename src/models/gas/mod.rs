@@ -41,7 +41,6 @@
 //! is corrected with φ = 0 on the boundary (the prescribed pressure). Tangential
 //! velocity uses ghost values: mirrored (no-slip, inlet) or copied (free-slip, outlet).
 
-
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -149,8 +148,7 @@ pub struct GasStepReport {
 }
 
 /// The gas's stages of a step, in its order.
-pub const MOMENTUM_ASSEMBLY: Stage =
-    Stage::new("gas", "momentum", "gas_momentum_assembly");
+pub const MOMENTUM_ASSEMBLY: Stage = Stage::new("gas", "momentum", "gas_momentum_assembly");
 pub const MOMENTUM_SOLVE: Stage = Stage::new("gas", "+ solve", "gas_momentum_solve");
 /// The pressure operator, its multigrid hierarchy and the right-hand sides.
 pub const PRESSURE_SETUP: Stage = Stage::new("gas", "pressure", "gas_pressure_setup");
@@ -476,7 +474,10 @@ impl GasSolver {
         alpha_next: &CellField,
         coupling: &Coupling,
     ) -> Result<PendingStep, GasError> {
-        let bdf = Bdf::of_step(self.settings.time_scheme, self.steps > 0 && dt == self.last_dt);
+        let bdf = Bdf::of_step(
+            self.settings.time_scheme,
+            self.steps > 0 && dt == self.last_dt,
+        );
         let (mut clock, mut times) = (Stopwatch::start(), StageTimes::default());
         self.volume_fractions_and_fluxes(alpha_next, bdf);
         clock.lap(&mut times, MOMENTUM_ASSEMBLY);
@@ -503,7 +504,9 @@ impl GasSolver {
         alpha_next: &CellField,
     ) -> Result<GasStepReport, GasError> {
         let mut clock = Stopwatch::start();
-        let stats = step.solved.expect("GasSolver::solve_pressure before correct");
+        let stats = step
+            .solved
+            .expect("GasSolver::solve_pressure before correct");
         if !stats.converged {
             return Err(GasError::NotConverged {
                 what: "pressure",
@@ -627,6 +630,6 @@ mod momentum;
 mod projection;
 mod strips;
 
-pub use fractions::{face_alpha_x, face_alpha_y};
 use fractions::fill_face_alpha;
+pub use fractions::{face_alpha_x, face_alpha_y};
 use momentum::{Frame, MomentumWork};

@@ -5,7 +5,6 @@
 //! drag K, upwind convection and α μ ∇u diffusion, sources), the BiCGSTAB solve and the
 //! explicit evaluation that restores the discrete balance to round-off.
 
-
 use crate::boundary::{Boundaries, Boundary, Side};
 use crate::fields::CellField;
 use crate::grid::{Grid, wrap_once};
@@ -84,18 +83,24 @@ impl Frame {
     /// The condition of the normal face of row b at the low (a = 0) or high (a = na)
     /// end of a, looked up by the face's centre along its side.
     pub(super) fn a_end(&self, high: bool, b: usize) -> Boundary {
-        self.boundaries.face(self.a_sides[high as usize], b, self.h_across)
+        self.boundaries
+            .face(self.a_sides[high as usize], b, self.h_across)
     }
 
     /// The condition at the low or high end of b beside the normal face a (at a·ha
     /// along that side).
     pub(super) fn b_end(&self, high: bool, a: usize) -> Boundary {
-        self.boundaries.at(self.b_sides[high as usize], a as f64 * self.h_along)
+        self.boundaries
+            .at(self.b_sides[high as usize], a as f64 * self.h_along)
     }
 
     /// Number of normal-face positions along a that are unknowns of the stencil.
     pub(super) fn nua(&self) -> usize {
-        if self.periodic_along { self.n_along } else { self.n_along + 1 }
+        if self.periodic_along {
+            self.n_along
+        } else {
+            self.n_along + 1
+        }
     }
 
     #[inline(always)]
@@ -434,7 +439,11 @@ impl Frame {
                 self.row_b(bw, 1),
             )
         });
-        let bt = if self.periodic_across { wrap_once(b, self.n_across) } else { b };
+        let bt = if self.periodic_across {
+            wrap_once(b, self.n_across)
+        } else {
+            b
+        };
         (bt, across)
     }
 }
@@ -486,7 +495,12 @@ impl<'a> Explicit<'a> {
     /// The flux at cell centre (a, b); `(a1, am, a2)` are the normal faces a + 1, a − 1
     /// and a + 2 (None past a non-periodic end).
     #[inline(always)]
-    pub(super) fn cell(&self, a: usize, b: usize, (a1, am, a2): (usize, Option<usize>, Option<usize>)) -> f64 {
+    pub(super) fn cell(
+        &self,
+        a: usize,
+        b: usize,
+        (a1, am, a2): (usize, Option<usize>, Option<usize>),
+    ) -> f64 {
         let Explicit { fr, inp, mu, conv } = *self;
         let u = inp.u_ext;
         let f0 = fr.n(a, b);
@@ -527,7 +541,8 @@ impl<'a> Explicit<'a> {
         let u = inp.u_ext;
         let corr = match across {
             Some((bw, bm, b2, b1)) if conv != Convection::Upwind => {
-                let flux = 0.5 * (inp.flux_tangential[fr.t(am, bw)] + inp.flux_tangential[fr.t(ac, bw)]);
+                let flux =
+                    0.5 * (inp.flux_tangential[fr.t(am, bw)] + inp.flux_tangential[fr.t(ac, bw)]);
                 let bc = bw;
                 if flux >= 0.0 {
                     b2.map_or(0.0, |b2| {
@@ -658,7 +673,8 @@ impl<'a> Assembly<'a> {
         let f = fr.n(a, b);
         let mut ap = a0 * rho * inp.alpha_faces[0][f] / dt + inp.k[f];
         let (ca, cw) = (a, r.cell_w);
-        let mut rhs = -(a1 * rho * inp.alpha_faces[1][f] * inp.u_now[f] + a2 * rho * inp.alpha_faces[2][f] * inp.u_prev[f])
+        let mut rhs = -(a1 * rho * inp.alpha_faces[1][f] * inp.u_now[f]
+            + a2 * rho * inp.alpha_faces[2][f] * inp.u_prev[f])
             / dt
             - inp.alpha_faces[0][f] * (inp.p[fr.c(ca, b)] - inp.p[fr.c(cw, b)]) / ha
             + inp.alpha_faces[0][f] * rho * gravity
@@ -670,7 +686,9 @@ impl<'a> Assembly<'a> {
         rhs -= (fc[fr.c(ca, b)] - fc[fr.c(cw, b)]) / ha + (fk[fr.k(a, kb1)] - fk[fr.k(a, b)]) / hb;
         // Along: east face at cell ca (neighbour face a+1), west at cw (face a−1); the
         // mass flux through the cell-centre face between normal faces a and a+1.
-        let along = |lo: usize, hi: usize| 0.5 * (inp.flux_normal[fr.n(lo, b)] + inp.flux_normal[fr.n(hi, b)]);
+        let along = |lo: usize, hi: usize| {
+            0.5 * (inp.flux_normal[fr.n(lo, b)] + inp.flux_normal[fr.n(hi, b)])
+        };
         for (dir, cell, nbface, fout) in [
             (E, ca, r.face_e, along(a, r.face_e) / ha),
             (W, cw, r.face_w, -along(r.face_w, a) / ha),
@@ -682,7 +700,9 @@ impl<'a> Assembly<'a> {
         }
         // Across: north node b+1 (row b+1), south node b (row b−1); the mass flux
         // through the node face between cells a − 1 and a.
-        let across = |node: usize| 0.5 * (inp.flux_tangential[fr.t(cw, node)] + inp.flux_tangential[fr.t(a, node)]);
+        let across = |node: usize| {
+            0.5 * (inp.flux_tangential[fr.t(cw, node)] + inp.flux_tangential[fr.t(a, node)])
+        };
         for (dir, node, fout, next, high) in [
             (N, b + 1, across(kb1) / hb, r.north, true),
             (S, b, -across(b) / hb, r.south, false),

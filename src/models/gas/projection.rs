@@ -69,7 +69,13 @@ impl GasSolver {
                             let boundary = !bc.periodic_x() && (i == 0 || i == g.nx);
                             let c = w.ax[0].data[f] * w.beta_x.data[f] / (g.dx * g.dx);
                             op.cx[f] = if boundary { 0.0 } else { c };
-                            if boundary && is_outlet(&bc.face(if i == 0 { Side::Left } else { Side::Right }, j, g.dy)) {
+                            if boundary
+                                && is_outlet(&bc.face(
+                                    if i == 0 { Side::Left } else { Side::Right },
+                                    j,
+                                    g.dy,
+                                ))
+                            {
                                 let cell = g.cell(if i == 0 { 0 } else { g.nx - 1 }, j);
                                 op.d[cell] += 2.0 * c;
                             }
@@ -81,7 +87,13 @@ impl GasSolver {
                             let boundary = !bc.periodic_y() && (j == 0 || j == g.ny);
                             let c = w.ay[0].data[f] * w.beta_y.data[f] / (g.dy * g.dy);
                             op.cy[f] = if boundary { 0.0 } else { c };
-                            if boundary && is_outlet(&bc.face(if j == 0 { Side::Bottom } else { Side::Top }, i, g.dx)) {
+                            if boundary
+                                && is_outlet(&bc.face(
+                                    if j == 0 { Side::Bottom } else { Side::Top },
+                                    i,
+                                    g.dx,
+                                ))
+                            {
                                 let cell = g.cell(i, if j == 0 { 0 } else { g.ny - 1 });
                                 op.d[cell] += 2.0 * c;
                             }
@@ -183,7 +195,10 @@ impl GasSolver {
 
     /// Part 5 of a step: the correction u = u* + β(δG ŷ − ∇φ) and p′ += φ. Returns the
     /// first non-finite index of u, v and p′, if any.
-    pub(super) fn correct_fields(&mut self, dg: f64) -> (Option<usize>, (Option<usize>, Option<usize>)) {
+    pub(super) fn correct_fields(
+        &mut self,
+        dg: f64,
+    ) -> (Option<usize>, (Option<usize>, Option<usize>)) {
         let g = self.grid.clone();
         let bc = self.boundaries;
         let w = &mut self.work;

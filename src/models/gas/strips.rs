@@ -115,7 +115,10 @@ fn cells_with<const C: usize>(
     let Explicit { fr, inp, mu, .. } = *ex;
     let u = inp.u_ext;
     let sl = |f, i| span(f, i, len);
-    let (fn0, fn1) = (sl(inp.flux_normal, fr.n(a, b)), sl(inp.flux_normal, fr.n(a + 1, b)));
+    let (fn0, fn1) = (
+        sl(inp.flux_normal, fr.n(a, b)),
+        sl(inp.flux_normal, fr.n(a + 1, b)),
+    );
     let (um, u0) = (sl(u, fr.n(a - 1, b)), sl(u, fr.n(a, b)));
     let (u1, u2) = (sl(u, fr.n(a + 1, b)), sl(u, fr.n(a + 2, b)));
     let (w0, w1) = (sl(inp.w_ext, fr.t(a, b)), sl(inp.w_ext, fr.t(a, b + 1)));
@@ -169,7 +172,10 @@ fn nodes_with<const C: usize>(
     let Explicit { fr, inp, mu, .. } = *ex;
     let u = inp.u_ext;
     let sl = |f, i| span(f, i, len);
-    let (ftm, ftc) = (sl(inp.flux_tangential, fr.t(a - 1, bw)), sl(inp.flux_tangential, fr.t(a, bw)));
+    let (ftm, ftc) = (
+        sl(inp.flux_tangential, fr.t(a - 1, bw)),
+        sl(inp.flux_tangential, fr.t(a, bw)),
+    );
     let (u2, um) = (sl(u, fr.n(a, b2)), sl(u, fr.n(a, bm)));
     let (uc, u1) = (sl(u, fr.n(a, bw)), sl(u, fr.n(a, b1)));
     let (wc, wm) = (sl(inp.w_ext, fr.t(a, bt)), sl(inp.w_ext, fr.t(a - 1, bt)));
@@ -209,8 +215,17 @@ fn rows(asm: &Assembly, (a, b): (usize, usize), kb1: usize, len: usize, out: &mu
     let comp_y = fr.component == 1;
     let sl = |f, i| span(f, i, len);
     let f = fr.n(a, b);
-    let (al0, al1, al2) = (sl(inp.alpha_faces[0], f), sl(inp.alpha_faces[1], f), sl(inp.alpha_faces[2], f));
-    let (un, up, kk, us) = (sl(inp.u_now, f), sl(inp.u_prev, f), sl(inp.k, f), sl(inp.us, f));
+    let (al0, al1, al2) = (
+        sl(inp.alpha_faces[0], f),
+        sl(inp.alpha_faces[1], f),
+        sl(inp.alpha_faces[2], f),
+    );
+    let (un, up, kk, us) = (
+        sl(inp.u_now, f),
+        sl(inp.u_prev, f),
+        sl(inp.k, f),
+        sl(inp.us, f),
+    );
     let (pc, pw) = (sl(inp.p, fr.c(a, b)), sl(inp.p, fr.c(a - 1, b)));
     let (fcc, fcw) = (sl(fc, fr.c(a, b)), sl(fc, fr.c(a - 1, b)));
     let (fkn, fks) = (sl(fk, fr.k(a, kb1)), sl(fk, fr.k(a, b)));
@@ -219,9 +234,18 @@ fn rows(asm: &Assembly, (a, b): (usize, usize), kb1: usize, len: usize, out: &mu
         sl(inp.flux_normal, fr.n(a + 1, b)),
         sl(inp.flux_normal, fr.n(a - 1, b)),
     );
-    let (acc, acw) = (sl(inp.alpha_cell, fr.c(a, b)), sl(inp.alpha_cell, fr.c(a - 1, b)));
-    let (ftnw, ftnc) = (sl(inp.flux_tangential, fr.t(a - 1, kb1)), sl(inp.flux_tangential, fr.t(a, kb1)));
-    let (ftsw, ftsc) = (sl(inp.flux_tangential, fr.t(a - 1, b)), sl(inp.flux_tangential, fr.t(a, b)));
+    let (acc, acw) = (
+        sl(inp.alpha_cell, fr.c(a, b)),
+        sl(inp.alpha_cell, fr.c(a - 1, b)),
+    );
+    let (ftnw, ftnc) = (
+        sl(inp.flux_tangential, fr.t(a - 1, kb1)),
+        sl(inp.flux_tangential, fr.t(a, kb1)),
+    );
+    let (ftsw, ftsc) = (
+        sl(inp.flux_tangential, fr.t(a - 1, b)),
+        sl(inp.flux_tangential, fr.t(a, b)),
+    );
     // The volume fraction at node row b + 1 itself (stored past a periodic seam too).
     let (akn, aks) = (
         sl(inp.alpha_node, fr.k(a, b + 1)),

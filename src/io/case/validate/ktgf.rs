@@ -2,7 +2,7 @@
 
 use crate::closures::ktgf::Ktgf;
 use crate::grid::Grid;
-use crate::models::ktgf_fields::{KtgfSettings, ViscousStress};
+use crate::models::granular::{KtgfSettings, ViscousStress};
 
 use super::*;
 
@@ -88,7 +88,8 @@ pub(super) fn validate_ktgf(k: &KtgfSpec, s: &Solids, grid: &Grid) -> Result<Ktg
     };
     Ok(KtgfCase {
         settings: KtgfSettings {
-            variant: k.variant,
+            theta: k.variant.theta_model(),
+            force: k.variant.force(),
             closures,
             algebraic_damping: k.algebraic_damping,
             theta_max: k.theta_max,

@@ -277,7 +277,10 @@ fn patches(b: &BoundarySpecs, grid: &Grid, mut bc: Boundaries) -> Result<Boundar
         {
             return bad(
                 &key(".start"),
-                format!("the patch overlaps boundaries.patch[{other}] on the {} side", side.name()),
+                format!(
+                    "the patch overlaps boundaries.patch[{other}] on the {} side",
+                    side.name()
+                ),
             );
         }
         let gas = match p.kind {

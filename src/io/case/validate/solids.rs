@@ -4,8 +4,8 @@ use crate::boundary::{Boundaries, Side, SolidsInflow};
 use crate::grid::Grid;
 use crate::models::ddpm::SolidsSettings;
 
-use super::{positive, side_of};
 use super::*;
+use super::{positive, side_of};
 
 pub(super) fn validate_solids(
     sp: &SolidsSpec,
@@ -79,7 +79,9 @@ pub(super) fn validate_solids(
     for (k, p) in patches.iter().enumerate() {
         if let Some(inflow) = &p.solids {
             let solids = solids_inflow(k, inflow, side_of(p.side), sp.alpha_max)?;
-            let patch = boundaries.patches[k].as_mut().expect("every patch is in the boundaries");
+            let patch = boundaries.patches[k]
+                .as_mut()
+                .expect("every patch is in the boundaries");
             patch.solids = Some(solids);
         }
     }
@@ -124,13 +126,19 @@ fn solids_inflow(
     if !(v.iter().all(|v| v.is_finite()) && v[0] * n[0] + v[1] * n[1] > 0.0) {
         return bad(
             &key("velocity"),
-            format!("must point into the domain through the {} side", side.name()),
+            format!(
+                "must point into the domain through the {} side",
+                side.name()
+            ),
         );
     }
     if !(inflow.theta.is_finite() && inflow.theta >= 0.0) {
         return bad(
             &key("theta"),
-            format!("must be a granular temperature ≥ 0 (m²/s²), got {}", inflow.theta),
+            format!(
+                "must be a granular temperature ≥ 0 (m²/s²), got {}",
+                inflow.theta
+            ),
         );
     }
     if !(inflow.parcels_per_cell.is_finite() && inflow.parcels_per_cell > 0.0) {
