@@ -651,67 +651,58 @@ impl<'a> Assembly<'a> {
         self.face(st, a, b, fr.node_row_above(b), fr.reach(a, north, south));
     }
 
-    /// The row of normal face (a, b) whose reach is r; kb1 is node row b + 1 as stored.
+    /// The row of normal face (a, b) whose reach is r; kb1 is node row b + 1 as stored:
+    /// its values gathered with the wrapping indices of `r`, its terms
+    /// ([`Assembly::row_terms`]), and its neighbours, each inner or, past a
+    /// non-periodic b, the side's ghost.
     #[inline(always)]
     pub(super) fn face(&self, st: &mut Stencil5, a: usize, b: usize, kb1: usize, r: Reach) {
-        let Assembly {
-            fr,
-            inp,
-            fc,
-            fk,
-            rho,
-            mu,
-            dt,
-            bdf: (a0, a1, a2),
-            gravity,
-            g_mean,
-        } = *self;
+        let (fr, inp) = (self.fr, self.inp);
         let nua = fr.nua();
-        let (ha, hb) = (fr.h_along, fr.h_across);
         let comp = fr.component;
         let row = a + nua * b;
         let f = fr.n(a, b);
-        let mut ap = a0 * rho * inp.alpha_faces[0][f] / dt + inp.k[f];
         let (ca, cw) = (a, r.cell_w);
-        let mut rhs = -(a1 * rho * inp.alpha_faces[1][f] * inp.u_now[f]
-            + a2 * rho * inp.alpha_faces[2][f] * inp.u_prev[f])
-            / dt
-            - inp.alpha_faces[0][f] * (inp.p[fr.c(ca, b)] - inp.p[fr.c(cw, b)]) / ha
-            + inp.alpha_faces[0][f] * rho * gravity
-            + inp.k[f] * inp.us[f];
-        if comp == 1 {
-            rhs += inp.alpha_faces[0][f] * g_mean;
-        }
-        // Explicit fluxes: along (cells ca, cw) and across (nodes b+1, b).
-        rhs -= (fc[fr.c(ca, b)] - fc[fr.c(cw, b)]) / ha + (fk[fr.k(a, kb1)] - fk[fr.k(a, b)]) / hb;
-        // Along: east face at cell ca (neighbour face a+1), west at cw (face a−1); the
-        // mass flux through the cell-centre face between normal faces a and a+1.
-        let along = |lo: usize, hi: usize| {
-            0.5 * (inp.flux_normal[fr.n(lo, b)] + inp.flux_normal[fr.n(hi, b)])
+        let v = RowValues {
+            alpha: [inp.alpha_faces[0][f], inp.alpha_faces[1][f], inp.alpha_faces[2][f]],
+            u_now: inp.u_now[f],
+            u_prev: inp.u_prev[f],
+            k: inp.k[f],
+            u_solids: inp.us[f],
+            p: [inp.p[fr.c(cw, b)], inp.p[fr.c(ca, b)]],
+            fc: [self.fc[fr.c(cw, b)], self.fc[fr.c(ca, b)]],
+            fk: [self.fk[fr.k(a, b)], self.fk[fr.k(a, kb1)]],
+            flux_normal: [
+                inp.flux_normal[fr.n(r.face_w, b)],
+                inp.flux_normal[f],
+                inp.flux_normal[fr.n(r.face_e, b)],
+            ],
+            flux_south: [
+                inp.flux_tangential[fr.t(cw, b)],
+                inp.flux_tangential[fr.t(a, b)],
+            ],
+            flux_north: [
+                inp.flux_tangential[fr.t(cw, kb1)],
+                inp.flux_tangential[fr.t(a, kb1)],
+            ],
+            alpha_cell: [inp.alpha_cell[fr.c(cw, b)], inp.alpha_cell[fr.c(ca, b)]],
+            alpha_node: [inp.alpha_node[fr.k(a, b)], inp.alpha_node[fr.k(a, b + 1)]],
         };
-        for (dir, cell, nbface, fout) in [
-            (E, ca, r.face_e, along(a, r.face_e) / ha),
-            (W, cw, r.face_w, -along(r.face_w, a) / ha),
-        ] {
-            let dcoef = inp.alpha_cell[fr.c(cell, b)] * mu / (ha * ha);
-            ap += fout.max(0.0) + dcoef;
-            st.anb[dir][row] = (-fout).max(0.0) + dcoef;
+        let t = self.row_terms(&v);
+        let (mut ap, mut rhs) = (t.ap, t.rhs);
+        for (dir, nbface) in [(E, r.face_e), (W, r.face_w)] {
+            let (to_ap, coefficient) = inner_neighbour(t.outflow[dir], t.diffusion[dir]);
+            ap += to_ap;
+            st.anb[dir][row] = coefficient;
             st.nb[dir][row] = (nbface + nua * b) as u32;
         }
-        // Across: north node b+1 (row b+1), south node b (row b−1); the mass flux
-        // through the node face between cells a − 1 and a.
-        let across = |node: usize| {
-            0.5 * (inp.flux_tangential[fr.t(cw, node)] + inp.flux_tangential[fr.t(a, node)])
-        };
-        for (dir, node, fout, next, high) in [
-            (N, b + 1, across(kb1) / hb, r.north, true),
-            (S, b, -across(b) / hb, r.south, false),
-        ] {
-            let dcoef = inp.alpha_node[fr.k(a, node)] * mu / (hb * hb);
+        for (dir, next, high) in [(N, r.north, true), (S, r.south, false)] {
+            let (fout, dcoef) = (t.outflow[dir], t.diffusion[dir]);
             match next {
                 Some(bn) => {
-                    ap += fout.max(0.0) + dcoef;
-                    st.anb[dir][row] = (-fout).max(0.0) + dcoef;
+                    let (to_ap, coefficient) = inner_neighbour(fout, dcoef);
+                    ap += to_ap;
+                    st.anb[dir][row] = coefficient;
                     st.nb[dir][row] = (a + nua * bn) as u32;
                 }
                 None => {
@@ -736,6 +727,93 @@ impl<'a> Assembly<'a> {
         st.ap[row] = ap;
         st.b[row] = rhs;
     }
+
+    /// The one definition of a predictor row's terms (equation (3) of [`super`] on the
+    /// normal face): a_P and b of the BDF mass term, the implicit drag, the pressure
+    /// gradient of p′ⁿ, gravity, G and the explicit fluxes, and for each neighbour (by
+    /// its stencil direction) the mass flux out through the face towards it and its
+    /// diffusion coefficient α μ/h². The face by face path and the strips both call it.
+    #[inline(always)]
+    pub(super) fn row_terms(&self, v: &RowValues) -> RowTerms {
+        let (a0, a1, a2) = self.bdf;
+        let (rho, mu, dt) = (self.rho, self.mu, self.dt);
+        let (ha, hb) = (self.fr.h_along, self.fr.h_across);
+        let ap = a0 * rho * v.alpha[0] / dt + v.k;
+        let mut rhs = -(a1 * rho * v.alpha[1] * v.u_now + a2 * rho * v.alpha[2] * v.u_prev) / dt
+            - v.alpha[0] * (v.p[1] - v.p[0]) / ha
+            + v.alpha[0] * rho * self.gravity
+            + v.k * v.u_solids;
+        if self.fr.component == 1 {
+            rhs += v.alpha[0] * self.g_mean;
+        }
+        rhs -= (v.fc[1] - v.fc[0]) / ha + (v.fk[1] - v.fk[0]) / hb;
+        let mut outflow = [0.0; 4];
+        let mut diffusion = [0.0; 4];
+        // Along: east (cell a, face a + 1), west (cell a − 1, face a − 1), the mass flux
+        // through the cell-centre face between two normal faces.
+        outflow[E] = 0.5 * (v.flux_normal[1] + v.flux_normal[2]) / ha;
+        outflow[W] = -(0.5 * (v.flux_normal[0] + v.flux_normal[1])) / ha;
+        diffusion[E] = v.alpha_cell[1] * mu / (ha * ha);
+        diffusion[W] = v.alpha_cell[0] * mu / (ha * ha);
+        // Across: north (node row b + 1), south (node row b), the mass flux through the
+        // node face between cells a − 1 and a.
+        outflow[N] = 0.5 * (v.flux_north[0] + v.flux_north[1]) / hb;
+        outflow[S] = -(0.5 * (v.flux_south[0] + v.flux_south[1])) / hb;
+        diffusion[N] = v.alpha_node[1] * mu / (hb * hb);
+        diffusion[S] = v.alpha_node[0] * mu / (hb * hb);
+        RowTerms {
+            ap,
+            rhs,
+            outflow,
+            diffusion,
+        }
+    }
+}
+
+/// The values a predictor row is made of, gathered at its normal face (a, b); pairs are
+/// [west, east] along a (the cells a − 1 and a) and [south, north] across (the node
+/// rows b and b + 1).
+#[derive(Debug, Clone, Copy)]
+pub(super) struct RowValues {
+    /// α on the face at n+1, n, n−1.
+    pub(super) alpha: [f64; 3],
+    pub(super) u_now: f64,
+    pub(super) u_prev: f64,
+    /// The drag coefficient K and the solids velocity on the face.
+    pub(super) k: f64,
+    pub(super) u_solids: f64,
+    /// p′ⁿ of the cells west and east.
+    pub(super) p: [f64; 2],
+    /// The explicit fluxes of the cells west and east and of the nodes south and north.
+    pub(super) fc: [f64; 2],
+    pub(super) fk: [f64; 2],
+    /// The normal mass fluxes of the faces a − 1, a and a + 1.
+    pub(super) flux_normal: [f64; 3],
+    /// The tangential mass fluxes at node rows b and b + 1, west and east halves.
+    pub(super) flux_south: [f64; 2],
+    pub(super) flux_north: [f64; 2],
+    /// α of the cells west and east and of the nodes south and north.
+    pub(super) alpha_cell: [f64; 2],
+    pub(super) alpha_node: [f64; 2],
+}
+
+/// A row's terms before its neighbours are taken ([`Assembly::row_terms`]).
+#[derive(Debug, Clone, Copy)]
+pub(super) struct RowTerms {
+    pub(super) ap: f64,
+    pub(super) rhs: f64,
+    /// By stencil direction: the mass flux out through the face towards the neighbour
+    /// (per unit length across) and the neighbour's diffusion coefficient.
+    pub(super) outflow: [f64; 4],
+    pub(super) diffusion: [f64; 4],
+}
+
+/// An inner neighbour's share of a row: what it adds to a_P and its coefficient, the
+/// upwind convection (the outflow to a_P, the inflow to the neighbour) and the
+/// diffusion.
+#[inline(always)]
+pub(super) fn inner_neighbour(outflow: f64, diffusion: f64) -> (f64, f64) {
+    (outflow.max(0.0) + diffusion, (-outflow).max(0.0) + diffusion)
 }
 
 /// Assembles the predictor system of one component.

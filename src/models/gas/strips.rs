@@ -5,13 +5,16 @@
 //! so the run's inputs are slices of one length and the loops have no branch: the
 //! compiler checks their bounds once and runs them vector-wide.
 //!
-//! Each loop body is the expression of [`Explicit::cell`], [`Explicit::node`] or
-//! [`Assembly::face`] for a position whose neighbours all exist without wrapping, with
-//! its operations in the same order (the upwind choice and the limiter's zero jump
-//! taken by selects), so it gives the same bits. The positions at a side, at a seam or
+//! A strip of rows gathers each row's values from its slices and takes its terms from
+//! the one definition of a row, [`Assembly::row_terms`], as [`Assembly::face`] does for
+//! the positions the strips leave; each loop body of the explicit fluxes is the
+//! expression of [`Explicit::cell`] or [`Explicit::node`] for a position whose
+//! neighbours all exist without wrapping, with its operations in the same order (the
+//! upwind choice and the limiter's zero jump taken by selects), so it gives the same
+//! bits. The positions at a side, at a seam or
 //! past a non-periodic end go by those functions (`explicit_fluxes`, `assemble`).
 
-use super::momentum::{Assembly, Explicit};
+use super::momentum::{Assembly, Explicit, RowValues, inner_neighbour};
 use crate::fields::span;
 use crate::operators::Convection;
 use crate::solvers::stencil::{E, N, S, Stencil5, W};
@@ -199,20 +202,7 @@ type RowsOut = [[f64; STRIP]; 6];
 /// b + 1 as stored for the first face.
 #[inline(never)]
 fn rows(asm: &Assembly, (a, b): (usize, usize), kb1: usize, len: usize, out: &mut RowsOut) {
-    let Assembly {
-        fr,
-        inp,
-        fc,
-        fk,
-        rho,
-        mu,
-        dt,
-        bdf: (a0, a1, a2),
-        gravity,
-        g_mean,
-    } = *asm;
-    let (ha, hb) = (fr.h_along, fr.h_across);
-    let comp_y = fr.component == 1;
+    let (fr, inp, fc, fk) = (asm.fr, asm.inp, asm.fc, asm.fk);
     let sl = |f, i| span(f, i, len);
     let f = fr.n(a, b);
     let (al0, al1, al2) = (
@@ -260,35 +250,33 @@ fn rows(asm: &Assembly, (a, b): (usize, usize), kb1: usize, len: usize, out: &mu
         &mut an[..len],
     );
     for k in 0..len {
-        let mut p = a0 * rho * al0[k] / dt + kk[k];
-        let mut r = -(a1 * rho * al1[k] * un[k] + a2 * rho * al2[k] * up[k]) / dt
-            - al0[k] * (pc[k] - pw[k]) / ha
-            + al0[k] * rho * gravity
-            + kk[k] * us[k];
-        if comp_y {
-            r += al0[k] * g_mean;
+        let v = RowValues {
+            alpha: [al0[k], al1[k], al2[k]],
+            u_now: un[k],
+            u_prev: up[k],
+            k: kk[k],
+            u_solids: us[k],
+            p: [pw[k], pc[k]],
+            fc: [fcw[k], fcc[k]],
+            fk: [fks[k], fkn[k]],
+            flux_normal: [fnw[k], fnc[k], fne[k]],
+            flux_south: [ftsw[k], ftsc[k]],
+            flux_north: [ftnw[k], ftnc[k]],
+            alpha_cell: [acw[k], acc[k]],
+            alpha_node: [aks[k], akn[k]],
+        };
+        let t = asm.row_terms(&v);
+        // The neighbours in the order of `Assembly::face`: east, west, north, south.
+        let mut p = t.ap;
+        let mut coefficient = [0.0; 4];
+        for dir in [E, W, N, S] {
+            let (to_ap, c) = inner_neighbour(t.outflow[dir], t.diffusion[dir]);
+            p += to_ap;
+            coefficient[dir] = c;
         }
-        r -= (fcc[k] - fcw[k]) / ha + (fkn[k] - fks[k]) / hb;
-        // East (cell a, face a + 1), west (cell a − 1, face a − 1).
-        let fout = 0.5 * (fnc[k] + fne[k]) / ha;
-        let dcoef = acc[k] * mu / (ha * ha);
-        p += fout.max(0.0) + dcoef;
-        ae[k] = (-fout).max(0.0) + dcoef;
-        let fout = -(0.5 * (fnw[k] + fnc[k])) / ha;
-        let dcoef = acw[k] * mu / (ha * ha);
-        p += fout.max(0.0) + dcoef;
-        aw[k] = (-fout).max(0.0) + dcoef;
-        // North (node row b + 1), south (node row b).
-        let fout = 0.5 * (ftnw[k] + ftnc[k]) / hb;
-        let dcoef = akn[k] * mu / (hb * hb);
-        p += fout.max(0.0) + dcoef;
-        an[k] = (-fout).max(0.0) + dcoef;
-        let fout = -(0.5 * (ftsw[k] + ftsc[k])) / hb;
-        let dcoef = aks[k] * mu / (hb * hb);
-        p += fout.max(0.0) + dcoef;
-        as_[k] = (-fout).max(0.0) + dcoef;
+        (aw[k], ae[k], as_[k], an[k]) = (coefficient[W], coefficient[E], coefficient[S], coefficient[N]);
         ap[k] = p;
-        rhs[k] = r;
+        rhs[k] = t.rhs;
     }
 }
 
