@@ -53,14 +53,14 @@ impl Convection {
     }
 
     /// The face value minus the upwind value, φ_f − φ_C, from U, C and D.
+    ///
+    /// The zero jump is taken by a select (the quotient it then skips is computed and
+    /// dropped), so that a loop of it has no branch and runs vector-wide.
     #[inline(always)]
     pub fn correction(self, far: f64, up: f64, down: f64) -> f64 {
         let jump = down - up;
-        if jump == 0.0 {
-            return 0.0;
-        }
-        let r = (up - far) / jump;
-        0.5 * self.psi(r) * jump
+        let value = 0.5 * self.psi((up - far) / jump) * jump;
+        if jump == 0.0 { 0.0 } else { value }
     }
 }
 

@@ -501,27 +501,39 @@ impl<'a> Explicit<'a> {
         b: usize,
         (a1, am, a2): (usize, Option<usize>, Option<usize>),
     ) -> f64 {
-        let Explicit { fr, inp, mu, conv } = *self;
+        let Explicit { fr, inp, .. } = *self;
         let u = inp.u_ext;
         let f0 = fr.n(a, b);
         let f1 = fr.n(a1, b);
         let flux = 0.5 * (inp.flux_normal[f0] + inp.flux_normal[f1]);
-        let corr = if conv == Convection::Upwind {
-            0.0
-        } else if flux >= 0.0 {
-            am.map_or(0.0, |am| {
-                flux * conv.correction(u[fr.n(am, b)], u[f0], u[f1])
-            })
-        } else {
-            a2.map_or(0.0, |a2| {
-                flux * conv.correction(u[fr.n(a2, b)], u[f1], u[f0])
-            })
-        };
-        let dudn = (u[f1] - u[f0]) / fr.h_along;
+        let pos = am.map(|am| (u[fr.n(am, b)], u[f0], u[f1]));
+        let neg = a2.map(|a2| (u[fr.n(a2, b)], u[f1], u[f0]));
         // Tangential faces b and b+1 of this cell (row nb is stored for walls and, as a
         // copy of row 0, for a periodic seam).
-        let dwdt = (inp.w_ext[fr.t(a, b + 1)] - inp.w_ext[fr.t(a, b)]) / fr.h_across;
-        let tau = inp.alpha_cell[fr.c(a, b)] * mu * (dudn - 2.0 / 3.0 * (dudn + dwdt));
+        let w = (inp.w_ext[fr.t(a, b)], inp.w_ext[fr.t(a, b + 1)]);
+        self.cell_flux(flux, pos, neg, (u[f0], u[f1]), w, inp.alpha_cell[fr.c(a, b)])
+    }
+
+    /// The one definition of a cell centre's explicit flux: the deferred correction of
+    /// the mass flux `flux` ([`deferred`]; `pos`, `neg` the (far, upwind, downwind)
+    /// velocities of either upwind side, `None` past a non-periodic end) less the
+    /// transpose and dilatation stress α μ (∂u/∂n − ⅔ ∇·u), from the normal velocities
+    /// `u` of the faces a and a + 1, the tangential ones `w` of the faces b and b + 1 and
+    /// the cell's α. The position by position path and the strips both call it.
+    #[inline(always)]
+    pub(super) fn cell_flux(
+        &self,
+        flux: f64,
+        pos: Option<(f64, f64, f64)>,
+        neg: Option<(f64, f64, f64)>,
+        u: (f64, f64),
+        w: (f64, f64),
+        alpha: f64,
+    ) -> f64 {
+        let corr = deferred(self.conv, flux, pos, neg);
+        let dudn = (u.1 - u.0) / self.fr.h_along;
+        let dwdt = (w.1 - w.0) / self.fr.h_across;
+        let tau = alpha * self.mu * (dudn - 2.0 / 3.0 * (dudn + dwdt));
         corr - tau
     }
 
@@ -537,28 +549,57 @@ impl<'a> Explicit<'a> {
         (am, ac): (usize, usize),
         across: NodeRows,
     ) -> f64 {
-        let Explicit { fr, inp, mu, conv } = *self;
+        let Explicit { fr, inp, .. } = *self;
         let u = inp.u_ext;
-        let corr = match across {
-            Some((bw, bm, b2, b1)) if conv != Convection::Upwind => {
+        let w = (inp.w_ext[fr.t(am, bt)], inp.w_ext[fr.t(ac, bt)]);
+        let alpha = inp.alpha_node[fr.k(a, b)];
+        match across {
+            Some((bw, bm, b2, b1)) => {
                 let flux =
                     0.5 * (inp.flux_tangential[fr.t(am, bw)] + inp.flux_tangential[fr.t(ac, bw)]);
-                let bc = bw;
-                if flux >= 0.0 {
-                    b2.map_or(0.0, |b2| {
-                        flux * conv.correction(u[fr.n(a, b2)], u[fr.n(a, bm)], u[fr.n(a, bc)])
-                    })
-                } else {
-                    b1.map_or(0.0, |b1| {
-                        flux * conv.correction(u[fr.n(a, b1)], u[fr.n(a, bc)], u[fr.n(a, bm)])
-                    })
-                }
+                let pos = b2.map(|b2| (u[fr.n(a, b2)], u[fr.n(a, bm)], u[fr.n(a, bw)]));
+                let neg = b1.map(|b1| (u[fr.n(a, b1)], u[fr.n(a, bw)], u[fr.n(a, bm)]));
+                self.node_flux(flux, pos, neg, w, alpha)
             }
-            _ => 0.0,
-        };
-        let dwdn = (inp.w_ext[fr.t(ac, bt)] - inp.w_ext[fr.t(am, bt)]) / fr.h_along;
-        let tau = inp.alpha_node[fr.k(a, b)] * mu * dwdn;
+            None => self.node_flux(0.0, None, None, w, alpha),
+        }
+    }
+
+    /// The one definition of a node's explicit flux: the deferred correction across
+    /// ([`deferred`], as for a cell) less the transpose stress α μ ∂w/∂n, from the
+    /// tangential velocities `w` west and east of the node and the node's α.
+    #[inline(always)]
+    pub(super) fn node_flux(
+        &self,
+        flux: f64,
+        pos: Option<(f64, f64, f64)>,
+        neg: Option<(f64, f64, f64)>,
+        w: (f64, f64),
+        alpha: f64,
+    ) -> f64 {
+        let corr = deferred(self.conv, flux, pos, neg);
+        let dwdn = (w.1 - w.0) / self.fr.h_along;
+        let tau = alpha * self.mu * dwdn;
         corr - tau
+    }
+}
+
+/// The deferred correction `flux · (φ_f − φ_C)` of a face: (far, upwind, downwind) =
+/// `pos` where flux ≥ 0, else `neg`; none for upwind convection or where that side has
+/// no far neighbour (`None`).
+#[inline(always)]
+pub(super) fn deferred(
+    conv: Convection,
+    flux: f64,
+    pos: Option<(f64, f64, f64)>,
+    neg: Option<(f64, f64, f64)>,
+) -> f64 {
+    if conv == Convection::Upwind {
+        return 0.0;
+    }
+    match if flux >= 0.0 { pos } else { neg } {
+        Some((far, up, down)) => flux * conv.correction(far, up, down),
+        None => 0.0,
     }
 }
 

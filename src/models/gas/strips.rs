@@ -57,26 +57,6 @@ macro_rules! by_scheme {
     };
 }
 
-/// [`Convection::correction`] with its zero jump taken by a select (the quotient it
-/// then skips is computed and dropped).
-#[inline(always)]
-fn correction(conv: Convection, far: f64, up: f64, down: f64) -> f64 {
-    let jump = down - up;
-    let value = 0.5 * conv.psi((up - far) / jump) * jump;
-    if jump == 0.0 { 0.0 } else { value }
-}
-
-/// The deferred correction `flux · (φ_f − φ_C)` of a face with upwind side chosen by the
-/// sign of `flux`: (far, up, down) = `pos` where flux ≥ 0, else `neg`.
-#[inline(always)]
-fn corrected(conv: Convection, flux: f64, pos: (f64, f64, f64), neg: (f64, f64, f64)) -> f64 {
-    if conv == Convection::Upwind {
-        return 0.0;
-    }
-    let (far, up, down) = if flux >= 0.0 { pos } else { neg };
-    flux * correction(conv, far, up, down)
-}
-
 /// The explicit fluxes of the `len` cells from (a, b) on along the frame's contiguous
 /// direction, into `out` (which starts at the first): cells whose faces a − 1 and a + 2
 /// exist without wrapping.
@@ -115,7 +95,7 @@ fn cells_with<const C: usize>(
     out: &mut [f64; STRIP],
 ) {
     let conv = SCHEMES[C];
-    let Explicit { fr, inp, mu, .. } = *ex;
+    let Explicit { fr, inp, .. } = *ex;
     let u = inp.u_ext;
     let sl = |f, i| span(f, i, len);
     let (fn0, fn1) = (
@@ -126,14 +106,11 @@ fn cells_with<const C: usize>(
     let (u1, u2) = (sl(u, fr.n(a + 1, b)), sl(u, fr.n(a + 2, b)));
     let (w0, w1) = (sl(inp.w_ext, fr.t(a, b)), sl(inp.w_ext, fr.t(a, b + 1)));
     let ac = sl(inp.alpha_cell, fr.c(a, b));
-    let (ha, hb) = (fr.h_along, fr.h_across);
+    let ex = Explicit { conv, ..*ex };
     for (k, out) in out[..len].iter_mut().enumerate() {
         let flux = 0.5 * (fn0[k] + fn1[k]);
-        let corr = corrected(conv, flux, (um[k], u0[k], u1[k]), (u2[k], u1[k], u0[k]));
-        let dudn = (u1[k] - u0[k]) / ha;
-        let dwdt = (w1[k] - w0[k]) / hb;
-        let tau = ac[k] * mu * (dudn - 2.0 / 3.0 * (dudn + dwdt));
-        *out = corr - tau;
+        let (pos, neg) = ((um[k], u0[k], u1[k]), (u2[k], u1[k], u0[k]));
+        *out = ex.cell_flux(flux, Some(pos), Some(neg), (u0[k], u1[k]), (w0[k], w1[k]), ac[k]);
     }
 }
 
@@ -172,7 +149,7 @@ fn nodes_with<const C: usize>(
     out: &mut [f64; STRIP],
 ) {
     let conv = SCHEMES[C];
-    let Explicit { fr, inp, mu, .. } = *ex;
+    let Explicit { fr, inp, .. } = *ex;
     let u = inp.u_ext;
     let sl = |f, i| span(f, i, len);
     let (ftm, ftc) = (
@@ -183,13 +160,11 @@ fn nodes_with<const C: usize>(
     let (uc, u1) = (sl(u, fr.n(a, bw)), sl(u, fr.n(a, b1)));
     let (wc, wm) = (sl(inp.w_ext, fr.t(a, bt)), sl(inp.w_ext, fr.t(a - 1, bt)));
     let ak = sl(inp.alpha_node, fr.k(a, b));
-    let ha = fr.h_along;
+    let ex = Explicit { conv, ..*ex };
     for (k, out) in out[..len].iter_mut().enumerate() {
         let flux = 0.5 * (ftm[k] + ftc[k]);
-        let corr = corrected(conv, flux, (u2[k], um[k], uc[k]), (u1[k], uc[k], um[k]));
-        let dwdn = (wc[k] - wm[k]) / ha;
-        let tau = ak[k] * mu * dwdn;
-        *out = corr - tau;
+        let (pos, neg) = ((u2[k], um[k], uc[k]), (u1[k], uc[k], um[k]));
+        *out = ex.node_flux(flux, Some(pos), Some(neg), (wm[k], wc[k]), ak[k]);
     }
 }
 
