@@ -110,9 +110,8 @@ pub use passes::PARCEL_BYTES_PER_STEP;
 /// (the study's DDPM, and the default), or of the parcels moved half a step ahead, with
 /// Θ_p's grid terms taken there too (the module header, step 1). At ᾱ_s = 0.01 and
 /// 2e-4 s half a step ahead gives the study's measures of 1e-4 s, and runs away in Θ at
-/// 4e-4 s (`results/dt-check/README.md`, "Half a step ahead"); paired short runs find
-/// it no nearer the small-step values than the start of the step at 0.03–0.05
-/// (`results/dt-check/packing/README.md`).
+/// 4e-4 s; at 0.03–0.05 it is no nearer the small-step values than the start of the
+/// step.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum GasAlphaAt {

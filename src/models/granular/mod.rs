@@ -80,7 +80,7 @@ pub enum ViscousStress {
     /// that the step is not limited by the viscous diffusion
     /// ([`KtgfFields::update`]). Stable half a step ahead at 4e-4 and 6e-4 s on the
     /// study's riser, where the explicit stress runs away from 3.5e-4 s on, but not
-    /// converged there (`results/dt-check/README.md`, "The viscous stress implicit").
+    /// converged there.
     /// An addition to MODEL.md, which takes the stress explicitly: the production of Θ
     /// stays τ_s:∇u_s of the start of the step (the viscous work of the implicit part is
     /// not given to Θ; first order in Δt).
