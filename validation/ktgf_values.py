@@ -1,4 +1,4 @@
-"""Independent values of the KTGF closures for the unit test in src/closures/ktgf.rs,
+"""Independent values of the KTGF closures for the unit test in src/closures/ (the law of each kind),
 written from MODEL.md Section 4 and the papers it names (not from the Rust code).
 
 Writes validation/ktgf_values.in, a Rust array literal of

@@ -40,14 +40,14 @@ WORK = ("ddpm::", "call_mut", "memset", "memmove", "memcpy", "cbrt", "pow", "exp
 STAGES = (
     ("the pressure solve", ("solve_bordered",)),
     ("the re-sort", ("sort_by_cell",)),
-    ("the gas step's other work", ("GasSolver::step_beside",)),
+    ("the gas step's other work", ("GasSolver::predict", "GasSolver::correct")),
     ("the drag pass", ("passes::drag",)),
     ("the deposits", ("deposit",)),
     ("the push", ("passes::push",)),
     ("the parcels' pressure gradient and the transposes",
      ("parcel_pressure_gradient", "extensive_adjoint", "carry_to_parcels")),
     ("the smoothing", ("smooth",)),
-    ("the KTGF fields", ("ktgf_fields",)),
+    ("the KTGF fields", ("granular::",)),
     ("the step's own loops", ("Ddpm::step",)),
 )
 HEADER = re.compile(r"\s*(\d+)\s+([\d.]+):\s*$")
