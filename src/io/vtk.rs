@@ -9,8 +9,7 @@ use std::path::{Path, PathBuf};
 
 use crate::grid::Grid;
 use crate::io::output::write_atomic;
-use crate::models::OutputField;
-use crate::parcels::Parcels;
+use crate::models::{OutputField, PointOutput};
 
 /// Collects DataArray headers and the appended binary block.
 struct Appended {
@@ -96,34 +95,36 @@ pub fn write_vti(path: &Path, grid: &Grid, fields: &[OutputField], time: f64) ->
     write_atomic(path, &finish(head, ap))
 }
 
-/// Writes every `every`-th parcel as PolyData points with their properties.
-pub fn write_vtp(path: &Path, parcels: &Parcels, every: usize, time: f64) -> io::Result<()> {
-    let every = every.max(1);
-    let idx: Vec<usize> = (0..parcels.len()).step_by(every).collect();
-    let n = idx.len();
+/// Writes a model's points as PolyData with their data (the first vector and scalar the
+/// viewer's defaults).
+pub fn write_vtp(path: &Path, points: &PointOutput, time: f64) -> io::Result<()> {
+    let n = points.positions.len();
     let mut ap = Appended::new();
-    ap.array_f64(
-        "Points",
-        3,
-        idx.iter().flat_map(|&k| [parcels.x[k], parcels.y[k], 0.0]),
-    );
-    let points = ap.take_xml();
+    ap.array_f64("Points", 3, points.positions.iter().flat_map(|p| [p[0], p[1], 0.0]));
+    let points_xml = ap.take_xml();
     ap.array_i64("connectivity", 0..n as i64);
     ap.array_i64("offsets", 1..=n as i64);
     let verts = ap.take_xml();
-    ap.array_f64(
-        "velocity",
-        3,
-        idx.iter().flat_map(|&k| [parcels.u[k], parcels.v[k], 0.0]),
-    );
-    ap.array_f64("theta", 1, idx.iter().map(|&k| parcels.theta[k]));
-    ap.array_f64("diameter", 1, idx.iter().map(|&k| parcels.d[k]));
-    ap.array_f64("weight", 1, idx.iter().map(|&k| parcels.weight[k]));
-    ap.array_i64("tag", idx.iter().map(|&k| parcels.tag[k] as i64));
-    ap.array_i64("id", idx.iter().map(|&k| parcels.id[k] as i64));
+    for (name, v) in &points.vectors {
+        ap.array_f64(name, 3, v.iter().flat_map(|a| [a[0], a[1], 0.0]));
+    }
+    for (name, v) in &points.scalars {
+        ap.array_f64(name, 1, v.iter().copied());
+    }
+    for (name, v) in &points.integers {
+        ap.array_i64(name, v.iter().copied());
+    }
     let data = ap.take_xml();
+    let defaults: String = [
+        points.scalars.first().map(|s| format!(" Scalars=\"{}\"", s.0)),
+        points.vectors.first().map(|v| format!(" Vectors=\"{}\"", v.0)),
+    ]
+    .into_iter()
+    .flatten()
+    .collect();
+    let points = points_xml;
     let head = format!(
-        "<?xml version=\"1.0\"?>\n<VTKFile type=\"PolyData\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\">\n  <PolyData>\n  <FieldData>\n    <DataArray type=\"Float64\" Name=\"TimeValue\" NumberOfTuples=\"1\" format=\"ascii\">{time:e}</DataArray>\n  </FieldData>\n    <Piece NumberOfPoints=\"{n}\" NumberOfVerts=\"{n}\" NumberOfLines=\"0\" NumberOfStrips=\"0\" NumberOfPolys=\"0\">\n      <Points>\n{points}      </Points>\n      <Verts>\n{verts}      </Verts>\n      <PointData Scalars=\"theta\" Vectors=\"velocity\">\n{data}      </PointData>\n    </Piece>\n  </PolyData>\n"
+        "<?xml version=\"1.0\"?>\n<VTKFile type=\"PolyData\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\">\n  <PolyData>\n  <FieldData>\n    <DataArray type=\"Float64\" Name=\"TimeValue\" NumberOfTuples=\"1\" format=\"ascii\">{time:e}</DataArray>\n  </FieldData>\n    <Piece NumberOfPoints=\"{n}\" NumberOfVerts=\"{n}\" NumberOfLines=\"0\" NumberOfStrips=\"0\" NumberOfPolys=\"0\">\n      <Points>\n{points}      </Points>\n      <Verts>\n{verts}      </Verts>\n      <PointData{defaults}>\n{data}      </PointData>\n    </Piece>\n  </PolyData>\n"
     );
     write_atomic(path, &finish(head, ap))
 }

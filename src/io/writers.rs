@@ -64,9 +64,12 @@ impl FieldWriter {
         let vti = format!("vtk/fields_{n:06}.vti");
         vtk::write_vti(&self.out.join(&vti), &self.grid, &fields, time)?;
         self.fields_pvd.add(time, &vti)?;
-        if let (Some(p), true) = (model.parcels(), self.parcels_every > 0) {
+        let points = (self.parcels_every > 0)
+            .then(|| model.output_points(self.parcels_every))
+            .flatten();
+        if let Some(p) = points {
             let vtp = format!("vtk/parcels_{n:06}.vtp");
-            vtk::write_vtp(&self.out.join(&vtp), p, self.parcels_every, time)?;
+            vtk::write_vtp(&self.out.join(&vtp), &p, time)?;
             self.parcels_pvd.add(time, &vtp)?;
         }
         // The picture: α_s where there are solids, else the gas speed.

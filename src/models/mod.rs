@@ -74,6 +74,18 @@ pub enum OutputField {
     Vector(&'static str, Vec<[f64; 2]>),
 }
 
+/// A set of points written to the output files (a particle model's parcels), every
+/// array one entry a point.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct PointOutput {
+    pub positions: Vec<[f64; 2]>,
+    /// Named vectors (the first is the default vector of a viewer).
+    pub vectors: Vec<(&'static str, Vec<[f64; 2]>)>,
+    /// Named scalars (the first is the default scalar).
+    pub scalars: Vec<(&'static str, Vec<f64>)>,
+    pub integers: Vec<(&'static str, Vec<i64>)>,
+}
+
 /// What one model step did.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct StepReport {
@@ -112,8 +124,10 @@ pub trait Model: Send {
     fn output_fields(&self) -> Vec<OutputField> {
         gas_only::gas_output_fields(self.gas())
     }
-    /// The parcels, for models that have them.
-    fn parcels(&self) -> Option<&crate::parcels::Parcels> {
+    /// Every `every`-th of the model's points with their data, for models that have
+    /// points (the DDPM's parcels).
+    fn output_points(&self, every: usize) -> Option<PointOutput> {
+        let _ = every;
         None
     }
     /// Writes the state the next steps depend on (checkpoints).
@@ -141,8 +155,8 @@ impl<M: Model + ?Sized> Model for Box<M> {
     fn output_fields(&self) -> Vec<OutputField> {
         (**self).output_fields()
     }
-    fn parcels(&self) -> Option<&crate::parcels::Parcels> {
-        (**self).parcels()
+    fn output_points(&self, every: usize) -> Option<PointOutput> {
+        (**self).output_points(every)
     }
     fn save_state(&self, w: &mut StateWriter) {
         (**self).save_state(w)

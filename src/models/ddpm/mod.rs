@@ -69,7 +69,7 @@ use super::gas::{Coupling, GasSolver};
 use super::gas_only::gas_monitors;
 use super::granular::{KtgfFields, KtgfSettings, ThetaModel};
 use super::stages::{Stage, StageTimes, Stopwatch};
-use super::{Model, ModelError, Monitor, OutputField, ROWS_MIN, StepReport};
+use super::{Model, ModelError, Monitor, OutputField, PointOutput, ROWS_MIN, StepReport};
 use crate::platform::threads::beside;
 
 /// The DDPM's stages of a step (the gas times its own).
@@ -969,8 +969,19 @@ impl Model for Ddpm {
         f
     }
 
-    fn parcels(&self) -> Option<&Parcels> {
-        Some(&self.parcels)
+    fn output_points(&self, every: usize) -> Option<PointOutput> {
+        let p = &self.parcels;
+        let idx: Vec<usize> = (0..p.len()).step_by(every.max(1)).collect();
+        let f = |a: &[f64]| idx.iter().map(|&k| a[k]).collect::<Vec<_>>();
+        Some(PointOutput {
+            positions: idx.iter().map(|&k| [p.x[k], p.y[k]]).collect(),
+            vectors: vec![("velocity", idx.iter().map(|&k| [p.u[k], p.v[k]]).collect())],
+            scalars: vec![("theta", f(&p.theta)), ("diameter", f(&p.d)), ("weight", f(&p.weight))],
+            integers: vec![
+                ("tag", idx.iter().map(|&k| p.tag[k] as i64).collect()),
+                ("id", idx.iter().map(|&k| p.id[k] as i64).collect()),
+            ],
+        })
     }
 
     fn save_state(&self, w: &mut StateWriter) {
