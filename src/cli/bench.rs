@@ -8,6 +8,7 @@ use std::time::Instant;
 use rayon::prelude::*;
 use serde_json::json;
 
+use super::limits;
 use super::run::on_pool;
 use super::{BAD_INPUT, load, refuse};
 use crate::io::case::{self, Case};
@@ -43,6 +44,18 @@ pub fn bench(
     set: &[String],
     copy: bool,
 ) -> ExitCode {
+    let checked = (|| {
+        limits::count("--steps", steps, 1, limits::MAX_BENCH_STEPS)?;
+        limits::count("--warmup", warmup, 0, limits::MAX_BENCH_STEPS)?;
+        limits::threads(threads)
+    })();
+    let threads = match checked {
+        Ok(t) => t,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(BAD_INPUT);
+        }
+    };
     let (case, checkpoint) = match start {
         Start::Case(arg) => {
             let arg = arg.unwrap_or_else(|| case::builtin()[0].name.to_string());
@@ -60,17 +73,13 @@ pub fn bench(
             match checkpoint::read(&path) {
                 Ok(c) => (case, Some((path, c))),
                 Err(e) => {
-                    eprintln!("error: cannot read {}: {e}", path.display());
+                    eprintln!("error: cannot read the checkpoint: {e}");
                     return ExitCode::from(BAD_INPUT);
                 }
             }
         }
     };
-    if let Some(n) = threads {
-        let _ = rayon::ThreadPoolBuilder::new()
-            .num_threads(n.max(1))
-            .build_global();
-    }
+    limits::global_pool(threads);
     on_pool(|| time_steps(&case, checkpoint, steps, warmup, copy))
 }
 

@@ -1,6 +1,7 @@
 //! The `ddpm` command line.
 
 mod bench;
+mod limits;
 mod plot;
 mod run;
 mod study;
@@ -9,7 +10,7 @@ mod summary;
 pub use bench::sorted_timings;
 
 use plot::plot;
-use run::{Console, resume, run};
+use run::{Console, ResumeArgs, resume, run};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use study::study;
@@ -48,6 +49,13 @@ enum Command {
         /// A new end time, s (default: the case's).
         #[arg(long)]
         until: Option<f64>,
+        /// Worker threads (default: all cores); results do not depend on it.
+        #[arg(long)]
+        threads: Option<usize>,
+        /// Go on although the folder's case.toml changes the model the checkpoint was
+        /// made with (only the end, the step and the outputs may change otherwise).
+        #[arg(long)]
+        force: bool,
     },
     /// Print the study's measures of several runs side by side.
     Report {
@@ -198,7 +206,21 @@ pub fn main() -> ExitCode {
             }
             Err(e) => refuse(&e),
         },
-        Command::Resume { dir, until } => resume(dir, until, Console::Alone, None),
+        Command::Resume {
+            dir,
+            until,
+            threads,
+            force,
+        } => resume(
+            ResumeArgs {
+                dir,
+                until,
+                threads,
+                force,
+            },
+            Console::Alone,
+            None,
+        ),
         Command::Report { dirs, format } => match report::load(&dirs) {
             Ok(rows) => {
                 print!(

@@ -9,14 +9,13 @@ use crate::io::picture;
 /// Draws monitors.csv of a run folder into monitors.png.
 pub(crate) fn plot(dir: &Path, wanted: &[String]) -> ExitCode {
     let path = dir.join("monitors.csv");
-    let text = match std::fs::read_to_string(&path) {
+    let table = match crate::simulation::MonitorTable::read(&path) {
         Ok(t) => t,
         Err(e) => {
-            eprintln!("error: {}: {e}", path.display());
+            eprintln!("error: {e}");
             return ExitCode::from(BAD_INPUT);
         }
     };
-    let table = crate::simulation::MonitorTable::from_csv(&text);
     let (header, rows) = (&table.header, &table.rows);
     let default: &[&str] = if table.column("solids_flux_kg_m2s").is_some() {
         &[
@@ -63,7 +62,7 @@ pub(crate) fn plot(dir: &Path, wanted: &[String]) -> ExitCode {
             ExitCode::SUCCESS
         }
         Err(e) => {
-            eprintln!("error: cannot write {}: {e}", out.display());
+            eprintln!("error: {e}");
             ExitCode::FAILURE
         }
     }

@@ -3,6 +3,7 @@
 //! a schedule and at Ctrl-C, and the summary at the end.
 
 use super::summary::{averaged, print_summary};
+use super::limits;
 use super::{BAD_INPUT, RunArgs, load, refuse};
 use crate::io::writers::{FieldWriter, restore, write_checkpoint};
 use std::io::IsTerminal;
@@ -14,7 +15,7 @@ use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
 use serde_json::json;
 
 use crate::io::case::{self, Case};
-use crate::io::checkpoint;
+use crate::io::{checkpoint, compare};
 use crate::io::output::{prepare_folder, write_atomic};
 use crate::io::setup;
 use crate::io::vtk;
@@ -153,15 +154,12 @@ pub(crate) fn run(args: RunArgs) -> ExitCode {
         Ok(c) => c,
         Err(e) => return refuse(&e),
     };
-    if let Some(n) = args.threads {
-        if n == 0 {
-            eprintln!("error: --threads must be at least 1");
+    match limits::threads(args.threads) {
+        Ok(n) => limits::global_pool(n),
+        Err(e) => {
+            eprintln!("error: {e}");
             return ExitCode::from(BAD_INPUT);
         }
-        // Only fails if a pool exists already, which it cannot here.
-        let _ = rayon::ThreadPoolBuilder::new()
-            .num_threads(n)
-            .build_global();
     }
     // An explicit --out is used as given (refused if it exists, unless --force); the
     // default runs/<name> moves on to runs/<name>-2, -3, … rather than touch an
@@ -238,10 +236,7 @@ pub(crate) fn start_folder(out: &Path, case: &Case, force: bool) -> Result<(), E
         return Err(ExitCode::from(BAD_INPUT));
     }
     if let Err(e) = write_atomic(&out.join("case.toml"), case.source.as_bytes()) {
-        eprintln!(
-            "error: cannot write {}: {e}",
-            out.join("case.toml").display()
-        );
+        eprintln!("error: {e}");
         return Err(ExitCode::FAILURE);
     }
     Ok(())
@@ -250,38 +245,120 @@ pub(crate) fn start_folder(out: &Path, case: &Case, force: bool) -> Result<(), E
 /// Set by Ctrl-C: the run stops after the current step and writes a checkpoint.
 pub(crate) static STOP: AtomicBool = AtomicBool::new(false);
 
-/// Continues a stopped or killed run from its last checkpoint.
-pub(crate) fn resume(
-    dir: PathBuf,
-    until: Option<f64>,
-    console: Console,
-    pool: Option<&rayon::ThreadPool>,
-) -> ExitCode {
-    let set: Vec<String> = until
-        .map(|t| vec![format!("time.end={t}")])
-        .unwrap_or_default();
+/// What `ddpm resume` is asked.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct ResumeArgs {
+    pub dir: PathBuf,
+    /// A new end time, s.
+    pub until: Option<f64>,
+    pub threads: Option<usize>,
+    /// Go on although the folder's case changes the model the checkpoint was made with.
+    pub force: bool,
+}
+
+/// The case keys a resumed run may change: its end, its step (both documented uses)
+/// and its outputs.
+fn may_change_on_resume(key: &str) -> bool {
+    matches!(key, "time.end" | "time.dt" | "case.description") || key.starts_with("output.")
+}
+
+/// Continues a stopped or killed run from its last checkpoint. Everything is checked
+/// before anything is written: the folder's case, the checkpoint, the new end (later
+/// than the checkpoint; a finished run without one is refused) and that the case is the
+/// one the checkpoint was made with (but for its end, step and outputs; `force` goes on
+/// and the summary records the change). Only then is the new end written to the
+/// folder's `case.toml`.
+pub(crate) fn resume(args: ResumeArgs, console: Console, pool: Option<&rayon::ThreadPool>) -> ExitCode {
+    let refused = |e: String| {
+        eprintln!("error: {e}");
+        ExitCode::from(BAD_INPUT)
+    };
+    let dir = &args.dir;
+    let threads = match limits::threads(args.threads) {
+        Ok(t) => t,
+        Err(e) => return refused(e),
+    };
+    if let Some(t) = args.until
+        && let Err(e) = limits::time("--until", t)
+    {
+        return refused(e);
+    }
+    let ckpt = dir.join("checkpoint.bin");
+    let (header, payload) = match checkpoint::read(&ckpt) {
+        Ok(c) => c,
+        Err(e) => return refused(format!("cannot resume: {e}")),
+    };
+    let Some(at) = header["time_s"].as_f64().filter(|t| t.is_finite()) else {
+        return refused(format!("{}: its header has no time", ckpt.display()));
+    };
+    // The new end as an override of the folder's case (Rust's shortest round-trip form,
+    // which TOML reads back as the same number).
+    let set: Vec<String> = args.until.map(|t| vec![format!("time.end={t:?}")]).unwrap_or_default();
     let case = match Case::from_file(&dir.join("case.toml"), &set) {
         Ok(c) => c,
-        Err(e) => return refuse(&e),
-    };
-    let ckpt = dir.join("checkpoint.bin");
-    // The folder's case file records the end time the run now goes to.
-    if until.is_some()
-        && let Err(e) = write_atomic(&dir.join("case.toml"), case.source.as_bytes())
-    {
-        eprintln!(
-            "error: cannot update {}: {e}",
-            dir.join("case.toml").display()
-        );
-        return ExitCode::FAILURE;
-    }
-    match checkpoint::read(&ckpt) {
-        Ok(c) => on_pool_of(pool, || execute(&case, &dir, Some(c), console)),
-        Err(e) => {
-            eprintln!("error: cannot resume from {}: {e}", ckpt.display());
-            ExitCode::from(BAD_INPUT)
+        Err(mut e) => {
+            if let Some(t) = args.until.filter(|_| e.file.starts_with("--set ")) {
+                e.file = format!("--until {t:?}");
+            }
+            return refuse(&e);
         }
+    };
+    let end_key = if args.until.is_some() { "--until" } else { "the case's time.end" };
+    if case.end <= at * (1.0 + 1e-12) {
+        return refused(format!(
+            "{} ({} s) is not after the checkpoint's time ({at} s): the run is there already{}",
+            end_key,
+            case.end,
+            if args.until.is_none() { "; give --until to take it further" } else { "" }
+        ));
     }
+    let changed = match header["case_file"].as_str() {
+        Some(then) => match (compare::flattened(then), compare::flattened(&case.source)) {
+            (Ok(a), Ok(b)) => a
+                .keys()
+                .chain(b.keys())
+                .filter(|k| !may_change_on_resume(k) && a.get(*k) != b.get(*k))
+                .cloned()
+                .collect::<std::collections::BTreeSet<String>>(),
+            _ => Default::default(),
+        },
+        // A checkpoint of an older version, which did not record its case.
+        None => Default::default(),
+    };
+    if !changed.is_empty() && !args.force {
+        let keys: Vec<String> = changed.iter().cloned().collect();
+        return refused(format!(
+            "{}: the case differs from the one the checkpoint was made with in {}; a resumed \
+             run may change only its end, its step and its outputs (pass --force to go on with \
+             the changed case; the summary records it)",
+            dir.join("case.toml").display(),
+            keys.join(", ")
+        ));
+    }
+    let changed: Vec<String> = changed.into_iter().collect();
+    limits::global_pool(threads);
+    let update = args.until.is_some().then(|| dir.join("case.toml"));
+    on_pool_of(pool, || {
+        execute_with(
+            &case,
+            dir,
+            Some((header, payload)),
+            console,
+            Resumed {
+                case_update: update,
+                changed,
+            },
+        )
+    })
+}
+
+/// What a resumed run does besides a fresh one: the case file to rewrite once the state
+/// is restored (with a new end), and the case keys changed since the checkpoint (for the
+/// summary).
+#[derive(Debug, Default)]
+pub(crate) struct Resumed {
+    case_update: Option<PathBuf>,
+    changed: Vec<String>,
 }
 
 /// Runs (or, with a checkpoint, continues) a case into its output folder.
@@ -290,6 +367,17 @@ pub(crate) fn execute(
     out: &Path,
     resume: Option<(serde_json::Value, Vec<u8>)>,
     console: Console,
+) -> ExitCode {
+    execute_with(case, out, resume, console, Resumed::default())
+}
+
+/// [`execute`], with what a resumed run does besides.
+fn execute_with(
+    case: &Case,
+    out: &Path,
+    resume: Option<(serde_json::Value, Vec<u8>)>,
+    console: Console,
+    resumed_with: Resumed,
 ) -> ExitCode {
     let (model, analytic) = setup::model(case);
     let mut sim = Simulation::new(
@@ -320,6 +408,22 @@ pub(crate) fn execute(
         if let Err(e) = restore(case, &header, &payload, &mut sim) {
             eprintln!("error: {e}");
             return ExitCode::from(BAD_INPUT);
+        }
+        if sim.finished() {
+            eprintln!(
+                "error: the run is finished (step {}, t = {} s, the case's end {} s); give \
+                 --until a later end to take it further",
+                sim.step, sim.time, case.end
+            );
+            return ExitCode::from(BAD_INPUT);
+        }
+        // The folder's case file records the end time the run now goes to, once the
+        // state it continues is known to be good.
+        if let Some(path) = &resumed_with.case_update
+            && let Err(e) = write_atomic(path, case.source.as_bytes())
+        {
+            eprintln!("error: {e}");
+            return ExitCode::FAILURE;
         }
         fields.count = header["field_outputs"].as_u64().unwrap_or(0) as usize;
         fields.next = header["next_field_s"].as_f64().unwrap_or(f64::INFINITY);
@@ -389,13 +493,13 @@ pub(crate) fn execute(
         if result.is_ok()
             && let Err(e) = write_checkpoint(out, case, &sim, &term.fields)
         {
-            eprintln!("error: cannot write the checkpoint: {e}");
+            eprintln!("error: the checkpoint: {e}");
             return ExitCode::FAILURE;
         }
     }
     term.bar.finish_and_clear();
     if let Err(e) = write_atomic(&monitors_path, sim.monitors.to_csv().as_bytes()) {
-        eprintln!("error: cannot write {}: {e}", monitors_path.display());
+        eprintln!("error: {e}");
         return ExitCode::FAILURE;
     }
     if let Some(e) = &term.fields.error {
@@ -465,10 +569,13 @@ pub(crate) fn execute(
     });
     averages.put(&mut summary);
     summary["case_file"] = json!(case.source);
+    if !resumed_with.changed.is_empty() {
+        summary["changed_on_resume"] = json!(resumed_with.changed);
+    }
     summary["picture"] = json!(picture);
     let text = serde_json::to_string_pretty(&summary).expect("serialisable") + "\n";
     if let Err(e) = write_atomic(&out.join("summary.json"), text.as_bytes()) {
-        eprintln!("error: cannot write summary.json: {e}");
+        eprintln!("error: {e}");
         return ExitCode::FAILURE;
     }
     if let Console::Among(_) = console {

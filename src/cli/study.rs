@@ -1,7 +1,8 @@
 //! `ddpm study`: a campaign of cases, each into its own folder, runs side by side,
 //! resumed where a run stopped, and the combined report.
 
-use super::run::{Console, STOP, execute, on_pool_of, resume, start_folder};
+use super::run::{Console, ResumeArgs, STOP, execute, on_pool_of, resume, start_folder};
+use super::limits;
 use super::{BAD_INPUT, load, refuse};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -21,8 +22,10 @@ pub(crate) fn study(
     jobs: usize,
     threads: Option<usize>,
 ) -> ExitCode {
-    if jobs == 0 || threads == Some(0) {
-        eprintln!("error: --jobs and --threads must be at least 1");
+    let checked = limits::count("--jobs", jobs as u64, 1, limits::max_threads() as u64)
+        .and_then(|_| limits::threads(threads));
+    if let Err(e) = checked {
+        eprintln!("error: {e}");
         return ExitCode::from(BAD_INPUT);
     }
     let cases: Vec<String> = if cases.is_empty() {
@@ -156,7 +159,11 @@ pub(crate) fn study_run(
 ) -> ExitCode {
     if out.join("checkpoint.bin").is_file() {
         console.say(&format!("study: resuming {}", case.name));
-        return resume(out.to_path_buf(), None, console, pool);
+        let args = ResumeArgs {
+            dir: out.to_path_buf(),
+            ..ResumeArgs::default()
+        };
+        return resume(args, console, pool);
     }
     if let Err(code) = start_folder(out, case, true) {
         return code;

@@ -56,7 +56,7 @@ pub(crate) fn summarize(dirs: &[PathBuf], from: Option<f64>) -> ExitCode {
         let path = dir.join("summary.json");
         let text = serde_json::to_string_pretty(summary).expect("serialisable") + "\n";
         if let Err(e) = write_atomic(&path, text.as_bytes()) {
-            eprintln!("error: cannot write {}: {e}", path.display());
+            eprintln!("error: {e}");
             return ExitCode::FAILURE;
         }
     }
@@ -102,7 +102,7 @@ pub(crate) fn summarized(dir: &Path, from: Option<f64>) -> Result<Summarized, St
     if !summary.get("steps").is_some_and(serde_json::Value::is_u64) {
         return Err(format!("{}: not the summary of a run", path.display()));
     }
-    let table = MonitorTable::from_csv(&read("monitors.csv")?);
+    let table = MonitorTable::read(&dir.join("monitors.csv"))?;
     let span = table
         .column("time_s")
         .filter(|_| table.rows.len() >= 2)

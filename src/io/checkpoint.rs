@@ -33,31 +33,39 @@ pub fn write(path: &Path, header: &serde_json::Value, payload: &[u8]) -> io::Res
 
 /// Reads a checkpoint: its header and payload, after checking magic, version and CRC.
 pub fn read(path: &Path) -> io::Result<(serde_json::Value, Vec<u8>)> {
-    let bytes = std::fs::read(path)?;
-    let bad = |m: &str| {
+    let bytes = std::fs::read(path)
+        .map_err(|e| io::Error::new(e.kind(), format!("{}: {e}", path.display())))?;
+    parse(&bytes).map_err(|m| {
         io::Error::new(
             io::ErrorKind::InvalidData,
             format!("{}: {m}", path.display()),
         )
-    };
+    })
+}
+
+/// A checkpoint's header and payload from its bytes, or why they are not one: any
+/// bytes give one or the other (the lengths are checked before they are used).
+pub fn parse(bytes: &[u8]) -> Result<(serde_json::Value, Vec<u8>), String> {
     if bytes.len() < 28 || &bytes[..8] != MAGIC {
-        return Err(bad("not a ddpm checkpoint"));
+        return Err("not a ddpm checkpoint".into());
     }
     let (body, crc) = bytes.split_at(bytes.len() - 4);
-    if crc32fast::hash(body) != u32::from_le_bytes(crc.try_into().unwrap()) {
-        return Err(bad("damaged (CRC mismatch)"));
+    let word = |at: usize| u32::from_le_bytes([body[at], body[at + 1], body[at + 2], body[at + 3]]);
+    if crc32fast::hash(body) != u32::from_le_bytes([crc[0], crc[1], crc[2], crc[3]]) {
+        return Err("damaged (CRC mismatch)".into());
     }
-    let version = u32::from_le_bytes(body[8..12].try_into().unwrap());
+    let version = word(8);
     if version != VERSION {
-        return Err(bad(&format!(
-            "version {version}, this ddpm reads version {VERSION}"
-        )));
+        return Err(format!("version {version}, this ddpm reads version {VERSION}"));
     }
-    let hl = u32::from_le_bytes(body[12..16].try_into().unwrap()) as usize;
-    let header = serde_json::from_slice(&body[16..16 + hl]).map_err(|e| bad(&e.to_string()))?;
-    let pl = u64::from_le_bytes(body[16 + hl..24 + hl].try_into().unwrap()) as usize;
-    if 24 + hl + pl != body.len() {
-        return Err(bad("payload length mismatch"));
+    let hl = word(12) as usize;
+    let (Some(head), Some(len)) = (body.get(16..16 + hl), body.get(16 + hl..24 + hl)) else {
+        return Err("header length past the end of the file".into());
+    };
+    let header = serde_json::from_slice(head).map_err(|e| format!("its header: {e}"))?;
+    let pl = u64::from_le_bytes(len.try_into().expect("eight bytes"));
+    if (24 + hl) as u64 + pl != body.len() as u64 {
+        return Err("payload length mismatch".into());
     }
     Ok((header, body[24 + hl..].to_vec()))
 }

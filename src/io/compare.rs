@@ -112,6 +112,13 @@ pub struct Comparison {
 /// The settings of a case file: every value as `table.key = value`, nested tables
 /// flattened, without the keys that do not change the flow.
 fn settings(case_file: &str) -> Result<BTreeMap<String, String>, String> {
+    let mut out = flattened(case_file)?;
+    out.retain(|k, _| !NOT_SETTINGS.contains(&k.as_str()) && !k.starts_with("output."));
+    Ok(out)
+}
+
+/// Every value of a case file as `table.key = value`, nested tables flattened.
+pub(crate) fn flattened(case_file: &str) -> Result<BTreeMap<String, String>, String> {
     fn flatten(prefix: &str, t: &toml::Table, out: &mut BTreeMap<String, String>) {
         for (k, v) in t {
             let key = if prefix.is_empty() {
@@ -134,7 +141,6 @@ fn settings(case_file: &str) -> Result<BTreeMap<String, String>, String> {
     let table: toml::Table = case_file.parse().map_err(|e| format!("{e}"))?;
     let mut out = BTreeMap::new();
     flatten("", &table, &mut out);
-    out.retain(|k, _| !NOT_SETTINGS.contains(&k.as_str()) && !k.starts_with("output."));
     Ok(out)
 }
 

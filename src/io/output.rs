@@ -10,21 +10,30 @@ use std::io::{self, Write};
 use std::path::{Path, PathBuf};
 
 /// Writes `bytes` to `path` atomically (temporary file in the same folder, then rename).
+/// On failure the temporary is removed, the file at `path` is as it was, and the error
+/// names the file.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> io::Result<()> {
     let dir = path
         .parent()
         .filter(|p| !p.as_os_str().is_empty())
         .unwrap_or(Path::new("."));
-    let name = path
-        .file_name()
-        .ok_or_else(|| io::Error::new(io::ErrorKind::InvalidInput, "no file name"))?;
+    let name = path.file_name().ok_or_else(|| {
+        io::Error::new(
+            io::ErrorKind::InvalidInput,
+            format!("{}: no file name", path.display()),
+        )
+    })?;
     let tmp = dir.join(format!(".{}.tmp", name.to_string_lossy()));
-    {
+    let written = (|| {
         let mut f = fs::File::create(&tmp)?;
         f.write_all(bytes)?;
         f.sync_all()?;
-    }
-    fs::rename(&tmp, path)
+        fs::rename(&tmp, path)
+    })();
+    written.map_err(|e| {
+        let _ = fs::remove_file(&tmp);
+        io::Error::new(e.kind(), format!("cannot write {}: {e}", path.display()))
+    })
 }
 
 /// Why an output folder could not be prepared.
@@ -94,5 +103,25 @@ mod tests {
         write_atomic(&p, b"{\"x\":1}").unwrap();
         assert_eq!(fs::read_to_string(&p).unwrap(), "{\"x\":1}");
         assert_eq!(fs::read_dir(tmp.path()).unwrap().count(), 1);
+    }
+
+    /// A write that fails (here: into a folder that is not there, and onto a path that
+    /// is a folder) leaves no temporary behind and names the file.
+    #[test]
+    fn a_failed_write_names_the_file_and_leaves_no_temporary() {
+        let tmp = tempfile::tempdir().unwrap();
+        let missing = tmp.path().join("no-such-folder").join("a.json");
+        let e = write_atomic(&missing, b"{}").unwrap_err();
+        assert!(e.to_string().contains(&missing.display().to_string()), "{e}");
+        let folder = tmp.path().join("b.json");
+        fs::create_dir(&folder).unwrap();
+        fs::write(folder.join("x"), "x").unwrap();
+        let e = write_atomic(&folder, b"{}").unwrap_err();
+        assert!(e.to_string().contains("b.json"), "{e}");
+        let left: Vec<_> = fs::read_dir(tmp.path())
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect();
+        assert_eq!(left, [std::ffi::OsString::from("b.json")], "{left:?}");
     }
 }

@@ -108,18 +108,18 @@ pub fn limiter_warnings(
         .collect()
 }
 
-/// The limiters of a run folder, from its monitors and its summary's window and case.
-fn limits_of(dir: &Path, summary: &Value, case: Option<&Case>) -> Vec<Option<f64>> {
-    match (
-        std::fs::read_to_string(dir.join("monitors.csv")),
-        window(summary),
-        case,
-    ) {
-        (Ok(text), Some((from, to)), Some(case)) => {
-            limits_per_step(&MonitorTable::from_csv(&text), from, to, case.dt)
-        }
+/// The limiters of a run folder, from its monitors and its summary's window and case;
+/// a `monitors.csv` that cannot be read is an error that names it.
+fn limits_of(
+    dir: &Path,
+    summary: &Value,
+    case: Option<&Case>,
+) -> Result<Vec<Option<f64>>, String> {
+    let table = MonitorTable::read(&dir.join("monitors.csv"))?;
+    Ok(match (window(summary), case) {
+        (Some((from, to)), Some(case)) => limits_per_step(&table, from, to, case.dt),
         _ => vec![None; LIMITS.len()],
-    }
+    })
 }
 
 /// The case a run read, from its summary.
@@ -149,13 +149,19 @@ pub fn load(dirs: &[impl AsRef<Path>]) -> Result<Vec<Row>, String> {
                 std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
             let summary: Value =
                 serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
+            if !summary.get("steps").is_some_and(Value::is_u64) {
+                return Err(format!(
+                    "{}: not the summary of a run (no step count)",
+                    path.display()
+                ));
+            }
             let name = d.file_name().map_or_else(
                 || d.display().to_string(),
                 |n| n.to_string_lossy().to_string(),
             );
             // The case the run read, parsed once for both.
             let case = case_of(&summary);
-            let limits = limits_of(d, &summary, case.as_ref());
+            let limits = limits_of(d, &summary, case.as_ref())?;
             let parcels = mean_err(&summary, "parcels").map_or(0.0, |(m, _)| m);
             let theta = mean_err(&summary, "theta_mass_avg_m2_s2").map(|(m, _)| m);
             let warnings = case
@@ -429,7 +435,7 @@ mod tests {
                         2,1e-4,300,5,1\n\
                         3,1e-4,700,5,1\n\
                         4,1e-4,9000,9,1\n";
-        let table = MonitorTable::from_csv(csv_text);
+        let table = MonitorTable::from_csv(csv_text).unwrap();
         let l = limits_per_step(&table, 1.0, 3.0, 1e-4);
         assert_eq!(l, vec![Some(0.03), Some(0.0), None]);
         // A window without two rows has nothing to say.

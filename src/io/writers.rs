@@ -160,6 +160,9 @@ pub fn write_checkpoint<M: crate::models::Model>(
         "next_field_s": f.next,
         "fields_pvd": f.fields_pvd.entries(),
         "parcels_pvd": f.parcels_pvd.entries(),
+        // The case the state was computed with, for `ddpm resume` to tell a changed
+        // model from a changed end.
+        "case_file": case.source,
     });
     checkpoint::write(&out.join("checkpoint.bin"), &header, &w.buf)
 }

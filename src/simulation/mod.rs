@@ -344,23 +344,54 @@ impl MonitorTable {
         s
     }
 
-    /// Reads what [`MonitorTable::to_csv`] wrote (a value that does not parse is NaN).
-    pub fn from_csv(text: &str) -> Self {
+    /// Reads what [`MonitorTable::to_csv`] wrote, or says which line it cannot use: a
+    /// header of distinct non-empty names starting with `time_s`, then rows of as many
+    /// numbers (`NaN` included, as a failed run writes them).
+    pub fn from_csv(text: &str) -> Result<Self, String> {
         let mut lines = text.lines();
-        let header = lines
+        let header: Vec<String> = lines
             .next()
             .unwrap_or("")
             .split(',')
-            .map(str::to_string)
+            .map(|h| h.trim().to_string())
             .collect();
-        let rows = lines
-            .map(|l| {
-                l.split(',')
-                    .map(|v| v.parse().unwrap_or(f64::NAN))
-                    .collect()
-            })
-            .collect();
-        MonitorTable { header, rows }
+        if header.first().map(String::as_str) != Some("time_s") {
+            return Err("line 1: the header does not start with time_s".into());
+        }
+        if let Some(h) = header.iter().find(|h| h.is_empty()) {
+            return Err(format!("line 1: an empty column name {h:?}"));
+        }
+        for (k, h) in header.iter().enumerate() {
+            if header[..k].contains(h) {
+                return Err(format!("line 1: the column {h} appears twice"));
+            }
+        }
+        let mut rows = Vec::new();
+        for (n, l) in lines.enumerate() {
+            let line = n + 2;
+            let row: Vec<f64> = l
+                .split(',')
+                .map(|v| v.trim().parse::<f64>())
+                .collect::<Result<_, _>>()
+                .map_err(|_| format!("line {line}: a value that is not a number"))?;
+            if row.len() != header.len() {
+                return Err(format!(
+                    "line {line}: {} values for {} columns",
+                    row.len(),
+                    header.len()
+                ));
+            }
+            rows.push(row);
+        }
+        Ok(MonitorTable { header, rows })
+    }
+
+    /// [`MonitorTable::from_csv`] of the file at `path`; an error names the file (and
+    /// the line).
+    pub fn read(path: &std::path::Path) -> Result<Self, String> {
+        let text =
+            std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+        Self::from_csv(&text).map_err(|e| format!("{}: {e}", path.display()))
     }
 
     /// The column of the monitor `name`.

@@ -154,7 +154,8 @@ mod tests {
     fn growth_of_a_counter_in_a_window() {
         let table = MonitorTable::from_csv(
             "time_s,dt_s,theta_clip_count\n0,1e-4,0\n1,1e-4,100\n2,1e-4,300\n3,1e-4,700\n4,1e-4,9000\n",
-        );
+        )
+        .unwrap();
         let g = growth(&table, "theta_clip_count", 0.5, 3.0, 1e-4).unwrap();
         assert_eq!(
             g,

@@ -118,11 +118,31 @@ impl Case {
         Case::from_str(&text, &file, overrides)
     }
 
-    /// Parses and validates case text; `file` names it in errors.
+    /// Parses and validates case text; `file` names it in errors, or the `--set`
+    /// argument where the key at fault is one an override set.
     pub fn from_str(text: &str, file: &str, overrides: &[String]) -> Result<Case, CaseError> {
         let text = apply_overrides(text, file, overrides)?;
+        // The override that set `key` (or a table above it, or a key below it).
+        let set_by = |key: &str| {
+            overrides.iter().find(|o| {
+                let k = o.split('=').next().map_or("", str::trim);
+                !k.is_empty()
+                    && (k == key
+                        || key.starts_with(&format!("{k}."))
+                        || k.starts_with(&format!("{key}.")))
+            })
+        };
         let err_at =
             |span: Option<std::ops::Range<usize>>, key: Option<String>, message: String| {
+                if let Some(o) = key.as_deref().and_then(set_by) {
+                    return CaseError {
+                        file: format!("--set {o}"),
+                        line: None,
+                        column: None,
+                        key,
+                        message,
+                    };
+                }
                 let (line, column) = span.map(|s| line_col(&text, s.start)).unzip();
                 CaseError {
                     file: file.to_string(),
@@ -140,13 +160,6 @@ impl Case {
         })?;
         validate(raw, &text).map_err(|(key, message)| {
             let span = span_of(doc.as_table(), &key);
-            let mut message = message;
-            if overrides
-                .iter()
-                .any(|o| o.split('=').next().map(str::trim) == Some(key.as_str()))
-            {
-                message.push_str(" (as set on the command line)");
-            }
             err_at(span, Some(key), message)
         })
     }
