@@ -124,12 +124,27 @@ fn resumed_at_its_end_keeps_the_last_picture() {
     let a = tmp.path().join("a");
     assert!(run(&a, &["--set", "time.end=0.002"]).status.success());
     let kept = fs::read(a.join("alpha_s_final.png")).unwrap();
+    let summary = |a: &std::path::Path| -> serde_json::Value {
+        serde_json::from_str(&fs::read_to_string(a.join("summary.json")).unwrap()).unwrap()
+    };
+    let before = summary(&a);
+    // A finished run is not run again: its summary stays that of its steps.
+    let r = resume(&a, None);
+    assert_eq!(r.status.code(), Some(2), "{}", String::from_utf8_lossy(&r.stderr));
+    assert_eq!(summary(&a), before);
     fs::remove_file(a.join("alpha_s_final.png")).unwrap();
     fs::remove_file(a.join("summary.json")).unwrap();
     let r = resume(&a, None);
     assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
     assert!(fs::read(a.join("alpha_s_final.png")).unwrap() == kept);
-    assert!(a.join("summary.json").is_file());
+    // Its final values are those its last step computed, not those of the restored
+    // state before a step (a summary of values it did not compute).
+    let after = summary(&a);
+    assert_eq!(after["final"], before["final"]);
+    for measure in ["solids_flux_kg_m2s", "alpha_std", "theta_mass_avg_m2_s2"] {
+        assert!(before[measure].is_object(), "{measure}");
+        assert_eq!(after[measure], before[measure], "{measure}");
+    }
 }
 
 /// A run whose case file was given another Δt before the resume goes on in steps of

@@ -79,6 +79,10 @@ pub fn bench(
             }
         }
     };
+    if let Err(e) = crate::io::memory::check(&case) {
+        eprintln!("error: {e}");
+        return ExitCode::from(BAD_INPUT);
+    }
     limits::global_pool(threads);
     on_pool(|| time_steps(&case, checkpoint, steps, warmup, copy))
 }

@@ -19,7 +19,7 @@ use summary::summarize;
 use clap::{Parser, Subcommand};
 
 use crate::io::case::{self, Case, CaseError};
-use crate::io::{compare, report};
+use crate::io::{compare, memory, report};
 
 /// Gas–solid flow simulation: the improved dense discrete phase model and the
 /// two-fluid model.
@@ -193,14 +193,19 @@ pub fn main() -> ExitCode {
         Command::Run(args) => run(args),
         Command::Check { case, set } => match load(&case, &set) {
             Ok(c) => {
+                if let Err(e) = memory::check(&c) {
+                    eprintln!("error: {}: {e}", source_name(&case));
+                    return ExitCode::from(BAD_INPUT);
+                }
                 println!(
-                    "{}: ok — case `{}`, {} × {} cells, {} steps of {} s",
+                    "{}: ok — case `{}`, {} × {} cells, {} steps of {} s; {}",
                     source_name(&case),
                     c.name,
                     c.grid.nx,
                     c.grid.ny,
                     (c.end / c.dt).round(),
-                    c.dt
+                    c.dt,
+                    memory::describe(&c)
                 );
                 ExitCode::SUCCESS
             }

@@ -17,7 +17,7 @@ use serde_json::json;
 use crate::io::case::{self, Case};
 use crate::io::{checkpoint, compare};
 use crate::io::output::{prepare_folder, write_atomic};
-use crate::io::setup;
+use crate::io::{memory, setup};
 use crate::io::vtk;
 use crate::models::Monitor;
 use crate::simulation::verification;
@@ -154,6 +154,10 @@ pub(crate) fn run(args: RunArgs) -> ExitCode {
         Ok(c) => c,
         Err(e) => return refuse(&e),
     };
+    if let Err(e) = memory::check(&case) {
+        eprintln!("error: {e}");
+        return ExitCode::from(BAD_INPUT);
+    }
     match limits::threads(args.threads) {
         Ok(n) => limits::global_pool(n),
         Err(e) => {
@@ -242,8 +246,44 @@ pub(crate) fn start_folder(out: &Path, case: &Case, force: bool) -> Result<(), E
     Ok(())
 }
 
-/// Set by Ctrl-C: the run stops after the current step and writes a checkpoint.
+/// Set by Ctrl-C or SIGTERM: the run stops after the current step and writes a
+/// checkpoint.
 pub(crate) static STOP: AtomicBool = AtomicBool::new(false);
+/// Set by SIGTERM (a batch scheduler's end of a job), for the exit status.
+static TERMINATED: AtomicBool = AtomicBool::new(false);
+
+/// The conventional exit status of a run stopped by a signal: 128 + its number (130
+/// for Ctrl-C, 143 for SIGTERM).
+pub(crate) fn stop_status() -> u8 {
+    if TERMINATED.load(Ordering::SeqCst) { 143 } else { 130 }
+}
+
+/// Ctrl-C (SIGINT) and SIGTERM stop the run after the step it is in, with a checkpoint
+/// ([`STOP`]); a second signal, while the first one's step and checkpoint are under way,
+/// ends the process at once with its conventional status (the last good checkpoint is
+/// kept: every file is written atomically).
+fn stop_on_signals() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| {
+        #[cfg(unix)]
+        for (signal, status) in [
+            (signal_hook::consts::SIGINT, 130),
+            (signal_hook::consts::SIGTERM, 143),
+        ] {
+            let action = move || {
+                if signal == signal_hook::consts::SIGTERM {
+                    TERMINATED.store(true, Ordering::SeqCst);
+                }
+                if STOP.swap(true, Ordering::SeqCst) {
+                    signal_hook::low_level::exit(status);
+                }
+            };
+            // SAFETY: the action only stores to atomics and calls `_exit`, both
+            // async-signal-safe.
+            let _ = unsafe { signal_hook::low_level::register(signal, action) };
+        }
+    });
+}
 
 /// What `ddpm resume` is asked.
 #[derive(Debug, Clone, Default)]
@@ -303,13 +343,11 @@ pub(crate) fn resume(args: ResumeArgs, console: Console, pool: Option<&rayon::Th
             return refuse(&e);
         }
     };
-    let end_key = if args.until.is_some() { "--until" } else { "the case's time.end" };
-    if case.end <= at * (1.0 + 1e-12) {
+    if let Some(t) = args.until
+        && t <= at
+    {
         return refused(format!(
-            "{} ({} s) is not after the checkpoint's time ({at} s): the run is there already{}",
-            end_key,
-            case.end,
-            if args.until.is_none() { "; give --until to take it further" } else { "" }
+            "--until {t} s is not after the checkpoint's time, {at} s: the run is there already"
         ));
     }
     let changed = match header["case_file"].as_str() {
@@ -409,11 +447,16 @@ fn execute_with(
             eprintln!("error: {e}");
             return ExitCode::from(BAD_INPUT);
         }
-        if sim.finished() {
+        // A finished run (its summary written) is not run again: its summary stays
+        // the one its steps computed. One killed after its last checkpoint but before
+        // its summary takes no step and writes the summary of its monitors.
+        if sim.finished() && out.join("summary.json").is_file() {
             eprintln!(
-                "error: the run is finished (step {}, t = {} s, the case's end {} s); give \
+                "error: the run in {} is finished (step {}, t = {} s, the case's end); give \
                  --until a later end to take it further",
-                sim.step, sim.time, case.end
+                out.display(),
+                sim.step,
+                sim.time
             );
             return ExitCode::from(BAD_INPUT);
         }
@@ -477,12 +520,7 @@ fn execute_with(
         eprintln!("error: cannot write the initial fields: {e}");
         return ExitCode::FAILURE;
     }
-    // Ctrl-C stops the run cleanly after the current step (a second one kills it).
-    let _ = ctrlc::set_handler(|| {
-        if STOP.swap(true, Ordering::SeqCst) {
-            std::process::exit(130);
-        }
-    });
+    stop_on_signals();
     let mut result = Ok(());
     while !sim.finished() && !STOP.load(Ordering::SeqCst) && result.is_ok() {
         // Run to the next checkpoint (or the end), then write one.
@@ -521,7 +559,7 @@ fn execute_with(
             sim.time,
             out.display()
         ));
-        return ExitCode::from(130);
+        return ExitCode::from(stop_status());
     }
 
     let picture = match term.fields.keep_last_picture() {

@@ -1,7 +1,9 @@
 //! `ddpm study`: a campaign of cases, each into its own folder, runs side by side,
 //! resumed where a run stopped, and the combined report.
 
-use super::run::{Console, ResumeArgs, STOP, execute, on_pool_of, resume, start_folder};
+use super::run::{
+    Console, ResumeArgs, STOP, execute, on_pool_of, resume, start_folder, stop_status,
+};
 use super::limits;
 use super::{BAD_INPUT, load, refuse};
 use std::path::{Path, PathBuf};
@@ -40,7 +42,13 @@ pub(crate) fn study(
     let mut loaded = Vec::new();
     for arg in &cases {
         match load(arg, &[]) {
-            Ok(c) => loaded.push(c),
+            Ok(c) => {
+                if let Err(e) = crate::io::memory::check(&c) {
+                    eprintln!("error: {e}");
+                    return ExitCode::from(BAD_INPUT);
+                }
+                loaded.push(c)
+            }
             Err(e) => return refuse(&e),
         }
     }
@@ -106,7 +114,7 @@ pub(crate) fn study(
         return code;
     }
     if STOP.load(Ordering::SeqCst) {
-        return ExitCode::from(130);
+        return ExitCode::from(stop_status());
     }
     let dirs = finished_runs(&dir, dirs);
     match report::load(&dirs) {

@@ -232,11 +232,21 @@ pub(crate) fn print_summary<M: crate::models::Model>(
         t.wall_seconds,
         per(t.wall_seconds),
     );
+    // The split is of this process's steps (a resumed run's checkpoint does not carry
+    // the stages of the steps before it).
+    let per_session = |x: f64| 1e3 * x / t.session_steps.max(1) as f64;
+    if t.session_steps < t.steps {
+        println!(
+            "  the split below: the {} steps since the resume, {:.3} ms/step",
+            t.session_steps,
+            per_session(t.session_seconds)
+        );
+    }
     for group in t.times.groups() {
         println!(
             "  {group} {:.3} ms/step: {}",
-            per(t.times.total_of(group)),
-            t.times.describe(group, per(1.0))
+            per_session(t.times.total_of(group)),
+            t.times.describe(group, per_session(1.0))
         );
     }
     if t.parcel_steps > 0 {

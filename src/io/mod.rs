@@ -2,6 +2,7 @@
 //! written atomically.
 
 pub mod case;
+pub mod memory;
 pub mod checkpoint;
 pub mod compare;
 pub mod output;

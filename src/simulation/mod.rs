@@ -70,8 +70,11 @@ pub struct RunError {
 pub struct RunTotals {
     pub steps: u64,
     pub wall_seconds: f64,
-    /// The wall time of each stage over the steps.
+    /// The wall time of each stage over the steps of this process (a resumed run's
+    /// checkpoint does not carry them): `session_steps` steps in `session_seconds`.
     pub times: StageTimes,
+    pub session_steps: u64,
+    pub session_seconds: f64,
     /// Σ over steps of the parcels advanced.
     pub parcel_steps: u64,
     pub pressure_iterations: u64,
@@ -201,7 +204,17 @@ impl<M: Model> Simulation<M> {
             self.monitors.rows.push(row);
         }
         self.model.load_state(r)?;
+        // The latest monitors are those of the last row, as they were computed: the
+        // restored model holds the state the next step starts from, not the fields of
+        // the step that wrote the row (a resumed run that takes no step reports these).
         self.latest = self.model.monitors();
+        if let Some(last) = self.monitors.rows.last()
+            && last.len() == self.latest.len() + 2
+        {
+            for (m, &v) in self.latest.iter_mut().zip(&last[2..]) {
+                m.value = v;
+            }
+        }
         // The ticks of a checkpoint count fractions of the Δt it was written with. If
         // the case's Δt has changed since (the step set anew before a resume), the
         // stored time is not the time of those ticks in this Δt: the clock is counted
@@ -264,6 +277,7 @@ impl<M: Model> Simulation<M> {
             self.time = self.time_of(ticks);
             self.last_dt = dt;
             self.totals.steps += 1;
+            self.totals.session_steps += 1;
             self.totals.times.add_all(&report.times);
             self.totals.parcel_steps += report.parcels as u64;
             self.totals.pressure_iterations += report.pressure_iterations as u64;
@@ -291,7 +305,9 @@ impl<M: Model> Simulation<M> {
                 break;
             }
         }
-        self.totals.wall_seconds += start.elapsed().as_secs_f64();
+        let elapsed = start.elapsed().as_secs_f64();
+        self.totals.wall_seconds += elapsed;
+        self.totals.session_seconds += elapsed;
         Ok(())
     }
 }

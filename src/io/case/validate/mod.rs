@@ -40,6 +40,15 @@ pub(super) fn validate(raw: CaseFile, text: &str) -> Result<Case, Invalid> {
     if raw.case.name.trim().is_empty() {
         return bad("case.name", "must not be empty".into());
     }
+    if raw.case.name.starts_with('.') {
+        return bad(
+            "case.name",
+            format!(
+                "`{}` is not a plain file name (it names the output folder): it may not start with '.'",
+                raw.case.name
+            ),
+        );
+    }
     if !raw
         .case
         .name
