@@ -417,6 +417,8 @@ fn execute_with(
     console: Console,
     resumed_with: Resumed,
 ) -> ExitCode {
+    // From here on Ctrl-C and SIGTERM stop the run after its step with a checkpoint.
+    stop_on_signals();
     let (model, analytic) = setup::model(case);
     let mut sim = Simulation::new(
         model,
@@ -520,20 +522,30 @@ fn execute_with(
         eprintln!("error: cannot write the initial fields: {e}");
         return ExitCode::FAILURE;
     }
-    stop_on_signals();
     let mut result = Ok(());
+    let mut checkpointed = false;
     while !sim.finished() && !STOP.load(Ordering::SeqCst) && result.is_ok() {
         // Run to the next checkpoint (or the end), then write one.
         sim.stop_at_step = case
             .checkpoint_interval
             .map(|interval| sim.next_checkpoint_step(interval));
         result = sim.run(&mut term);
-        if result.is_ok()
-            && let Err(e) = write_checkpoint(out, case, &sim, &term.fields)
-        {
-            eprintln!("error: the checkpoint: {e}");
-            return ExitCode::FAILURE;
+        if result.is_ok() {
+            if let Err(e) = write_checkpoint(out, case, &sim, &term.fields) {
+                eprintln!("error: the checkpoint: {e}");
+                return ExitCode::FAILURE;
+            }
+            checkpointed = true;
         }
+    }
+    // A signal before the first step: the state to continue from is the start's.
+    if !checkpointed
+        && !sim.finished()
+        && result.is_ok()
+        && let Err(e) = write_checkpoint(out, case, &sim, &term.fields)
+    {
+        eprintln!("error: the checkpoint: {e}");
+        return ExitCode::FAILURE;
     }
     term.bar.finish_and_clear();
     if let Err(e) = write_atomic(&monitors_path, sim.monitors.to_csv().as_bytes()) {

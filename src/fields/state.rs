@@ -56,6 +56,16 @@ impl<'a> StateReader<'a> {
         StateReader { buf, pos: 0 }
     }
 
+    /// The next `count` values of `size` bytes; a count past the end (however large) is
+    /// an error, not an overflow.
+    fn take_values(&mut self, count: u64, size: usize) -> Result<&'a [u8], StateError> {
+        let n = usize::try_from(count)
+            .ok()
+            .and_then(|c| c.checked_mul(size))
+            .ok_or_else(|| StateError("it ends early".into()))?;
+        self.take(n)
+    }
+
     fn take(&mut self, n: usize) -> Result<&'a [u8], StateError> {
         let end = self
             .pos
@@ -82,13 +92,13 @@ impl<'a> StateReader<'a> {
         expect: Option<usize>,
         what: &str,
     ) -> Result<(), StateError> {
-        let n = self.u64()? as usize;
+        let n = self.u64()?;
         if let Some(e) = expect
-            && e != n
+            && e as u64 != n
         {
             return Err(StateError(format!("{what} has {n} values, the case {e}")));
         }
-        let raw = self.take(8 * n)?;
+        let raw = self.take_values(n, 8)?;
         out.clear();
         out.extend(
             raw.chunks_exact(8)
@@ -98,8 +108,8 @@ impl<'a> StateReader<'a> {
     }
 
     pub fn u64s(&mut self, out: &mut Vec<u64>) -> Result<(), StateError> {
-        let n = self.u64()? as usize;
-        let raw = self.take(8 * n)?;
+        let n = self.u64()?;
+        let raw = self.take_values(n, 8)?;
         out.clear();
         out.extend(
             raw.chunks_exact(8)
@@ -109,8 +119,8 @@ impl<'a> StateReader<'a> {
     }
 
     pub fn u32s(&mut self, out: &mut Vec<u32>) -> Result<(), StateError> {
-        let n = self.u64()? as usize;
-        let raw = self.take(4 * n)?;
+        let n = self.u64()?;
+        let raw = self.take_values(n, 4)?;
         out.clear();
         out.extend(
             raw.chunks_exact(4)
