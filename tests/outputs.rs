@@ -149,7 +149,13 @@ fn short_run_writes_fields_parcels_pictures_and_series() {
         .collect();
     assert_eq!(pics.len(), 4);
     let grid = ddpm::grid::Grid::new(nx, ny, 0.024, 0.036);
-    let (_, w, h) = ddpm::io::picture::picture_size(&grid);
+    let (w, h) = {
+        use ddpm::io::plot::{Drawing, field::FieldPicture, field::Scale};
+        let values = vec![0.0; nx * ny];
+        let scale = Scale::Linear { lo: 0.0, hi: 1.0 };
+        let (w, h) = FieldPicture::new(&grid, &values, "alpha_s", 0.0, scale).size();
+        (w as usize, h as usize)
+    };
     for p in pics {
         let dec = png::Decoder::new(std::io::BufReader::new(fs::File::open(&p).unwrap()));
         let reader = dec.read_info().unwrap();

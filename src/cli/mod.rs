@@ -1,6 +1,7 @@
 //! The `ddpm` command line.
 
 mod bench;
+mod figure;
 mod limits;
 mod plot;
 mod run;
@@ -109,13 +110,23 @@ enum Command {
         #[arg(long)]
         threads: Option<usize>,
     },
-    /// Draw the monitor time series of a run (DIR/monitors.png).
+    /// Draw the monitor time series of a run (DIR/monitors.png): a panel a monitor
+    /// with its unit, the averaging window and its mean ± standard error.
     Plot {
         /// The run's output folder.
         dir: PathBuf,
         /// Monitors to draw (default: the study's measures and G, or the gas monitors).
         #[arg(long = "monitor")]
         monitors: Vec<String>,
+        /// The file to write (PNG, or SVG for `.svg`; default DIR/monitors.png).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// Figures of several runs: snapshots of a field side by side, or the study's
+    /// measures against a key with error bars (PNG, or SVG for `.svg`).
+    Figure {
+        #[command(subcommand)]
+        kind: FigureKind,
     },
     /// Time a case: N steps after a warm-up, with the split between the stages (text and
     /// JSON).
@@ -149,6 +160,52 @@ enum Command {
     Case {
         /// Built-in case name.
         name: String,
+    },
+}
+
+#[derive(Debug, Subcommand)]
+enum FigureKind {
+    /// One field of each run at its last output (or the one nearest --time), side by
+    /// side in rows and columns by two keys of the runs' cases, one colour bar for all.
+    Snapshots {
+        /// Run output folders (with their VTK series).
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+        /// The field: alpha_s, theta_m2_s2, gas_speed, solids_speed, … (a cell array of
+        /// the runs' .vti files).
+        #[arg(long, default_value = "alpha_s")]
+        field: String,
+        /// The time of the snapshots, s (default: each run's last output).
+        #[arg(long)]
+        time: Option<f64>,
+        /// The case key the rows differ in.
+        #[arg(long, default_value = "case.model")]
+        rows: String,
+        /// The case key the columns differ in.
+        #[arg(long, default_value = "solids.volume_fraction")]
+        columns: String,
+        /// The colour scale.
+        #[arg(long, value_enum, default_value = "log")]
+        scale: figure::ScaleArg,
+        /// The file to write.
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// The study's three measures (flux, std of α_s, Θ) against a case key, with their
+    /// standard errors, one series per value of another key.
+    Measures {
+        /// Run output folders (with their summaries).
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+        /// The case key on the horizontal axis (a number).
+        #[arg(long, default_value = "solids.volume_fraction")]
+        against: String,
+        /// The case key whose values make the series.
+        #[arg(long, default_value = "case.model")]
+        series: String,
+        /// The file to write.
+        #[arg(long)]
+        out: PathBuf,
     },
 }
 
@@ -267,7 +324,7 @@ pub fn main() -> ExitCode {
             jobs,
             threads,
         } => study(dir, cases, jobs, threads),
-        Command::Plot { dir, monitors } => plot(&dir, &monitors),
+        Command::Plot { dir, monitors, out } => plot(&dir, &monitors, out.as_deref()),
         Command::Bench {
             case,
             from,
@@ -284,6 +341,23 @@ pub fn main() -> ExitCode {
             &set,
             !no_copy,
         ),
+        Command::Figure { kind } => match kind {
+            FigureKind::Snapshots {
+                dirs,
+                field,
+                time,
+                rows,
+                columns,
+                scale,
+                out,
+            } => figure::snapshots(&dirs, &field, time, (&rows, &columns), scale, &out),
+            FigureKind::Measures {
+                dirs,
+                against,
+                series,
+                out,
+            } => figure::measures(&dirs, &against, &series, &out),
+        },
         Command::Cases => {
             for b in case::builtin() {
                 println!("{:<38} {}", b.name, b.summary);

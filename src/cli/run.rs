@@ -628,6 +628,11 @@ fn execute_with(
         eprintln!("error: {e}");
         return ExitCode::FAILURE;
     }
+    // The monitors with the window and means of the summary just written.
+    if let Err(e) = super::plot::draw_monitors(out, &[], &out.join("monitors.png")) {
+        eprintln!("error: {e}");
+        return ExitCode::FAILURE;
+    }
     if let Console::Among(_) = console {
         console.say(&format!(
             "study: {} finished, {} steps in {:.0} s ({:.2} ms a step on {})",

@@ -6,7 +6,7 @@ pub mod memory;
 pub mod checkpoint;
 pub mod compare;
 pub mod output;
-pub mod picture;
+pub mod plot;
 pub mod report;
 pub mod setup;
 pub mod vtk;

@@ -184,3 +184,89 @@ impl PvdSeries {
         self.entries.is_empty()
     }
 }
+
+/// The grid, the time and the cell arrays (name, components, values) of a `.vti` file
+/// this program wrote ([`write_vti`]), or what is wrong with it.
+pub fn read_vti(path: &Path) -> Result<(Grid, f64, Vec<(String, usize, Vec<f64>)>), String> {
+    let bytes = std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let bad = |m: &str| format!("{}: {m}", path.display());
+    let marker = b"<AppendedData encoding=\"raw\">\n_";
+    let at = bytes
+        .windows(marker.len())
+        .position(|w| w == marker)
+        .ok_or_else(|| bad("not an ImageData file of ddpm (no appended data)"))?;
+    let head = std::str::from_utf8(&bytes[..at]).map_err(|_| bad("its header is not text"))?;
+    let data = &bytes[at + marker.len()..];
+    let attr = |tag: &str, name: &str| -> Option<String> {
+        let t = head.find(tag)?;
+        let rest = &head[t..];
+        let key = format!("{name}=\"");
+        let a = rest.find(&key)? + key.len();
+        Some(rest[a..a + rest[a..].find('"')?].to_string())
+    };
+    let numbers = |s: Option<String>| -> Option<Vec<f64>> {
+        s?.split_whitespace().map(|v| v.parse().ok()).collect()
+    };
+    let extent = numbers(attr("<ImageData", "WholeExtent")).ok_or_else(|| bad("no WholeExtent"))?;
+    let spacing = numbers(attr("<ImageData", "Spacing")).ok_or_else(|| bad("no Spacing"))?;
+    if extent.len() != 6 || spacing.len() != 3 || extent[1] < 1.0 || extent[3] < 1.0 {
+        return Err(bad("an extent or spacing it cannot use"));
+    }
+    let (nx, ny) = (extent[1] as usize, extent[3] as usize);
+    let grid = Grid::new(nx, ny, nx as f64 * spacing[0], ny as f64 * spacing[1]);
+    let time = head
+        .find("Name=\"TimeValue\"")
+        .and_then(|t| {
+            let r = &head[t..];
+            let a = r.find('>')? + 1;
+            r[a..a + r[a..].find('<')?].trim().parse().ok()
+        })
+        .unwrap_or(f64::NAN);
+    let cells = head.find("<CellData").ok_or_else(|| bad("no CellData"))?;
+    let mut arrays = Vec::new();
+    for decl in head[cells..].split("<DataArray").skip(1) {
+        let get = |k: &str| {
+            let key = format!("{k}=\"");
+            let a = decl.find(&key)? + key.len();
+            Some(decl[a..a + decl[a..].find('"')?].to_string())
+        };
+        let (Some(name), Some(comp), Some(offset)) = (get("Name"), get("NumberOfComponents"), get("offset")) else {
+            continue;
+        };
+        let (comp, offset): (usize, usize) = (
+            comp.parse().map_err(|_| bad("a component count"))?,
+            offset.parse().map_err(|_| bad("an offset"))?,
+        );
+        let len = data
+            .get(offset..offset + 8)
+            .map(|b| u64::from_le_bytes(b.try_into().expect("eight bytes")) as usize)
+            .ok_or_else(|| bad("an array past the end"))?;
+        let raw = data
+            .get(offset + 8..offset + 8 + len)
+            .ok_or_else(|| bad("an array past the end"))?;
+        if len != 8 * comp * nx * ny {
+            return Err(bad(&format!("array {name} is not one value a cell")));
+        }
+        let values = raw
+            .chunks_exact(8)
+            .map(|c| f64::from_le_bytes(c.try_into().expect("eight bytes")))
+            .collect();
+        arrays.push((name, comp, values));
+    }
+    Ok((grid, time, arrays))
+}
+
+/// The files of a `.pvd` series with their times, in the order written.
+pub fn read_pvd(path: &Path) -> Result<Vec<(f64, String)>, String> {
+    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let field = |line: &str, key: &str| -> Option<String> {
+        let key = format!("{key}=\"");
+        let a = line.find(&key)? + key.len();
+        Some(line[a..a + line[a..].find('"')?].to_string())
+    };
+    Ok(text
+        .lines()
+        .filter(|l| l.contains("<DataSet"))
+        .filter_map(|l| Some((field(l, "timestep")?.parse().ok()?, field(l, "file")?)))
+        .collect())
+}

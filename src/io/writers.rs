@@ -11,7 +11,11 @@ use crate::fields::state::{StateError, StateReader, StateWriter};
 use crate::io::case::Case;
 use crate::io::checkpoint;
 use crate::io::output::write_atomic;
-use crate::io::{picture, vtk};
+use crate::io::plot::{self, field::FieldPicture, field::Scale};
+use crate::io::vtk;
+
+/// The decades of α_s below its largest value a run's pictures show.
+const ALPHA_S_DECADES: f64 = 4.0;
 use crate::models::OutputField;
 use crate::simulation::{Progress, Simulation};
 
@@ -87,7 +91,14 @@ impl FieldWriter {
         };
         if let Some((name, values)) = alpha.or_else(speed) {
             let png = self.out.join(format!("pictures/{name}_{n:06}.png"));
-            picture::write_png(&png, &self.grid, &values, name, time)?;
+            let scale = if name == "alpha_s" {
+                // A riser's α_s spans decades: dilute regions and clusters both show.
+                Scale::log_of(&values, ALPHA_S_DECADES)
+            } else {
+                Scale::linear_of(&values)
+            };
+            let picture = FieldPicture::new(&self.grid, &values, name, time, scale);
+            plot::write(&png, &picture)?;
         }
         Ok(())
     }
