@@ -134,6 +134,61 @@ fn riser_conserves_parcels_mass_and_mixture_momentum() {
     }
 }
 
+/// The shipped second-order scheme conserves the mixture momentum too. BDF2 advances
+/// the gas by (1.5 P_gⁿ⁺¹ − 2 P_gⁿ + 0.5 P_gⁿ⁻¹)/Δt = F_g, the parcels by backward Euler,
+/// and the exchange cancels, so Q = 1.5 P_gⁿ⁺¹ − 0.5 P_gⁿ + P_pⁿ⁺¹ changes each step by
+/// exactly Δt [G V + g (M_gas + M_solids)]: to round-off (1e-9 of G V Δt, as for BDF1),
+/// with and without the KTGF's full stress, the gas seeing the solids at the start of the
+/// step and half a step ahead. (The first step is BDF1; Q is checked from the third.)
+#[test]
+fn the_second_order_scheme_conserves_the_mixture_momentum() {
+    let ktgf = "[ktgf]\nvariant = \"transport-full\"\n\
+                hot_square = { center = [0.012, 0.024], size = 0.006, theta = 0.5 }\n";
+    for (extra, at) in [("", "start-of-step"), (ktgf, "start-of-step"), (ktgf, "mid-step")] {
+        let case = riser_case(16, 32, extra);
+        let set = [format!("solids.gas_alpha_at={at}")];
+        let case = Case::from_str(&case.source, "t.toml", &set).unwrap();
+        assert_eq!(case.gas.time_scheme, ddpm::models::gas::TimeScheme::SecondOrder);
+        let mut m = build(&case, None);
+        let (g, rho_g, dt) = (m.gas.settings.gravity, m.gas.settings.density, case.dt);
+        let grid = m.gas.grid.clone();
+        let vol = grid.lx() * grid.ly();
+        let q = |m: &Ddpm, pg_old: [f64; 2]| {
+            let (pg, pp) = (m.gas.momentum(), m.parcels.momentum());
+            [0, 1].map(|d| 1.5 * pg[d] - 0.5 * pg_old[d] + pp[d])
+        };
+        let mut pg_old = m.gas.momentum();
+        m.step(dt).unwrap();
+        let mut worst = 0.0f64;
+        let mut q_prev = None;
+        for step in 1..200 {
+            let pg_now = m.gas.momentum();
+            let q_now = q(&m, pg_old);
+            m.step(dt).unwrap();
+            let q_next = q(&m, pg_now);
+            pg_old = pg_now;
+            let gas_mass: f64 = (0..grid.ny)
+                .flat_map(|j| (0..grid.nx).map(move |i| (i, j)))
+                .map(|(i, j)| {
+                    rho_g
+                        * ddpm::models::gas::face_alpha_y(m.gas.alpha(), &grid, &m.gas.boundaries, i, j)
+                        * grid.cell_volume()
+                })
+                .sum();
+            let ext_y = m.gas.g_mean * vol + g[1] * (gas_mass + m.parcels.total_mass());
+            let scale = m.gas.g_mean.abs() * vol * dt;
+            if step >= 2 {
+                let (dx, dy) = (q_next[0] - q_now[0], q_next[1] - q_now[1] - dt * ext_y);
+                worst = worst.max(dx.abs() / scale).max(dy.abs() / scale);
+            }
+            q_prev = Some(q_next);
+        }
+        assert!(q_prev.is_some());
+        println!("{at}, {}: worst BDF2 imbalance {worst:.3e} of G V Δt", !extra.is_empty());
+        assert!(worst < 1e-9, "{at}, KTGF {}: the BDF2 balance is off by {worst:.3e} of G V Δt", !extra.is_empty());
+    }
+}
+
 /// The same with the KTGF: the solids stress is an internal force of the solids, so it
 /// must not change the mixture momentum either. A hot square in the riser's centre
 /// (Θ_p = 1 m²/s² against 1e-4 around) gives steep granular-pressure gradients, and

@@ -367,3 +367,50 @@ fn bench_starts_from_a_run_checkpoint() {
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(stderr.contains("checkpoint.bin"), "{stderr}");
 }
+
+/// Stopped at 4 ms and resumed to 8 ms, a run gives the bits of one never stopped in
+/// every mode a case can select, one at a time: solids injected through a wall patch
+/// (its random streams and the carried fraction of a parcel), the gas seeing the
+/// parcels half a step ahead, the implicit viscous stress, and each of the three
+/// variants (the algebraic Θ's lagged K_gs, the transported Θ_p).
+#[test]
+fn restart_is_bitwise_in_every_mode() {
+    let walls = [
+        "--set",
+        "boundaries.left={type=\"no-slip-wall\"}",
+        "--set",
+        "boundaries.right={type=\"no-slip-wall\"}",
+    ];
+    let injection = [
+        "--set",
+        "boundaries.patch=[{side=\"left\",start=0.01,end=0.02,solids={volume_fraction=0.02,velocity=[0.5,0.2],theta=1e-3}}]",
+    ];
+    let modes: [(&str, Vec<&str>); 6] = [
+        ("injection", [&walls[..], &injection[..]].concat()),
+        ("mid-step", vec!["--set", "solids.gas_alpha_at=\"mid-step\""]),
+        ("implicit stress", vec!["--set", "ktgf.viscous_stress=\"implicit\""]),
+        ("algebraic-pressure", vec!["--set", "ktgf.variant=\"algebraic-pressure\""]),
+        ("transport-pressure", vec!["--set", "ktgf.variant=\"transport-pressure\""]),
+        ("transport-full", vec!["--set", "ktgf.variant=\"transport-full\""]),
+    ];
+    for (mode, extra) in modes {
+        let tmp = tempfile::tempdir().unwrap();
+        let (a, b) = (tmp.path().join("a"), tmp.path().join("b"));
+        let with = |end: &'static str| [&extra[..], &["--set", end][..]].concat();
+        let r = run(&b, &with("time.end=0.008"));
+        assert!(r.status.success(), "{mode}: {}", String::from_utf8_lossy(&r.stderr));
+        assert!(run(&a, &with("time.end=0.004")).status.success(), "{mode}");
+        let r = resume(&a, Some("0.008"));
+        assert!(r.status.success(), "{mode}: {}", String::from_utf8_lossy(&r.stderr));
+        let monitors = |d: &Path| fs::read_to_string(d.join("monitors.csv")).unwrap();
+        assert_eq!(monitors(&a), monitors(&b), "{mode}: the monitors differ");
+        assert!(last_fields(&a) == last_fields(&b), "{mode}: the final fields differ");
+        if mode == "injection" {
+            // The patch let parcels in: the count grew (there is no outlet).
+            let table = ddpm::simulation::MonitorTable::from_csv(&monitors(&b)).unwrap();
+            let k = table.column("parcels").unwrap();
+            let (first, last) = (table.rows[0][k], table.rows.last().unwrap()[k]);
+            assert!(last > first, "{mode}: {first} → {last} parcels");
+        }
+    }
+}
