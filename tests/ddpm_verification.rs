@@ -554,6 +554,80 @@ end = 1.0
     assert!((m.parcels.total_mass() - (c.mass_in - c.mass_out)).abs() < 1e-12 * c.mass_in);
 }
 
+/// Walls on every side, no-slip and free-slip alike for the parcels: without drag or
+/// gravity a parcel flies straight and, at each bounce, its normal velocity is reversed
+/// and multiplied by the restitution e = 0.7, its tangential one kept. Over 300 steps
+/// parcels started towards each side and into a corner bounce many times (a corner
+/// reverses both components in one step); after k bounces off the x-walls and l off the
+/// y-walls the velocity is ((−e)^k u₀, (−e)^l v₀) — the kinetic energy lost exactly as
+/// e^{2k} and e^{2l} say (to 1e-9: the pressure gradient of the resting gas's round-off)
+/// — and every position lies inside the box.
+#[test]
+fn parcels_bounce_off_every_wall_and_corner_with_the_exact_energy_loss() {
+    for wall in ["no-slip-wall", "free-slip-wall"] {
+        let text = format!(
+            "[case]\nname = \"box\"\nmodel = \"ddpm\"\n[grid]\nlx = 0.012\nly = 0.009\nnx = 8\nny = 6\n\
+             [boundaries]\nleft = {{ type = \"{wall}\" }}\nright = {{ type = \"{wall}\" }}\n\
+             bottom = {{ type = \"{wall}\" }}\ntop = {{ type = \"{wall}\" }}\n[physics]\ngravity = [0.0, 0.0]\n\
+             [solids]\nvolume_fraction = 0.0\nwall_restitution = 0.7\ndrag = \"none\"\n[time]\ndt = 1e-4\nend = 1.0\n"
+        );
+        let case = Case::from_str(&text, "box.toml", &[]).unwrap();
+        let starts = [
+            (0.006, 0.0045, -1.3, 0.0),
+            (0.006, 0.0045, 1.1, 0.0),
+            (0.006, 0.0045, 0.0, -0.9),
+            (0.006, 0.0045, 0.0, 1.2),
+            (0.0001, 0.0001, -1.0, -1.0),
+            (0.004, 0.002, 0.7, -1.9),
+        ];
+        let mut p = Parcels::default();
+        for (k, &(x, y, u, v)) in starts.iter().enumerate() {
+            p.push(NewParcel { x, y, u, v, d: 100e-6, rho: 1500.0, weight: 1e-3, theta: 0.0, tag: 0, id: k as u64 });
+        }
+        let mut m = build(&case, Some(p));
+        let mut bounces = vec![[0i32; 2]; starts.len()];
+        let mut corner = false;
+        for _ in 0..300 {
+            // By id: the re-sort by cell moves the parcels in their arrays.
+            let mut before = vec![[0.0; 2]; starts.len()];
+            for k in 0..starts.len() {
+                before[m.parcels.id[k] as usize] = [m.parcels.u[k], m.parcels.v[k]];
+            }
+            m.step(1e-4).unwrap();
+            for k in 0..starts.len() {
+                let id = m.parcels.id[k] as usize;
+                let b = before[id];
+                let now = [m.parcels.u[k], m.parcels.v[k]];
+                let flipped = [0, 1].map(|d| b[d] != 0.0 && b[d].signum() != now[d].signum());
+                for d in 0..2 {
+                    bounces[id][d] += flipped[d] as i32;
+                }
+                corner |= flipped[0] && flipped[1];
+                let (x, y) = (m.parcels.x[k], m.parcels.y[k]);
+                assert!((0.0..0.012).contains(&x) && (0.0..0.009).contains(&y), "{wall}: ({x}, {y})");
+            }
+        }
+        assert!(corner, "{wall}: no parcel went into a corner");
+        let mut total = 0;
+        for k in 0..starts.len() {
+            let (id, u, v) = (m.parcels.id[k] as usize, m.parcels.u[k], m.parcels.v[k]);
+            let (_, _, u0, v0) = starts[id];
+            let [bx, by] = bounces[id];
+            let want = [u0 * (-0.7f64).powi(bx), v0 * (-0.7f64).powi(by)];
+            for (got, want) in [u, v].into_iter().zip(want) {
+                // The gas stays at rest to its solver's tolerance; the pressure gradient
+                // its round-off leaves changes a velocity of about 1 m/s by far less than
+                // 1e-9 m/s.
+                assert!((got - want).abs() <= 1e-9, "{wall}, parcel {id}: {got} against {want}");
+            }
+            let moving = [u0 != 0.0, v0 != 0.0];
+            assert!(moving[0] <= (bx >= 1) && moving[1] <= (by >= 1), "{wall}, parcel {id}: only {bx} and {by} bounces");
+            total += bx + by;
+        }
+        assert!(total >= 20, "{wall}: {total} bounces in all");
+    }
+}
+
 /// A parcel that hits a wall is reflected specularly with the wall's normal
 /// restitution coefficient. Its density is so high that drag hardly acts (τ_p ≈ 30 s).
 #[test]
