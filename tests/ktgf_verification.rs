@@ -88,6 +88,83 @@ fn homogeneous_cooling_follows_haffs_law() {
     );
 }
 
+/// The observed order of Haff's cooling in Δt: the error at t = τ with Δt = τ/100,
+/// τ/200 and τ/400. The sink γ ∝ Θ^{3/2} is linearised about Θ_pⁿ and taken implicitly
+/// (backward Euler), a first-order scheme: expected order 1, within 0.1 (the next term
+/// of the error is O(Δt²), a few per cent of the first at these steps).
+#[test]
+fn haffs_cooling_converges_at_first_order_in_the_step() {
+    let extra = format!(
+        "{STILL}[solids]\nvolume_fraction = 0.0\ndrag = \"none\"\n[ktgf]\nvariant = \"transport-full\"\n"
+    );
+    let c = case(4, 4, PERIODIC, &extra);
+    let (alpha, theta0) = (0.1, 1.0f64);
+    let k = c.ktgf.as_ref().unwrap().settings.closures;
+    let rate = k.dissipation_coefficient(alpha) / (1.5 * alpha * 1500.0);
+    let tau = 2.0 / (rate * theta0.sqrt());
+    let errors: Vec<f64> = [100usize, 200, 400]
+        .iter()
+        .map(|&n| {
+            let mut m: Ddpm = setup::ddpm(&c, Some(lattice(&c, 2, alpha, |_| theta0)));
+            let dt = tau / n as f64;
+            for _ in 0..n {
+                m.step(dt).unwrap();
+            }
+            let haff = theta0 / 4.0;
+            m.parcels.theta.iter().map(|th| (th - haff).abs() / haff).fold(0.0, f64::max)
+        })
+        .collect();
+    let orders = [(errors[0] / errors[1]).log2(), (errors[1] / errors[2]).log2()];
+    println!("Haff at t = τ: errors {errors:?}, orders {orders:?}");
+    assert!(orders.iter().all(|o| (o - 1.0).abs() < 0.1), "orders {orders:?}");
+}
+
+/// A parcel relaxing to the gas at rest under Schiller–Naumann drag (a single parcel of
+/// negligible mass in a periodic box, no gravity): the parcel's drag is backward Euler in
+/// the velocity with F_D of the start of the step, first order. Against the exact
+/// relaxation, du/dt = −F(|u|) u with F = 18 μ/(ρ_p d²)(1 + 0.15 Re^0.687), integrated
+/// here by RK4 in 10⁵ steps (an error far below the scheme's), the error at t = τ_p with
+/// Δt = τ_p/50, /100 and /200 falls at the expected order 1, within 0.1.
+#[test]
+fn a_parcel_relaxes_to_the_gas_at_first_order_in_the_step() {
+    let extra = format!("{STILL}[solids]\nvolume_fraction = 0.0\ndrag = \"schiller-naumann\"\n");
+    let c = case(4, 4, PERIODIC, &extra);
+    let (rho_p, d, rho_g, mu) = (1500.0, 100e-6, 1.225, 1.7894e-5);
+    let tau_p = rho_p * d * d / (18.0 * mu);
+    let u0 = 0.02;
+    let f = |u: f64| {
+        let re = rho_g * d * u.abs() / mu;
+        -18.0 * mu / (rho_p * d * d) * (1.0 + 0.15 * re.powf(0.687)) * u
+    };
+    let exact = {
+        let (n, mut u) = (100_000, u0);
+        let h = tau_p / n as f64;
+        for _ in 0..n {
+            let k1 = f(u);
+            let k2 = f(u + 0.5 * h * k1);
+            let k3 = f(u + 0.5 * h * k2);
+            let k4 = f(u + h * k3);
+            u += h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+        }
+        u
+    };
+    let errors: Vec<f64> = [50usize, 100, 200]
+        .iter()
+        .map(|&n| {
+            let mut p = Parcels::default();
+            p.push(NewParcel { x: 0.003, y: 0.003, u: u0, v: 0.0, d, rho: rho_p, weight: 1e-6, theta: 0.0, tag: 0, id: 0 });
+            let mut m: Ddpm = setup::ddpm(&c, Some(p));
+            for _ in 0..n {
+                m.step(tau_p / n as f64).unwrap();
+            }
+            (m.parcels.u[0] - exact).abs() / exact
+        })
+        .collect();
+    let orders = [(errors[0] / errors[1]).log2(), (errors[1] / errors[2]).log2()];
+    println!("Stokes relaxation at t = τ_p: errors {errors:?}, orders {orders:?}");
+    assert!(orders.iter().all(|o| (o - 1.0).abs() < 0.1), "orders {orders:?}");
+}
+
 /// A cloud at rest with uniform α_s and a linear Θ(x) is pushed down the granular
 /// pressure gradient: du/dt = −(∂p_s/∂x)/(α_s ρ_p) = −[1 + 2(1+e) α g0] dΘ/dx, in both
 /// the pressure-only and the full-stress force (the viscous stress vanishes at rest).
