@@ -499,3 +499,51 @@ fn a_wall_inlet_wall_side_lets_in_the_patchs_flux() {
     }
     assert!(gas.u.max_abs() > 1e-3 * v_in, "the jet spreads");
 }
+
+/// The Poiseuille flow's wall friction on three grids: the part of G the walls take,
+/// G − ρg, against 12 μU/W², and the profile against the parabola, for 8, 16 and 32
+/// cells across. The mirrored ghost of a no-slip wall is second order: expected order 2
+/// (within 0.2) for both, and on 32 cells the friction within 0.2 % — a 1 % error in the
+/// wall shear would fail it. (Gravity off, so that G is the friction alone.)
+#[test]
+fn poiseuille_wall_friction_converges_at_second_order() {
+    let (w, h) = (0.01, 0.01);
+    let (rho, mu, u_mean) = (1.225, 1.7894e-5, 0.1);
+    let friction = 12.0 * mu * u_mean / (w * w);
+    let errors: Vec<(f64, f64)> = [8usize, 16, 32]
+        .iter()
+        .map(|&nx| {
+            let grid = Grid::new(nx, 4, w, h);
+            let bcs = Boundaries {
+                left: Boundary::NoSlipWall,
+                right: Boundary::NoSlipWall,
+                ..Boundaries::periodic()
+            };
+            let settings = GasSettings {
+                density: rho,
+                viscosity: mu,
+                gravity: [0.0, 0.0],
+                mean_pressure_gradient: MeanPressureGradient::SuperficialVelocity(u_mean),
+                ..GasSettings::default()
+            };
+            let alpha = CellField::new(&grid, 1.0);
+            let mut gas = GasSolver::new(grid.clone(), bcs, settings, alpha.clone());
+            for _ in 0..1500 {
+                gas.step(0.05, &alpha, &Coupling::none(&grid)).unwrap();
+            }
+            let profile = (0..nx)
+                .map(|i| {
+                    let xi = (i as f64 + 0.5) / nx as f64;
+                    (gas.v.at(i, 1) - 6.0 * u_mean * xi * (1.0 - xi)).abs()
+                })
+                .fold(0.0, f64::max);
+            ((gas.g_mean - friction).abs() / friction, profile / (1.5 * u_mean))
+        })
+        .collect();
+    let order = |k: usize, f: fn(&(f64, f64)) -> f64| (f(&errors[k]) / f(&errors[k + 1])).log2();
+    let friction_orders = [order(0, |e| e.0), order(1, |e| e.0)];
+    let profile_orders = [order(0, |e| e.1), order(1, |e| e.1)];
+    println!("Poiseuille: errors {errors:?}, friction orders {friction_orders:?}, profile orders {profile_orders:?}");
+    assert!(friction_orders.iter().chain(&profile_orders).all(|o| (o - 2.0).abs() < 0.2));
+    assert!(errors[2].0 < 2e-3, "friction off by {:.3e}", errors[2].0);
+}

@@ -165,6 +165,74 @@ fn a_parcel_relaxes_to_the_gas_at_first_order_in_the_step() {
     assert!(orders.iter().all(|o| (o - 1.0).abs() < 0.1), "orders {orders:?}");
 }
 
+/// An analytic check of the KTGF viscous force itself: a shear wave u = A sin(k y) of
+/// the parcels' velocity at uniform α_s = 0.1 and Θ = 0.02 (restitution 1: no
+/// dissipation; no drag, no gravity, so the force acts alone) decays as
+/// du/dt = (μ_s/ρ_s) ∂²u/∂y², μ_s the shear viscosity per unit volume fraction. The
+/// force's discrete form (the cell gradient and then the face differences of τ_xy, each
+/// central over two cells) has the symbol −sin²(kh)/h² for ∂²/∂y², and the explicit step
+/// a growth factor 1 − Δt ν sin²(kh)/h² a step, ν = μ_s/ρ_s. The cell-mean amplitude of
+/// the wave must follow that closed form to 1e-3 over 400 steps, and its rate lies within
+/// (kh)²/3 + 1 % of the continuum's ν k²: a factor 2 in the viscous force, or the α_s
+/// applied twice, fails both.
+#[test]
+fn a_shear_wave_decays_at_the_rate_of_the_shear_viscosity() {
+    let extra = format!(
+        "{STILL}[solids]\nvolume_fraction = 0.0\ndrag = \"none\"\nsmoothing_min_parcels = 1\n\
+         [ktgf]\nvariant = \"transport-full\"\nrestitution = 1.0\n"
+    );
+    let (nx, ny) = (4, 16);
+    let c = case(nx, ny, PERIODIC, &extra);
+    let (alpha, theta0, amp) = (0.1, 0.02, 1e-3);
+    let g = c.grid.clone();
+    let k = 2.0 * PI / g.ly();
+    let mut p = lattice(&c, 4, alpha, |_| theta0);
+    for i in 0..p.len() {
+        p.u[i] = amp * (k * p.y[i]).sin();
+    }
+    let mut m: Ddpm = setup::ddpm(&c, Some(p));
+    let closures = c.ktgf.as_ref().unwrap().settings.closures;
+    let nu = closures.mu(alpha, theta0) / 1500.0;
+    let h = g.dy;
+    let discrete = nu * (k * h).sin().powi(2) / (h * h);
+    // The wave's amplitude from the parcels: 2/N Σ u_p sin(k y_p) (their velocities
+    // within a cell move together, so the projection decays as the cell means do).
+    let amplitude = |m: &Ddpm| {
+        let pp = &m.parcels;
+        2.0 * (0..pp.len()).map(|i| pp.u[i] * (k * pp.y[i]).sin()).sum::<f64>() / pp.len() as f64
+    };
+    let a0 = amplitude(&m);
+    let dt = 0.05 / discrete / 400.0;
+    let steps = 400;
+    for _ in 0..steps {
+        m.step(dt).unwrap();
+    }
+    let a = amplitude(&m);
+    // Every parcel of a cell takes the cell's acceleration, made from the cell's mean
+    // velocity: the four parcels across a cell (offsets o = ((l + ½)/4 − ½) h about its
+    // centre) sample the sine, so the cell mean is m_c A sin(k y_c), m_c the mean of
+    // cos(k o), and only the share m_c² of the projection decays; the rest, the parcels'
+    // spread about their cell means, stays.
+    let mc = (0..4)
+        .map(|l| (k * ((l as f64 + 0.5) / 4.0 - 0.5) * h).cos())
+        .sum::<f64>()
+        / 4.0;
+    let cm = mc * mc;
+    let growth = (1.0 - dt * discrete).powi(steps);
+    let want = a0 * (1.0 - cm) + a0 * cm * growth;
+    println!(
+        "shear wave: ν = {nu:.4e} m²/s, amplitude {a0:.6e} → {a:.6e}, closed form {want:.6e}; \
+         decaying share {cm:.6}"
+    );
+    assert!((a - want).abs() < 1e-3 * (a0 - want).abs().max(1e-30) + 1e-12, "{a} against {want}");
+    let rate = -(((a - a0 * (1.0 - cm)) / (a0 * cm)).ln()) / (steps as f64 * dt);
+    let continuum = nu * k * k;
+    assert!(
+        (rate / continuum - 1.0).abs() < (k * h).powi(2) / 3.0 + 0.01,
+        "rate {rate:.4e} against ν k² = {continuum:.4e}"
+    );
+}
+
 /// A cloud at rest with uniform α_s and a linear Θ(x) is pushed down the granular
 /// pressure gradient: du/dt = −(∂p_s/∂x)/(α_s ρ_p) = −[1 + 2(1+e) α g0] dΘ/dx, in both
 /// the pressure-only and the full-stress force (the viscous stress vanishes at rest).
