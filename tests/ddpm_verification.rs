@@ -419,8 +419,9 @@ fn mean_pressure_gradient_balances_the_mixture_weight() {
 
 /// A box with walls left and right, a wall at the bottom with an injection patch, and a
 /// pressure outlet at the top (for the gas the solids displace). The patch delivers
-/// α u_n L ρ_p of solids per second (to within one parcel per step), and what is in
-/// the box is exactly what came in minus what left.
+/// α u_n L ρ_p of solids per second (to within one parcel per step), the outlet lets out
+/// what came in one transit earlier, and what is in the box is exactly what came in
+/// minus what left.
 #[test]
 fn injection_delivers_its_mass_flux_and_outflow_is_counted() {
     let text = r#"
@@ -441,6 +442,7 @@ top = { type = "pressure-outlet" }
 gravity = [0.0, 0.0]
 [solids]
 volume_fraction = 0.0
+drag = "none"
 [[boundaries.patch]]
 side = "bottom"
 start = 0.003
@@ -474,12 +476,15 @@ end = 1.0
         m.counters.mass_in,
         rate * t
     );
-    // The parcels cross the 24 mm box in about 24 ms; most have left by now.
+    // Without drag or gravity the parcels fly straight up at 1 m/s: each leaves the
+    // 24 mm box 240 steps after its entry (it enters up to u_n Δt deep), so what has
+    // left is what came in until 240 steps ago: rate × (t − 24 ms), to within the
+    // parcels of one step and one owed parcel.
+    let out_expected = rate * (t - 0.024);
     assert!(
-        m.counters.mass_out > 0.5 * m.counters.mass_in,
-        "only {} of {} left",
-        m.counters.mass_out,
-        m.counters.mass_in
+        (m.counters.mass_out - out_expected).abs() <= rate * 1e-4 + 1.001 * parcel_mass,
+        "{} left, {out_expected} expected",
+        m.counters.mass_out
     );
     assert!(m.parcels.tag.iter().all(|&t| t == 1));
 }
@@ -726,7 +731,7 @@ fn drag_only_suspension_forms_clusters() {
 /// The shipped `riser-drag-only` case (67 × 133 cells, 89,110 parcels) for 2 s.
 /// Slow (tens of minutes here): `cargo test --release -- --ignored`.
 #[test]
-#[ignore]
+#[ignore = "tens of minutes at full size: cargo test --release -- --ignored"]
 fn slow_riser_clusters_at_full_size() {
     let path =
         std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/riser-drag-only/case.toml");

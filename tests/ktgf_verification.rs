@@ -393,7 +393,7 @@ fn three_variants_run_the_riser() {
 /// three variants for 2 s each. Slow (about an hour here): `cargo test --release --
 /// --ignored`.
 #[test]
-#[ignore]
+#[ignore = "about an hour at full size: cargo test --release -- --ignored"]
 fn slow_three_variants_at_full_size() {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/riser-ktgf/case.toml");
     let mut avg = Vec::new();
