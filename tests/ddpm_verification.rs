@@ -712,13 +712,24 @@ end = 1.0
 
 /// CASES.md A at 0.01 with drag only: the uniform suspension breaks into clusters
 /// within a fraction of a second; the standard deviation of α_s (the field the gas
-/// sees) at least doubles from its random-placement value. A reduced domain
-/// (33 × 66 cells of 1.5 mm) keeps the test short; `slow_riser_clusters_at_full_size`
-/// runs the shipped case itself.
+/// sees) at least doubles from its random-placement value. The random placement itself
+/// has a closed form: N parcels dropped uniformly into C cells put a multinomial count
+/// in each, so the unsmoothed α_s has the std ᾱ √((1 − 1/C)/λ), λ = N/C = 10 parcels a
+/// cell; the sample's std over C = 2,178 cells lies within 3 of its standard errors,
+/// 1/√(2C) relative (4.5 %), of it. A reduced domain (33 × 66 cells of 1.5 mm) keeps the
+/// test short; `slow_riser_clusters_at_full_size` runs the shipped case itself.
 #[test]
 fn drag_only_suspension_forms_clusters() {
     let case = riser_case(33, 66, "");
     let mut m = build(&case, None);
+    let cells = (33 * 66) as f64;
+    let lambda = m.parcels.len() as f64 / cells;
+    let poisson = 0.01 * ((1.0 - 1.0 / cells) / lambda).sqrt();
+    let raw0 = monitor(&m, "alpha_std_raw");
+    assert!(
+        (raw0 / poisson - 1.0).abs() < 3.0 / (2.0 * cells).sqrt(),
+        "random placement: std {raw0:.4e} against {poisson:.4e}"
+    );
     let std0 = monitor(&m, "alpha_std");
     for _ in 0..3000 {
         m.step(1e-4).unwrap();
