@@ -235,12 +235,13 @@ fn the_stage_split_after_a_resume_is_of_its_steps() {
     let tmp = tempfile::tempdir().unwrap();
     let run = tmp.path().join("r");
     short_run(&run);
-    let out = ddpm().arg("resume").arg(&run).args(["--until", "0.008"]).output().unwrap();
+    // Long enough that the final outputs, timed in no stage, are a small part.
+    let out = ddpm().arg("resume").arg(&run).args(["--until", "0.044"]).output().unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let text = String::from_utf8_lossy(&out.stdout);
     let line = text
         .lines()
-        .find(|l| l.contains("the split below: the 40 steps since the resume"))
+        .find(|l| l.contains("the split below: the 400 steps since the resume"))
         .unwrap_or_else(|| panic!("{text}"));
     let per_step: f64 = line.rsplit(", ").next().unwrap().trim_end_matches(" ms/step").parse().unwrap();
     let groups: f64 = text
@@ -248,7 +249,9 @@ fn the_stage_split_after_a_resume_is_of_its_steps() {
         .filter(|l| l.starts_with("  gas ") || l.starts_with("  solids "))
         .map(|l| l.split_whitespace().nth(1).unwrap().parse::<f64>().unwrap())
         .sum();
-    // The stages are timed inside the step; the step's own bookkeeping is the rest.
+    // The stages are timed inside the step; the step's own bookkeeping and the outputs
+    // are the rest. (Before, the split was of the resumed steps' times over all 440
+    // steps: a tenth of this.)
     assert!(groups <= per_step && groups > 0.5 * per_step, "{groups} of {per_step}: {text}");
 }
 
