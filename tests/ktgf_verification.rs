@@ -233,6 +233,50 @@ fn a_shear_wave_decays_at_the_rate_of_the_shear_viscosity() {
     );
 }
 
+/// The shear wave's decay rate in the grid: one wavelength over 8, 16 and 32 cells (at a
+/// step small enough that its own error, O(Δt), is below 1e-4 of the rate): the rate's
+/// error against the continuum's ν k² falls at order 2 (within 0.1), as the two central
+/// differences of the viscous force imply (1 − sin²(kh)/(kh)² ≈ (kh)²/3).
+#[test]
+fn the_shear_waves_rate_converges_at_second_order_in_the_grid() {
+    let extra = format!(
+        "{STILL}[solids]\nvolume_fraction = 0.0\ndrag = \"none\"\nsmoothing_min_parcels = 1\n\
+         [ktgf]\nvariant = \"transport-full\"\nrestitution = 1.0\n"
+    );
+    let (alpha, theta0, amp) = (0.1, 0.02, 1e-3);
+    let errors: Vec<f64> = [8usize, 16, 32]
+        .iter()
+        .map(|&ny| {
+            let c = case(2, ny, PERIODIC, &extra);
+            let g = c.grid.clone();
+            let k = 2.0 * PI / g.ly();
+            // One parcel a cell at its centre: the cell mean is the parcel's velocity.
+            let mut p = lattice(&c, 1, alpha, |_| theta0);
+            for i in 0..p.len() {
+                p.u[i] = amp * (k * p.y[i]).sin();
+            }
+            let mut m: Ddpm = setup::ddpm(&c, Some(p));
+            let nu = c.ktgf.as_ref().unwrap().settings.closures.mu(alpha, theta0) / 1500.0;
+            let continuum = nu * k * k;
+            let project = |m: &Ddpm| {
+                let pp = &m.parcels;
+                2.0 * (0..pp.len()).map(|i| pp.u[i] * (k * pp.y[i]).sin()).sum::<f64>() / pp.len() as f64
+            };
+            let a0 = project(&m);
+            let steps = 400;
+            let dt = 0.02 / continuum / steps as f64;
+            for _ in 0..steps {
+                m.step(dt).unwrap();
+            }
+            let rate = -(project(&m) / a0).ln() / (steps as f64 * dt);
+            (rate / continuum - 1.0).abs()
+        })
+        .collect();
+    let orders = [(errors[0] / errors[1]).log2(), (errors[1] / errors[2]).log2()];
+    println!("shear wave in the grid: rate errors {errors:?}, orders {orders:?}");
+    assert!(orders.iter().all(|o| (o - 2.0).abs() < 0.1), "orders {orders:?}");
+}
+
 /// A cloud at rest with uniform α_s and a linear Θ(x) is pushed down the granular
 /// pressure gradient: du/dt = −(∂p_s/∂x)/(α_s ρ_p) = −[1 + 2(1+e) α g0] dΘ/dx, in both
 /// the pressure-only and the full-stress force (the viscous stress vanishes at rest).
