@@ -144,11 +144,18 @@ fn riser_conserves_parcels_mass_and_mixture_momentum() {
 fn the_second_order_scheme_conserves_the_mixture_momentum() {
     let ktgf = "[ktgf]\nvariant = \"transport-full\"\n\
                 hot_square = { center = [0.012, 0.024], size = 0.006, theta = 0.5 }\n";
-    for (extra, at) in [("", "start-of-step"), (ktgf, "start-of-step"), (ktgf, "mid-step")] {
+    for (extra, at) in [
+        ("", "start-of-step"),
+        (ktgf, "start-of-step"),
+        (ktgf, "mid-step"),
+    ] {
         let case = riser_case(16, 32, extra);
         let set = [format!("solids.gas_alpha_at={at}")];
         let case = Case::from_str(&case.source, "t.toml", &set).unwrap();
-        assert_eq!(case.gas.time_scheme, ddpm::models::gas::TimeScheme::SecondOrder);
+        assert_eq!(
+            case.gas.time_scheme,
+            ddpm::models::gas::TimeScheme::SecondOrder
+        );
         let mut m = build(&case, None);
         let (g, rho_g, dt) = (m.gas.settings.gravity, m.gas.settings.density, case.dt);
         let grid = m.gas.grid.clone();
@@ -171,7 +178,13 @@ fn the_second_order_scheme_conserves_the_mixture_momentum() {
                 .flat_map(|j| (0..grid.nx).map(move |i| (i, j)))
                 .map(|(i, j)| {
                     rho_g
-                        * ddpm::models::gas::face_alpha_y(m.gas.alpha(), &grid, &m.gas.boundaries, i, j)
+                        * ddpm::models::gas::face_alpha_y(
+                            m.gas.alpha(),
+                            &grid,
+                            &m.gas.boundaries,
+                            i,
+                            j,
+                        )
                         * grid.cell_volume()
                 })
                 .sum();
@@ -184,8 +197,15 @@ fn the_second_order_scheme_conserves_the_mixture_momentum() {
             q_prev = Some(q_next);
         }
         assert!(q_prev.is_some());
-        println!("{at}, {}: worst BDF2 imbalance {worst:.3e} of G V Δt", !extra.is_empty());
-        assert!(worst < 1e-9, "{at}, KTGF {}: the BDF2 balance is off by {worst:.3e} of G V Δt", !extra.is_empty());
+        println!(
+            "{at}, {}: worst BDF2 imbalance {worst:.3e} of G V Δt",
+            !extra.is_empty()
+        );
+        assert!(
+            worst < 1e-9,
+            "{at}, KTGF {}: the BDF2 balance is off by {worst:.3e} of G V Δt",
+            !extra.is_empty()
+        );
     }
 }
 
@@ -537,8 +557,16 @@ end = 1.0
         // The parcels of this step: just inside the patch, with its velocity, Θ and tag.
         let p = &m.parcels;
         for k in (0..p.len()).filter(|&k| p.id[k] >= first_new) {
-            assert!(p.x[k] >= start && p.x[k] < end, "step {step}: x = {}", p.x[k]);
-            assert!(p.y[k] > 0.0 && p.y[k] <= 0.5 * 1e-4 + 1e-12, "step {step}: y = {}", p.y[k]);
+            assert!(
+                p.x[k] >= start && p.x[k] < end,
+                "step {step}: x = {}",
+                p.x[k]
+            );
+            assert!(
+                p.y[k] > 0.0 && p.y[k] <= 0.5 * 1e-4 + 1e-12,
+                "step {step}: y = {}",
+                p.y[k]
+            );
             assert_eq!((p.tag[k], p.theta[k], p.u[k], p.v[k]), (7, 1e-4, 0.0, 0.5));
         }
         let g = &m.gas;
@@ -587,7 +615,18 @@ fn parcels_bounce_off_every_wall_and_corner_with_the_exact_energy_loss() {
         ];
         let mut p = Parcels::default();
         for (k, &(x, y, u, v)) in starts.iter().enumerate() {
-            p.push(NewParcel { x, y, u, v, d: 100e-6, rho: 1500.0, weight: 1e-3, theta: 0.0, tag: 0, id: k as u64 });
+            p.push(NewParcel {
+                x,
+                y,
+                u,
+                v,
+                d: 100e-6,
+                rho: 1500.0,
+                weight: 1e-3,
+                theta: 0.0,
+                tag: 0,
+                id: k as u64,
+            });
         }
         let mut m = build(&case, Some(p));
         let mut bounces = vec![[0i32; 2]; starts.len()];
@@ -609,7 +648,10 @@ fn parcels_bounce_off_every_wall_and_corner_with_the_exact_energy_loss() {
                 }
                 corner |= flipped[0] && flipped[1];
                 let (x, y) = (m.parcels.x[k], m.parcels.y[k]);
-                assert!((0.0..0.012).contains(&x) && (0.0..0.009).contains(&y), "{wall}: ({x}, {y})");
+                assert!(
+                    (0.0..0.012).contains(&x) && (0.0..0.009).contains(&y),
+                    "{wall}: ({x}, {y})"
+                );
             }
         }
         assert!(corner, "{wall}: no parcel went into a corner");
@@ -623,10 +665,16 @@ fn parcels_bounce_off_every_wall_and_corner_with_the_exact_energy_loss() {
                 // The gas stays at rest to its solver's tolerance; the pressure gradient
                 // its round-off leaves changes a velocity of about 1 m/s by far less than
                 // 1e-9 m/s.
-                assert!((got - want).abs() <= 1e-9, "{wall}, parcel {id}: {got} against {want}");
+                assert!(
+                    (got - want).abs() <= 1e-9,
+                    "{wall}, parcel {id}: {got} against {want}"
+                );
             }
             let moving = [u0 != 0.0, v0 != 0.0];
-            assert!(moving[0] <= (bx >= 1) && moving[1] <= (by >= 1), "{wall}, parcel {id}: only {bx} and {by} bounces");
+            assert!(
+                moving[0] <= (bx >= 1) && moving[1] <= (by >= 1),
+                "{wall}, parcel {id}: only {bx} and {by} bounces"
+            );
             total += bx + by;
         }
         assert!(total >= 20, "{wall}: {total} bounces in all");

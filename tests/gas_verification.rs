@@ -537,13 +537,23 @@ fn poiseuille_wall_friction_converges_at_second_order() {
                     (gas.v.at(i, 1) - 6.0 * u_mean * xi * (1.0 - xi)).abs()
                 })
                 .fold(0.0, f64::max);
-            ((gas.g_mean - friction).abs() / friction, profile / (1.5 * u_mean))
+            (
+                (gas.g_mean - friction).abs() / friction,
+                profile / (1.5 * u_mean),
+            )
         })
         .collect();
     let order = |k: usize, f: fn(&(f64, f64)) -> f64| (f(&errors[k]) / f(&errors[k + 1])).log2();
     let friction_orders = [order(0, |e| e.0), order(1, |e| e.0)];
     let profile_orders = [order(0, |e| e.1), order(1, |e| e.1)];
-    println!("Poiseuille: errors {errors:?}, friction orders {friction_orders:?}, profile orders {profile_orders:?}");
-    assert!(friction_orders.iter().chain(&profile_orders).all(|o| (o - 2.0).abs() < 0.2));
+    println!(
+        "Poiseuille: errors {errors:?}, friction orders {friction_orders:?}, profile orders {profile_orders:?}"
+    );
+    assert!(
+        friction_orders
+            .iter()
+            .chain(&profile_orders)
+            .all(|o| (o - 2.0).abs() < 0.2)
+    );
     assert!(errors[2].0 < 2e-3, "friction off by {:.3e}", errors[2].0);
 }

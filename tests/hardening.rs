@@ -38,7 +38,11 @@ fn short_run(dir: &Path) {
     ])
     .arg(dir);
     let out = cmd.output().unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
 }
 
 /// A case bigger than the machine is refused by `check` and by `run`, before anything
@@ -56,7 +60,10 @@ fn a_case_beyond_the_machine_is_refused_with_its_memory() {
     .unwrap();
     let (code, err) = status_and_err(ddpm().arg("check").arg(&case));
     assert_eq!(code, Some(2), "{err}");
-    assert!(err.contains("needs about 8.5 TB") && err.contains("more than this machine has"), "{err}");
+    assert!(
+        err.contains("needs about 8.5 TB") && err.contains("more than this machine has"),
+        "{err}"
+    );
     let out = tmp.path().join("out");
     let (code, err) = status_and_err(ddpm().arg("run").arg(&case).arg("--out").arg(&out));
     assert_eq!(code, Some(2), "{err}");
@@ -78,7 +85,10 @@ fn a_case_name_is_not_a_path() {
             &format!("case.name=\"{name}\""),
         ]));
         assert_eq!(code, Some(2), "{name}: {err}");
-        assert!(err.contains("key `case.name`") && err.contains("plain file name"), "{err}");
+        assert!(
+            err.contains("key `case.name`") && err.contains("plain file name"),
+            "{err}"
+        );
     }
 }
 
@@ -91,16 +101,37 @@ fn thread_counts_are_bounded_in_every_command() {
     for threads in ["0", "100000"] {
         for args in [
             vec!["run", "taylor-green", "--threads", threads],
-            vec!["bench", "taylor-green", "--steps", "1", "--threads", threads],
-            vec!["study", "/nonexistent-study", "taylor-green", "--threads", threads],
-            vec!["resume", run.to_str().unwrap(), "--until", "0.01", "--threads", threads],
+            vec![
+                "bench",
+                "taylor-green",
+                "--steps",
+                "1",
+                "--threads",
+                threads,
+            ],
+            vec![
+                "study",
+                "/nonexistent-study",
+                "taylor-green",
+                "--threads",
+                threads,
+            ],
+            vec![
+                "resume",
+                run.to_str().unwrap(),
+                "--until",
+                "0.01",
+                "--threads",
+                threads,
+            ],
         ] {
             let (code, err) = status_and_err(ddpm().args(&args));
             assert_eq!(code, Some(2), "{args:?}: {err}");
             assert!(err.contains("--threads"), "{args:?}: {err}");
         }
     }
-    let (code, err) = status_and_err(ddpm().args(["study", "/nonexistent-study", "taylor-green", "--jobs", "0"]));
+    let (code, err) =
+        status_and_err(ddpm().args(["study", "/nonexistent-study", "taylor-green", "--jobs", "0"]));
     assert_eq!(code, Some(2), "{err}");
     // Nothing was written by the refused resumes.
     let case = fs::read_to_string(run.join("case.toml")).unwrap();
@@ -130,7 +161,11 @@ fn resume_refuses_what_it_cannot_do_and_keeps_the_summary() {
         let (code, err) = status_and_err(&mut cmd);
         assert_eq!(code, Some(2), "{until:?}: {err}");
         assert!(err.contains(says), "{until:?}: {err}");
-        assert_eq!(fs::read(run.join("summary.json")).unwrap(), summary, "{until:?}");
+        assert_eq!(
+            fs::read(run.join("summary.json")).unwrap(),
+            summary,
+            "{until:?}"
+        );
         assert_eq!(fs::read(run.join("case.toml")).unwrap(), case, "{until:?}");
     }
 }
@@ -149,7 +184,10 @@ fn a_refused_resume_edits_nothing() {
     let case = fs::read(run.join("case.toml")).unwrap();
     let (code, err) = status_and_err(ddpm().arg("resume").arg(&run).args(["--until", "0.25"]));
     assert_eq!(code, Some(2), "{err}");
-    assert!(err.contains("checkpoint.bin") && err.contains("CRC"), "{err}");
+    assert!(
+        err.contains("checkpoint.bin") && err.contains("CRC"),
+        "{err}"
+    );
     assert_eq!(fs::read(run.join("case.toml")).unwrap(), case);
 }
 
@@ -164,8 +202,14 @@ fn readers_of_a_run_folder_name_what_they_cannot_use() {
     let monitors = fs::read_to_string(run.join("monitors.csv")).unwrap();
     let cut = monitors.len() - 7;
     for (damaged, line) in [
-        (format!("{}\n", &monitors[..cut]), monitors[..cut].lines().count()),
-        (format!("{monitors}junk,row\n"), monitors.lines().count() + 1),
+        (
+            format!("{}\n", &monitors[..cut]),
+            monitors[..cut].lines().count(),
+        ),
+        (
+            format!("{monitors}junk,row\n"),
+            monitors.lines().count() + 1,
+        ),
     ] {
         fs::write(run.join("monitors.csv"), &damaged).unwrap();
         for cmd in ["summarize", "report", "plot"] {
@@ -182,7 +226,10 @@ fn readers_of_a_run_folder_name_what_they_cannot_use() {
         fs::write(run.join("summary.json"), junk).unwrap();
         let (code, err) = status_and_err(ddpm().arg("report").arg(&run));
         assert_eq!(code, Some(2), "{junk}: {err}");
-        assert!(err.contains("summary.json: not the summary of a run"), "{err}");
+        assert!(
+            err.contains("summary.json: not the summary of a run"),
+            "{err}"
+        );
     }
 }
 
@@ -190,8 +237,13 @@ fn readers_of_a_run_folder_name_what_they_cannot_use() {
 /// refused rather than printing NaN or panicking.
 #[test]
 fn bench_refuses_counts_it_cannot_time() {
-    for (option, n) in [("--steps", "0"), ("--steps", "18446744073709551615"), ("--warmup", "99999999999")] {
-        let (code, err) = status_and_err(ddpm().args(["bench", "taylor-green", option, n, "--no-copy"]));
+    for (option, n) in [
+        ("--steps", "0"),
+        ("--steps", "18446744073709551615"),
+        ("--warmup", "99999999999"),
+    ] {
+        let (code, err) =
+            status_and_err(ddpm().args(["bench", "taylor-green", option, n, "--no-copy"]));
         assert_eq!(code, Some(2), "{option} {n}: {err}");
         assert!(err.contains(option), "{err}");
     }
@@ -214,7 +266,10 @@ fn sigterm_stops_a_run_with_a_checkpoint() {
         .unwrap();
     let start = Instant::now();
     while !out.join("fields.pvd").exists() {
-        assert!(start.elapsed() < Duration::from_secs(60), "the run did not start");
+        assert!(
+            start.elapsed() < Duration::from_secs(60),
+            "the run did not start"
+        );
         std::thread::sleep(Duration::from_millis(20));
     }
     std::process::Command::new("kill")
@@ -236,14 +291,29 @@ fn the_stage_split_after_a_resume_is_of_its_steps() {
     let run = tmp.path().join("r");
     short_run(&run);
     // Long enough that the final outputs, timed in no stage, are a small part.
-    let out = ddpm().arg("resume").arg(&run).args(["--until", "0.044"]).output().unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let out = ddpm()
+        .arg("resume")
+        .arg(&run)
+        .args(["--until", "0.044"])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let text = String::from_utf8_lossy(&out.stdout);
     let line = text
         .lines()
         .find(|l| l.contains("the split below: the 400 steps since the resume"))
         .unwrap_or_else(|| panic!("{text}"));
-    let per_step: f64 = line.rsplit(", ").next().unwrap().trim_end_matches(" ms/step").parse().unwrap();
+    let per_step: f64 = line
+        .rsplit(", ")
+        .next()
+        .unwrap()
+        .trim_end_matches(" ms/step")
+        .parse()
+        .unwrap();
     let groups: f64 = text
         .lines()
         .filter(|l| l.starts_with("  gas ") || l.starts_with("  solids "))
@@ -252,7 +322,10 @@ fn the_stage_split_after_a_resume_is_of_its_steps() {
     // The stages are timed inside the step; the step's own bookkeeping and the outputs
     // are the rest. (Before, the split was of the resumed steps' times over all 440
     // steps: a tenth of this.)
-    assert!(groups <= per_step && groups > 0.5 * per_step, "{groups} of {per_step}: {text}");
+    assert!(
+        groups <= per_step && groups > 0.5 * per_step,
+        "{groups} of {per_step}: {text}"
+    );
 }
 
 /// A resume whose case changes the model (here the particle density) is refused unless
@@ -270,11 +343,22 @@ fn resume_refuses_a_changed_model_unless_forced() {
     fs::write(run.join("case.toml"), &changed).unwrap();
     let (code, err) = status_and_err(ddpm().arg("resume").arg(&run).args(["--until", "0.006"]));
     assert_eq!(code, Some(2), "{err}");
-    assert!(err.contains("solids.density") && err.contains("--force"), "{err}");
+    assert!(
+        err.contains("solids.density") && err.contains("--force"),
+        "{err}"
+    );
     assert_eq!(fs::read_to_string(run.join("case.toml")).unwrap(), changed);
-    let (code, err) = status_and_err(ddpm().arg("resume").arg(&run).args(["--until", "0.006", "--force"]));
+    let (code, err) = status_and_err(
+        ddpm()
+            .arg("resume")
+            .arg(&run)
+            .args(["--until", "0.006", "--force"]),
+    );
     assert_eq!(code, Some(0), "{err}");
     let summary: serde_json::Value =
         serde_json::from_str(&fs::read_to_string(run.join("summary.json")).unwrap()).unwrap();
-    assert_eq!(summary["changed_on_resume"], serde_json::json!(["solids.density"]));
+    assert_eq!(
+        summary["changed_on_resume"],
+        serde_json::json!(["solids.density"])
+    );
 }

@@ -111,12 +111,22 @@ fn haffs_cooling_converges_at_first_order_in_the_step() {
                 m.step(dt).unwrap();
             }
             let haff = theta0 / 4.0;
-            m.parcels.theta.iter().map(|th| (th - haff).abs() / haff).fold(0.0, f64::max)
+            m.parcels
+                .theta
+                .iter()
+                .map(|th| (th - haff).abs() / haff)
+                .fold(0.0, f64::max)
         })
         .collect();
-    let orders = [(errors[0] / errors[1]).log2(), (errors[1] / errors[2]).log2()];
+    let orders = [
+        (errors[0] / errors[1]).log2(),
+        (errors[1] / errors[2]).log2(),
+    ];
     println!("Haff at t = τ: errors {errors:?}, orders {orders:?}");
-    assert!(orders.iter().all(|o| (o - 1.0).abs() < 0.1), "orders {orders:?}");
+    assert!(
+        orders.iter().all(|o| (o - 1.0).abs() < 0.1),
+        "orders {orders:?}"
+    );
 }
 
 /// A parcel relaxing to the gas at rest under Schiller–Naumann drag (a single parcel of
@@ -124,45 +134,75 @@ fn haffs_cooling_converges_at_first_order_in_the_step() {
 /// the velocity with F_D of the start of the step, first order. Against the exact
 /// relaxation, du/dt = −F(|u|) u with F = 18 μ/(ρ_p d²)(1 + 0.15 Re^0.687), integrated
 /// here by RK4 in 10⁵ steps (an error far below the scheme's), the error at t = τ_p with
-/// Δt = τ_p/50, /100 and /200 falls at the expected order 1, within 0.1.
+/// Δt = τ_p/50, /100 and /200 falls at the expected order 1, within 0.1, with the gas
+/// stepped at first and at second order alike (the parcels' coupling is backward Euler in
+/// both).
 #[test]
 fn a_parcel_relaxes_to_the_gas_at_first_order_in_the_step() {
-    let extra = format!("{STILL}[solids]\nvolume_fraction = 0.0\ndrag = \"schiller-naumann\"\n");
-    let c = case(4, 4, PERIODIC, &extra);
-    let (rho_p, d, rho_g, mu) = (1500.0, 100e-6, 1.225, 1.7894e-5);
-    let tau_p = rho_p * d * d / (18.0 * mu);
-    let u0 = 0.02;
-    let f = |u: f64| {
-        let re = rho_g * d * u.abs() / mu;
-        -18.0 * mu / (rho_p * d * d) * (1.0 + 0.15 * re.powf(0.687)) * u
-    };
-    let exact = {
-        let (n, mut u) = (100_000, u0);
-        let h = tau_p / n as f64;
-        for _ in 0..n {
-            let k1 = f(u);
-            let k2 = f(u + 0.5 * h * k1);
-            let k3 = f(u + 0.5 * h * k2);
-            let k4 = f(u + h * k3);
-            u += h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
-        }
-        u
-    };
-    let errors: Vec<f64> = [50usize, 100, 200]
-        .iter()
-        .map(|&n| {
-            let mut p = Parcels::default();
-            p.push(NewParcel { x: 0.003, y: 0.003, u: u0, v: 0.0, d, rho: rho_p, weight: 1e-6, theta: 0.0, tag: 0, id: 0 });
-            let mut m: Ddpm = setup::ddpm(&c, Some(p));
+    for scheme in ["first-order", "second-order"] {
+        let extra =
+            format!("{STILL}[solids]\nvolume_fraction = 0.0\ndrag = \"schiller-naumann\"\n");
+        let c = case(4, 4, PERIODIC, &extra);
+        let c = Case::from_str(
+            &c.source,
+            "relax.toml",
+            &[format!("time.scheme=\"{scheme}\"")],
+        )
+        .unwrap();
+        let (rho_p, d, rho_g, mu) = (1500.0, 100e-6, 1.225, 1.7894e-5);
+        let tau_p = rho_p * d * d / (18.0 * mu);
+        let u0 = 0.02;
+        let f = |u: f64| {
+            let re = rho_g * d * u.abs() / mu;
+            -18.0 * mu / (rho_p * d * d) * (1.0 + 0.15 * re.powf(0.687)) * u
+        };
+        let exact = {
+            let (n, mut u) = (100_000, u0);
+            let h = tau_p / n as f64;
             for _ in 0..n {
-                m.step(tau_p / n as f64).unwrap();
+                let k1 = f(u);
+                let k2 = f(u + 0.5 * h * k1);
+                let k3 = f(u + 0.5 * h * k2);
+                let k4 = f(u + h * k3);
+                u += h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
             }
-            (m.parcels.u[0] - exact).abs() / exact
-        })
-        .collect();
-    let orders = [(errors[0] / errors[1]).log2(), (errors[1] / errors[2]).log2()];
-    println!("Stokes relaxation at t = τ_p: errors {errors:?}, orders {orders:?}");
-    assert!(orders.iter().all(|o| (o - 1.0).abs() < 0.1), "orders {orders:?}");
+            u
+        };
+        let errors: Vec<f64> = [50usize, 100, 200]
+            .iter()
+            .map(|&n| {
+                let mut p = Parcels::default();
+                p.push(NewParcel {
+                    x: 0.003,
+                    y: 0.003,
+                    u: u0,
+                    v: 0.0,
+                    d,
+                    rho: rho_p,
+                    weight: 1e-6,
+                    theta: 0.0,
+                    tag: 0,
+                    id: 0,
+                });
+                let mut m: Ddpm = setup::ddpm(&c, Some(p));
+                for _ in 0..n {
+                    m.step(tau_p / n as f64).unwrap();
+                }
+                (m.parcels.u[0] - exact).abs() / exact
+            })
+            .collect();
+        let orders = [
+            (errors[0] / errors[1]).log2(),
+            (errors[1] / errors[2]).log2(),
+        ];
+        println!(
+            "Stokes relaxation at t = τ_p, gas {scheme}: errors {errors:?}, orders {orders:?}"
+        );
+        assert!(
+            orders.iter().all(|o| (o - 1.0).abs() < 0.1),
+            "{scheme}: orders {orders:?}"
+        );
+    }
 }
 
 /// An analytic check of the KTGF viscous force itself: a shear wave u = A sin(k y) of
@@ -199,7 +239,10 @@ fn a_shear_wave_decays_at_the_rate_of_the_shear_viscosity() {
     // within a cell move together, so the projection decays as the cell means do).
     let amplitude = |m: &Ddpm| {
         let pp = &m.parcels;
-        2.0 * (0..pp.len()).map(|i| pp.u[i] * (k * pp.y[i]).sin()).sum::<f64>() / pp.len() as f64
+        2.0 * (0..pp.len())
+            .map(|i| pp.u[i] * (k * pp.y[i]).sin())
+            .sum::<f64>()
+            / pp.len() as f64
     };
     let a0 = amplitude(&m);
     let dt = 0.05 / discrete / 400.0;
@@ -224,7 +267,10 @@ fn a_shear_wave_decays_at_the_rate_of_the_shear_viscosity() {
         "shear wave: ν = {nu:.4e} m²/s, amplitude {a0:.6e} → {a:.6e}, closed form {want:.6e}; \
          decaying share {cm:.6}"
     );
-    assert!((a - want).abs() < 1e-3 * (a0 - want).abs().max(1e-30) + 1e-12, "{a} against {want}");
+    assert!(
+        (a - want).abs() < 1e-3 * (a0 - want).abs().max(1e-30) + 1e-12,
+        "{a} against {want}"
+    );
     let rate = -(((a - a0 * (1.0 - cm)) / (a0 * cm)).ln()) / (steps as f64 * dt);
     let continuum = nu * k * k;
     assert!(
@@ -260,7 +306,10 @@ fn the_shear_waves_rate_converges_at_second_order_in_the_grid() {
             let continuum = nu * k * k;
             let project = |m: &Ddpm| {
                 let pp = &m.parcels;
-                2.0 * (0..pp.len()).map(|i| pp.u[i] * (k * pp.y[i]).sin()).sum::<f64>() / pp.len() as f64
+                2.0 * (0..pp.len())
+                    .map(|i| pp.u[i] * (k * pp.y[i]).sin())
+                    .sum::<f64>()
+                    / pp.len() as f64
             };
             let a0 = project(&m);
             let steps = 400;
@@ -272,9 +321,15 @@ fn the_shear_waves_rate_converges_at_second_order_in_the_grid() {
             (rate / continuum - 1.0).abs()
         })
         .collect();
-    let orders = [(errors[0] / errors[1]).log2(), (errors[1] / errors[2]).log2()];
+    let orders = [
+        (errors[0] / errors[1]).log2(),
+        (errors[1] / errors[2]).log2(),
+    ];
     println!("shear wave in the grid: rate errors {errors:?}, orders {orders:?}");
-    assert!(orders.iter().all(|o| (o - 2.0).abs() < 0.1), "orders {orders:?}");
+    assert!(
+        orders.iter().all(|o| (o - 2.0).abs() < 0.1),
+        "orders {orders:?}"
+    );
 }
 
 /// A cloud at rest with uniform α_s and a linear Θ(x) is pushed down the granular

@@ -44,22 +44,35 @@ fn a_field_picture_shows_each_cell_in_its_colour_and_place() {
         let (rgb, w, h) = decode(&path);
         assert_eq!((w as u32, h as u32), pic.size());
         let (x0, y0, x1, y1) = pic.data_area.get().unwrap();
-        let (cw, ch) = ((x1 - x0 + 1) as f64 / g.nx as f64, (y1 - y0 + 1) as f64 / g.ny as f64);
+        let (cw, ch) = (
+            (x1 - x0 + 1) as f64 / g.nx as f64,
+            (y1 - y0 + 1) as f64 / g.ny as f64,
+        );
         for j in 0..g.ny {
             for i in 0..g.nx {
                 let px = x0 + ((i as f64 + 0.5) * cw) as i32;
                 let py = y1 - ((j as f64 + 0.5) * ch) as i32;
                 let c = scale.colour(values[g.cell(i, j)]);
                 let got = pixel(&rgb, w, px, py);
-                let close = got.iter().zip([c.0, c.1, c.2]).all(|(a, b)| a.abs_diff(b) <= 2);
-                assert!(close, "{scale:?} cell ({i}, {j}) at ({px}, {py}): {got:?} for {c:?}");
+                let close = got
+                    .iter()
+                    .zip([c.0, c.1, c.2])
+                    .all(|(a, b)| a.abs_diff(b) <= 2);
+                assert!(
+                    close,
+                    "{scale:?} cell ({i}, {j}) at ({px}, {py}): {got:?} for {c:?}"
+                );
             }
         }
         // SVG too.
         let svg = tmp.path().join("f.svg");
         plot::write(&svg, &pic).unwrap();
         let text = fs::read_to_string(&svg).unwrap();
-        assert!(text.starts_with("<svg") && text.contains("α_s at t = 0.25 s"), "{}", &text[..200]);
+        assert!(
+            text.starts_with("<svg") && text.contains("α_s at t = 0.25 s"),
+            "{}",
+            &text[..200]
+        );
     }
 }
 
@@ -68,16 +81,31 @@ fn a_field_picture_shows_each_cell_in_its_colour_and_place() {
 /// rounding of the mapping), and the size is that asked for.
 #[test]
 fn a_monitor_plot_puts_the_extremes_where_its_axis_says() {
-    let mut table = MonitorTable::new(vec!["time_s".into(), "dt_s".into(), "solids_flux_kg_m2s".into()]);
+    let mut table = MonitorTable::new(vec![
+        "time_s".into(),
+        "dt_s".into(),
+        "solids_flux_kg_m2s".into(),
+    ]);
     for k in 0..=200 {
         let t = k as f64 * 0.005;
         // Both extremes (t = 0.13 and 0.39 s) in the left half, away from the legend.
         table.push(vec![t, 1e-4, 50.0 + 20.0 * (12.0 * t).sin()]);
     }
     let values: Vec<f64> = table.rows.iter().map(|r| r[2]).collect();
-    let (vmin, vmax) = values.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
-    let mean = WindowMean { mean: 55.0, stderr: 1.0 };
-    let drawing = MonitorPlot::new(&table, vec![("solids_flux_kg_m2s".into(), Some(mean))], Some((0.5, 1.0)));
+    let (vmin, vmax) = values
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+            (a.min(v), b.max(v))
+        });
+    let mean = WindowMean {
+        mean: 55.0,
+        stderr: 1.0,
+    };
+    let drawing = MonitorPlot::new(
+        &table,
+        vec![("solids_flux_kg_m2s".into(), Some(mean))],
+        Some((0.5, 1.0)),
+    );
     let tmp = tempfile::tempdir().unwrap();
     let path = tmp.path().join("m.png");
     plot::write(&path, &drawing).unwrap();
@@ -87,14 +115,26 @@ fn a_monitor_plot_puts_the_extremes_where_its_axis_says() {
     let ((x0, y0, x1, y1), (lo, hi)) = layout[0];
     assert_eq!((lo, hi), MonitorPlot::value_range(&values, Some(mean)));
     let row = |v: f64| y0 as f64 + (hi - v) / (hi - lo) * (y1 - y0) as f64;
-    let is_curve = |p: [u8; 3]| p.iter().zip([CURVE.0, CURVE.1, CURVE.2]).all(|(a, b)| a.abs_diff(b) <= 40);
+    let is_curve = |p: [u8; 3]| {
+        p.iter()
+            .zip([CURVE.0, CURVE.1, CURVE.2])
+            .all(|(a, b)| a.abs_diff(b) <= 40)
+    };
     // The legend's sample of the curve sits in the upper right: leave that corner out.
     let rows: Vec<i32> = (y0..=y1)
         .filter(|&y| (x0..x0 + (x1 - x0) / 2).any(|x| is_curve(pixel(&rgb, w, x, y))))
         .collect();
     let (top, bottom) = (*rows.first().unwrap(), *rows.last().unwrap());
-    assert!((top as f64 - row(vmax)).abs() <= 2.0, "top row {top} for {}", row(vmax));
-    assert!((bottom as f64 - row(vmin)).abs() <= 2.0, "bottom row {bottom} for {}", row(vmin));
+    assert!(
+        (top as f64 - row(vmax)).abs() <= 2.0,
+        "top row {top} for {}",
+        row(vmax)
+    );
+    assert!(
+        (bottom as f64 - row(vmin)).abs() <= 2.0,
+        "bottom row {bottom} for {}",
+        row(vmin)
+    );
 }
 
 /// `ddpm figure` of two short runs that differ in their loading: the snapshots (one
@@ -108,15 +148,34 @@ fn figures_of_several_runs() {
         let d = tmp.path().join(a);
         let out = assert_cmd::Command::cargo_bin("ddpm")
             .unwrap()
-            .args(["run", "riser-ktgf", "--set", "grid.lx=0.024", "--set", "grid.ly=0.036"])
-            .args(["--set", "ktgf.hot_square={center=[0.012,0.018],size=0.006,theta=1.0}"])
-            .args(["--set", "time.end=0.004", "--set", "output.statistics_start=0.0"])
+            .args([
+                "run",
+                "riser-ktgf",
+                "--set",
+                "grid.lx=0.024",
+                "--set",
+                "grid.ly=0.036",
+            ])
+            .args([
+                "--set",
+                "ktgf.hot_square={center=[0.012,0.018],size=0.006,theta=1.0}",
+            ])
+            .args([
+                "--set",
+                "time.end=0.004",
+                "--set",
+                "output.statistics_start=0.0",
+            ])
             .args(["--set", "output.monitor_interval=0.001"])
             .args(["--set", &format!("solids.volume_fraction={a}"), "--out"])
             .arg(&d)
             .output()
             .unwrap();
-        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
         assert!(d.join("monitors.png").is_file(), "a run draws its monitors");
         dirs.push(d);
     }
@@ -132,15 +191,32 @@ fn figures_of_several_runs() {
             .unwrap()
     };
     for name in ["snap.png", "snap.svg"] {
-        let out = figure(&["snapshots", "--rows", "case.name"], &tmp.path().join(name));
-        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        let out = figure(
+            &["snapshots", "--rows", "case.name"],
+            &tmp.path().join(name),
+        );
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
     }
     let (_, w, h) = decode(&tmp.path().join("snap.png"));
     assert!(w > 2 * 260 && h > 200, "{w} × {h}");
-    let out = figure(&["measures", "--series", "case.name"], &tmp.path().join("m.png"));
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let out = figure(
+        &["measures", "--series", "case.name"],
+        &tmp.path().join("m.png"),
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     assert_eq!(decode(&tmp.path().join("m.png")).1, 3 * 380);
-    let out = figure(&["snapshots", "--field", "nothing"], &tmp.path().join("x.png"));
+    let out = figure(
+        &["snapshots", "--field", "nothing"],
+        &tmp.path().join("x.png"),
+    );
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("no field nothing; it has alpha_s"));
 }

@@ -130,7 +130,12 @@ fn resumed_at_its_end_keeps_the_last_picture() {
     let before = summary(&a);
     // A finished run is not run again: its summary stays that of its steps.
     let r = resume(&a, None);
-    assert_eq!(r.status.code(), Some(2), "{}", String::from_utf8_lossy(&r.stderr));
+    assert_eq!(
+        r.status.code(),
+        Some(2),
+        "{}",
+        String::from_utf8_lossy(&r.stderr)
+    );
     assert_eq!(summary(&a), before);
     fs::remove_file(a.join("alpha_s_final.png")).unwrap();
     fs::remove_file(a.join("summary.json")).unwrap();
@@ -387,24 +392,50 @@ fn restart_is_bitwise_in_every_mode() {
     ];
     let modes: [(&str, Vec<&str>); 6] = [
         ("injection", [&walls[..], &injection[..]].concat()),
-        ("mid-step", vec!["--set", "solids.gas_alpha_at=\"mid-step\""]),
-        ("implicit stress", vec!["--set", "ktgf.viscous_stress=\"implicit\""]),
-        ("algebraic-pressure", vec!["--set", "ktgf.variant=\"algebraic-pressure\""]),
-        ("transport-pressure", vec!["--set", "ktgf.variant=\"transport-pressure\""]),
-        ("transport-full", vec!["--set", "ktgf.variant=\"transport-full\""]),
+        (
+            "mid-step",
+            vec!["--set", "solids.gas_alpha_at=\"mid-step\""],
+        ),
+        (
+            "implicit stress",
+            vec!["--set", "ktgf.viscous_stress=\"implicit\""],
+        ),
+        (
+            "algebraic-pressure",
+            vec!["--set", "ktgf.variant=\"algebraic-pressure\""],
+        ),
+        (
+            "transport-pressure",
+            vec!["--set", "ktgf.variant=\"transport-pressure\""],
+        ),
+        (
+            "transport-full",
+            vec!["--set", "ktgf.variant=\"transport-full\""],
+        ),
     ];
     for (mode, extra) in modes {
         let tmp = tempfile::tempdir().unwrap();
         let (a, b) = (tmp.path().join("a"), tmp.path().join("b"));
         let with = |end: &'static str| [&extra[..], &["--set", end][..]].concat();
         let r = run(&b, &with("time.end=0.008"));
-        assert!(r.status.success(), "{mode}: {}", String::from_utf8_lossy(&r.stderr));
+        assert!(
+            r.status.success(),
+            "{mode}: {}",
+            String::from_utf8_lossy(&r.stderr)
+        );
         assert!(run(&a, &with("time.end=0.004")).status.success(), "{mode}");
         let r = resume(&a, Some("0.008"));
-        assert!(r.status.success(), "{mode}: {}", String::from_utf8_lossy(&r.stderr));
+        assert!(
+            r.status.success(),
+            "{mode}: {}",
+            String::from_utf8_lossy(&r.stderr)
+        );
         let monitors = |d: &Path| fs::read_to_string(d.join("monitors.csv")).unwrap();
         assert_eq!(monitors(&a), monitors(&b), "{mode}: the monitors differ");
-        assert!(last_fields(&a) == last_fields(&b), "{mode}: the final fields differ");
+        assert!(
+            last_fields(&a) == last_fields(&b),
+            "{mode}: the final fields differ"
+        );
         if mode == "injection" {
             // The patch let parcels in: the count grew (there is no outlet).
             let table = ddpm::simulation::MonitorTable::from_csv(&monitors(&b)).unwrap();

@@ -14,8 +14,8 @@ use super::{BAD_INPUT, load, refuse};
 use crate::io::case::{self, Case};
 use crate::io::writers::restore;
 use crate::io::{checkpoint, setup};
-use crate::models::stages::StageTimes;
 use crate::models::ddpm::PARCEL_BYTES_PER_STEP;
+use crate::models::stages::StageTimes;
 use crate::simulation::{Schedule, Simulation, step_awake};
 
 /// Where the timed steps start.

@@ -76,7 +76,10 @@ fn snapshot(dir: &Path, name: &str, time: Option<f64>) -> Result<figure::Snapsho
             .iter()
             .find(|a| a.0 == v && a.1 == 3)
             .map(|a| a.2.chunks_exact(3).map(|c| c[0].hypot(c[1])).collect()),
-        None => arrays.iter().find(|a| a.0 == name && a.1 == 1).map(|a| a.2.clone()),
+        None => arrays
+            .iter()
+            .find(|a| a.0 == name && a.1 == 1)
+            .map(|a| a.2.clone()),
     };
     let values = values.ok_or_else(|| {
         let names: Vec<&str> = arrays.iter().map(|a| a.0.as_str()).collect();
@@ -106,28 +109,43 @@ pub(crate) fn snapshots(
         let mut runs = Vec::new();
         for d in dirs {
             let s = settings(d)?;
-            runs.push((value_of(&s, rows_key), value_of(&s, columns_key), snapshot(d, field, time)?));
+            runs.push((
+                value_of(&s, rows_key),
+                value_of(&s, columns_key),
+                snapshot(d, field, time)?,
+            ));
         }
         let rows = sorted(runs.iter().map(|r| r.0.clone()).collect());
         let columns = sorted(runs.iter().map(|r| r.1.clone()).collect());
-        let all: Vec<f64> = runs.iter().flat_map(|r| r.2.values.iter().copied()).collect();
+        let all: Vec<f64> = runs
+            .iter()
+            .flat_map(|r| r.2.values.iter().copied())
+            .collect();
         let scale = match scale {
             ScaleArg::Log => Scale::log_of(&all, 4.0),
             ScaleArg::Linear => Scale::linear_of(&all),
         };
-        let mut panels: Vec<Vec<Option<figure::Snapshot>>> =
-            rows.iter().map(|_| columns.iter().map(|_| None).collect()).collect();
+        let mut panels: Vec<Vec<Option<figure::Snapshot>>> = rows
+            .iter()
+            .map(|_| columns.iter().map(|_| None).collect())
+            .collect();
         for (r, c, s) in runs {
             let (i, j) = (
                 rows.iter().position(|x| *x == r).expect("a row of its own"),
-                columns.iter().position(|x| *x == c).expect("a column of its own"),
+                columns
+                    .iter()
+                    .position(|x| *x == c)
+                    .expect("a column of its own"),
             );
             panels[i][j] = Some(s);
         }
         Ok(figure::SnapshotGrid {
             field: field.to_string(),
             row_labels: rows.iter().map(|r| format!("{rows_key} = {r}")).collect(),
-            column_labels: columns.iter().map(|c| format!("{columns_key} = {c}")).collect(),
+            column_labels: columns
+                .iter()
+                .map(|c| format!("{columns_key} = {c}"))
+                .collect(),
             panels,
             scale,
         })
@@ -142,15 +160,18 @@ pub(crate) fn measures(dirs: &[PathBuf], against: &str, series_key: &str, out: &
         for d in dirs {
             let s = settings(d)?;
             let x = value_of(&s, against);
-            let x: f64 = x
-                .parse()
-                .map_err(|_| format!("{}: the key {against} is `{x}`, not a number", d.display()))?;
+            let x: f64 = x.parse().map_err(|_| {
+                format!("{}: the key {against} is `{x}`, not a number", d.display())
+            })?;
             let path = d.join("summary.json");
             let summary: serde_json::Value = serde_json::from_str(
                 &std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?,
             )
             .map_err(|e| format!("{}: {e}", path.display()))?;
-            points.entry(value_of(&s, series_key)).or_default().push((x, summary));
+            points
+                .entry(value_of(&s, series_key))
+                .or_default()
+                .push((x, summary));
         }
         let measures = MEASURES
             .iter()

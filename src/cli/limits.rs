@@ -48,7 +48,9 @@ pub(crate) fn time(option: &str, t: f64) -> Result<f64, String> {
     if t.is_finite() && t >= 0.0 {
         Ok(t)
     } else {
-        Err(format!("{option} must be a finite time ≥ 0 in seconds, got {t}"))
+        Err(format!(
+            "{option} must be a finite time ≥ 0 in seconds, got {t}"
+        ))
     }
 }
 

@@ -2,8 +2,8 @@
 //! output folder, with the progress on the terminal, the field outputs, checkpoints on
 //! a schedule and at Ctrl-C, and the summary at the end.
 
-use super::summary::{averaged, print_summary};
 use super::limits;
+use super::summary::{averaged, print_summary};
 use super::{BAD_INPUT, RunArgs, load, refuse};
 use crate::io::writers::{FieldWriter, restore, write_checkpoint};
 use std::io::IsTerminal;
@@ -15,10 +15,10 @@ use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
 use serde_json::json;
 
 use crate::io::case::{self, Case};
-use crate::io::{checkpoint, compare};
 use crate::io::output::{prepare_folder, write_atomic};
-use crate::io::{memory, setup};
 use crate::io::vtk;
+use crate::io::{checkpoint, compare};
+use crate::io::{memory, setup};
 use crate::models::Monitor;
 use crate::simulation::verification;
 use crate::simulation::{MonitorTable, Observer, Progress, Schedule, Simulation};
@@ -255,7 +255,11 @@ static TERMINATED: AtomicBool = AtomicBool::new(false);
 /// The conventional exit status of a run stopped by a signal: 128 + its number (130
 /// for Ctrl-C, 143 for SIGTERM).
 pub(crate) fn stop_status() -> u8 {
-    if TERMINATED.load(Ordering::SeqCst) { 143 } else { 130 }
+    if TERMINATED.load(Ordering::SeqCst) {
+        143
+    } else {
+        130
+    }
 }
 
 /// Ctrl-C (SIGINT) and SIGTERM stop the run after the step it is in, with a checkpoint
@@ -308,7 +312,11 @@ fn may_change_on_resume(key: &str) -> bool {
 /// one the checkpoint was made with (but for its end, step and outputs; `force` goes on
 /// and the summary records the change). Only then is the new end written to the
 /// folder's `case.toml`.
-pub(crate) fn resume(args: ResumeArgs, console: Console, pool: Option<&rayon::ThreadPool>) -> ExitCode {
+pub(crate) fn resume(
+    args: ResumeArgs,
+    console: Console,
+    pool: Option<&rayon::ThreadPool>,
+) -> ExitCode {
     let refused = |e: String| {
         eprintln!("error: {e}");
         ExitCode::from(BAD_INPUT)
@@ -333,7 +341,10 @@ pub(crate) fn resume(args: ResumeArgs, console: Console, pool: Option<&rayon::Th
     };
     // The new end as an override of the folder's case (Rust's shortest round-trip form,
     // which TOML reads back as the same number).
-    let set: Vec<String> = args.until.map(|t| vec![format!("time.end={t:?}")]).unwrap_or_default();
+    let set: Vec<String> = args
+        .until
+        .map(|t| vec![format!("time.end={t:?}")])
+        .unwrap_or_default();
     let case = match Case::from_file(&dir.join("case.toml"), &set) {
         Ok(c) => c,
         Err(mut e) => {

@@ -1,10 +1,10 @@
 //! `ddpm study`: a campaign of cases, each into its own folder, runs side by side,
 //! resumed where a run stopped, and the combined report.
 
+use super::limits;
 use super::run::{
     Console, ResumeArgs, STOP, execute, on_pool_of, resume, start_folder, stop_status,
 };
-use super::limits;
 use super::{BAD_INPUT, load, refuse};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;

@@ -56,7 +56,9 @@ pub fn parse(bytes: &[u8]) -> Result<(serde_json::Value, Vec<u8>), String> {
     }
     let version = word(8);
     if version != VERSION {
-        return Err(format!("version {version}, this ddpm reads version {VERSION}"));
+        return Err(format!(
+            "version {version}, this ddpm reads version {VERSION}"
+        ));
     }
     let hl = word(12) as usize;
     let (Some(head), Some(len)) = (body.get(16..16 + hl), body.get(16 + hl..24 + hl)) else {

@@ -112,7 +112,10 @@ mod tests {
         let tmp = tempfile::tempdir().unwrap();
         let missing = tmp.path().join("no-such-folder").join("a.json");
         let e = write_atomic(&missing, b"{}").unwrap_err();
-        assert!(e.to_string().contains(&missing.display().to_string()), "{e}");
+        assert!(
+            e.to_string().contains(&missing.display().to_string()),
+            "{e}"
+        );
         let folder = tmp.path().join("b.json");
         fs::create_dir(&folder).unwrap();
         fs::write(folder.join("x"), "x").unwrap();

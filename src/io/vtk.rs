@@ -100,7 +100,11 @@ pub fn write_vti(path: &Path, grid: &Grid, fields: &[OutputField], time: f64) ->
 pub fn write_vtp(path: &Path, points: &PointOutput, time: f64) -> io::Result<()> {
     let n = points.positions.len();
     let mut ap = Appended::new();
-    ap.array_f64("Points", 3, points.positions.iter().flat_map(|p| [p[0], p[1], 0.0]));
+    ap.array_f64(
+        "Points",
+        3,
+        points.positions.iter().flat_map(|p| [p[0], p[1], 0.0]),
+    );
     let points_xml = ap.take_xml();
     ap.array_i64("connectivity", 0..n as i64);
     ap.array_i64("offsets", 1..=n as i64);
@@ -116,8 +120,14 @@ pub fn write_vtp(path: &Path, points: &PointOutput, time: f64) -> io::Result<()>
     }
     let data = ap.take_xml();
     let defaults: String = [
-        points.scalars.first().map(|s| format!(" Scalars=\"{}\"", s.0)),
-        points.vectors.first().map(|v| format!(" Vectors=\"{}\"", v.0)),
+        points
+            .scalars
+            .first()
+            .map(|s| format!(" Scalars=\"{}\"", s.0)),
+        points
+            .vectors
+            .first()
+            .map(|v| format!(" Vectors=\"{}\"", v.0)),
     ]
     .into_iter()
     .flatten()
@@ -230,7 +240,9 @@ pub fn read_vti(path: &Path) -> Result<(Grid, f64, Vec<(String, usize, Vec<f64>)
             let a = decl.find(&key)? + key.len();
             Some(decl[a..a + decl[a..].find('"')?].to_string())
         };
-        let (Some(name), Some(comp), Some(offset)) = (get("Name"), get("NumberOfComponents"), get("offset")) else {
+        let (Some(name), Some(comp), Some(offset)) =
+            (get("Name"), get("NumberOfComponents"), get("offset"))
+        else {
             continue;
         };
         let (comp, offset): (usize, usize) = (

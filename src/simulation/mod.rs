@@ -9,9 +9,9 @@ pub mod verification;
 use std::time::Instant;
 
 use crate::fields::state::{StateError, StateReader, StateWriter};
-use crate::platform::threads::awake;
 use crate::models::stages::StageTimes;
 use crate::models::{Model, ModelError, Monitor, StepReport};
+use crate::platform::threads::awake;
 
 /// When something happens during a run.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -405,8 +405,7 @@ impl MonitorTable {
     /// [`MonitorTable::from_csv`] of the file at `path`; an error names the file (and
     /// the line).
     pub fn read(path: &std::path::Path) -> Result<Self, String> {
-        let text =
-            std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+        let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
         Self::from_csv(&text).map_err(|e| format!("{}: {e}", path.display()))
     }
 
@@ -421,7 +420,6 @@ impl MonitorTable {
 pub fn step_awake<M: Model + ?Sized>(model: &mut M, dt: f64) -> Result<StepReport, ModelError> {
     awake(|| model.step(dt))
 }
-
 
 #[cfg(test)]
 mod tests {

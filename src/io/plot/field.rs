@@ -34,7 +34,11 @@ impl Scale {
     /// The logarithmic scale over the positive values, at most `decades` below the
     /// largest.
     pub fn log_of(values: &[f64], decades: f64) -> Scale {
-        let hi = values.iter().copied().filter(|v| v.is_finite()).fold(0.0, f64::max);
+        let hi = values
+            .iter()
+            .copied()
+            .filter(|v| v.is_finite())
+            .fold(0.0, f64::max);
         if hi <= 0.0 {
             return Scale::Log { lo: 1e-6, hi: 1.0 };
         }
@@ -84,7 +88,9 @@ pub fn finite_range(values: &[f64]) -> (f64, f64) {
         .iter()
         .copied()
         .filter(|v| v.is_finite())
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+            (a.min(v), b.max(v))
+        });
     if lo <= hi { (lo, hi) } else { (0.0, 1.0) }
 }
 

@@ -125,7 +125,10 @@ impl Drawing for MeasurePlot {
                 .collect();
             let (x0, x1) = super::field::finite_range(&xs);
             let (y0, y1) = super::field::finite_range(&ys);
-            let (px, py) = ((x1 - x0).max(1e-12) * 0.08, (y1 - y0).max(1e-12 * y1.abs().max(1.0)) * 0.08);
+            let (px, py) = (
+                (x1 - x0).max(1e-12) * 0.08,
+                (y1 - y0).max(1e-12 * y1.abs().max(1.0)) * 0.08,
+            );
             let mut chart = ChartBuilder::on(area)
                 .margin(12)
                 .x_label_area_size(40)
@@ -154,7 +157,10 @@ impl Drawing for MeasurePlot {
                     }))
                     .map_err(err)?;
                 chart
-                    .draw_series(LineSeries::new(s.points.iter().map(|&(x, m, _)| (x, m)), colour))
+                    .draw_series(LineSeries::new(
+                        s.points.iter().map(|&(x, m, _)| (x, m)),
+                        colour,
+                    ))
                     .map_err(err)?
                     .label(s.label.clone())
                     .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], colour));

@@ -48,12 +48,16 @@ pub trait Drawing {
 pub fn write(path: &Path, d: &impl Drawing) -> io::Result<()> {
     font();
     let (w, h) = d.size();
-    let bytes = if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("svg")) {
+    let bytes = if path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("svg"))
+    {
         let mut svg = String::new();
         {
             let root = SVGBackend::with_string(&mut svg, (w, h)).into_drawing_area();
             d.draw(&root).map_err(io::Error::other)?;
-            root.present().map_err(|e| io::Error::other(e.to_string()))?;
+            root.present()
+                .map_err(|e| io::Error::other(e.to_string()))?;
         }
         svg.into_bytes()
     } else {
@@ -61,7 +65,8 @@ pub fn write(path: &Path, d: &impl Drawing) -> io::Result<()> {
         {
             let root = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
             d.draw(&root).map_err(io::Error::other)?;
-            root.present().map_err(|e| io::Error::other(e.to_string()))?;
+            root.present()
+                .map_err(|e| io::Error::other(e.to_string()))?;
         }
         png_bytes(&rgb, w, h)?
     };
@@ -158,8 +163,14 @@ mod tests {
     #[test]
     fn names_carry_their_units() {
         assert_eq!(axis_label("solids_flux_kg_m2s"), "solids flux (kg/(m² s))");
-        assert_eq!(axis_label("theta_mass_avg_m2_s2"), "mass-averaged Θ (m²/s²)");
-        assert_eq!(axis_label("superficial_velocity_m_s"), "superficial velocity (m/s)");
+        assert_eq!(
+            axis_label("theta_mass_avg_m2_s2"),
+            "mass-averaged Θ (m²/s²)"
+        );
+        assert_eq!(
+            axis_label("superficial_velocity_m_s"),
+            "superficial velocity (m/s)"
+        );
         assert_eq!(axis_label("alpha_std"), "std of α_s");
         assert_eq!(axis_label("parcels"), "parcels");
         assert_eq!(tick(0.0123), "0.0123");

@@ -60,14 +60,21 @@ impl<'a> MonitorPlot<'a> {
             lo = lo.min(m.mean - e);
             hi = hi.max(m.mean + e);
         }
-        let pad = if hi > lo { 0.05 * (hi - lo) } else { 0.5 * lo.abs().max(1.0) };
+        let pad = if hi > lo {
+            0.05 * (hi - lo)
+        } else {
+            0.5 * lo.abs().max(1.0)
+        };
         (lo - pad, hi + pad)
     }
 }
 
 impl Drawing for MonitorPlot<'_> {
     fn size(&self) -> (u32, u32) {
-        (WIDTH, self.panels.len().max(1) as u32 * PANEL_HEIGHT + X_LABELS)
+        (
+            WIDTH,
+            self.panels.len().max(1) as u32 * PANEL_HEIGHT + X_LABELS,
+        )
     }
 
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
@@ -82,10 +89,17 @@ impl Drawing for MonitorPlot<'_> {
         let mut layout = Vec::new();
         for (k, (name, mean)) in self.panels.iter().enumerate() {
             let last = k + 1 == n;
-            let height = if last { h - k as u32 * PANEL_HEIGHT } else { PANEL_HEIGHT };
+            let height = if last {
+                h - k as u32 * PANEL_HEIGHT
+            } else {
+                PANEL_HEIGHT
+            };
             let (panel, below) = rest.split_vertically(height);
             rest = below;
-            let c = self.table.column(name).ok_or_else(|| format!("no monitor {name}"))?;
+            let c = self
+                .table
+                .column(name)
+                .ok_or_else(|| format!("no monitor {name}"))?;
             let values: Vec<f64> = self.table.rows.iter().map(|r| r[c]).collect();
             let (lo, hi) = Self::value_range(&values, *mean);
             let mut chart = ChartBuilder::on(&panel)
@@ -148,7 +162,9 @@ impl Drawing for MonitorPlot<'_> {
                     ))
                     .map_err(err)?
                     .label(format!("mean {} ± {}", tick(m.mean), tick(e)))
-                    .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], MEAN.stroke_width(2)));
+                    .legend(|(x, y)| {
+                        PathElement::new(vec![(x, y), (x + 18, y)], MEAN.stroke_width(2))
+                    });
             }
             chart
                 .configure_series_labels()
