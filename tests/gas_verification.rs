@@ -557,3 +557,111 @@ fn poiseuille_wall_friction_converges_at_second_order() {
     );
     assert!(errors[2].0 < 2e-3, "friction off by {:.3e}", errors[2].0);
 }
+
+/// The gas volume budget of an open channel: a wall–inlet–wall bottom (the patch lets in
+/// v_in over x ∈ [0.01, 0.03) m), a no-slip left wall, a free-slip right wall and a
+/// pressure outlet on top, with a prescribed α_g that moves and whose total changes in
+/// time, and a drag toward solids. Every step, with either time scheme, the discrete
+/// continuity equation holds in every cell to the pressure solve's tolerance (as in the
+/// periodic test above), and so the whole domain's budget closes:
+/// Σ V ∂α/∂t (BDF) = Σ_bottom α v Δx − Σ_top α v Δx, to 1e-11 of the inflow. The inlet
+/// faces carry exactly v_in, the walls exactly nothing.
+#[test]
+fn an_open_channel_keeps_its_gas_volume_budget() {
+    use ddpm::boundary::{Patch, Side};
+    for scheme in [TimeScheme::FirstOrder, TimeScheme::SecondOrder] {
+        let (nx, ny, w, h) = (20, 40, 0.04, 0.08);
+        let grid = Grid::new(nx, ny, w, h);
+        let v_in = 1.5;
+        let bcs = Boundaries {
+            left: Boundary::NoSlipWall,
+            right: Boundary::FreeSlipWall,
+            bottom: Boundary::NoSlipWall,
+            top: Boundary::PressureOutlet { pressure: 0.0 },
+            ..Boundaries::periodic()
+        }
+        .with_patch(Patch {
+            side: Side::Bottom,
+            start: 0.01,
+            end: 0.03,
+            gas: Boundary::VelocityInlet {
+                velocity: [0.0, v_in],
+            },
+            solids: None,
+        });
+        let settings = GasSettings {
+            time_scheme: scheme,
+            pressure_tolerance: 1e-12,
+            ..GasSettings::default()
+        };
+        // The solids fill up (α_g falls by 0.5 %/ms) under a travelling wave.
+        let alpha_at = |t: f64| {
+            CellField::from_fn(&grid, |x, y| {
+                0.85 - 5.0 * t - 0.1 * (PI * x / w).sin() * (2.0 * PI * (y - 0.6 * t) / h).sin()
+            })
+        };
+        let mut gas = GasSolver::new(grid.clone(), bcs, settings, alpha_at(0.0));
+        let mut coupling = Coupling::none(&grid);
+        coupling.k_x =
+            XFaceField::from_fn(&grid, |x, y| 400.0 + 300.0 * (x * 80.0 + y * 31.0).sin());
+        coupling.k_y =
+            YFaceField::from_fn(&grid, |x, y| 400.0 + 300.0 * (x * 47.0 - y * 63.0).cos());
+        coupling.us_y = YFaceField::from_fn(&grid, |x, _| -0.3 + 0.2 * (x * 120.0).sin());
+        let dt = 2e-4;
+        let on_patch = |i: usize| {
+            let x = (i as f64 + 0.5) * grid.dx;
+            (0.01..0.03).contains(&x)
+        };
+        let mut hist = vec![alpha_at(0.0)];
+        for n in 1..=30 {
+            let next = alpha_at(n as f64 * dt);
+            gas.step(dt, &next, &coupling).unwrap();
+            hist.push(next);
+            let (c0, c1, c2) = if scheme == TimeScheme::SecondOrder && n > 1 {
+                (1.5, -2.0, 0.5)
+            } else {
+                (1.0, -1.0, 0.0)
+            };
+            let (cur, prev, prev2) = (&hist[n], &hist[n - 1], &hist[n.saturating_sub(2)]);
+            for i in 0..nx {
+                assert_eq!(gas.v.at(i, 0), if on_patch(i) { v_in } else { 0.0 });
+            }
+            for j in 0..ny {
+                assert_eq!(gas.u.at(0, j), 0.0);
+                assert_eq!(gas.u.at(nx, j), 0.0);
+            }
+            let (mut worst, mut scale2, mut storage) = (0.0f64, 0.0f64, 0.0);
+            for j in 0..ny {
+                for i in 0..nx {
+                    let flux_x = |ii| face_alpha_x(cur, &grid, &bcs, ii, j) * gas.u.at(ii, j);
+                    let flux_y = |jj| face_alpha_y(cur, &grid, &bcs, i, jj) * gas.v.at(i, jj);
+                    let div = (flux_x(i + 1) - flux_x(i)) / grid.dx
+                        + (flux_y(j + 1) - flux_y(j)) / grid.dy;
+                    let mag = (flux_x(i + 1).abs() + flux_x(i).abs()) / grid.dx
+                        + (flux_y(j + 1).abs() + flux_y(j).abs()) / grid.dy;
+                    scale2 += mag * mag;
+                    let dadt = (c0 * cur.at(i, j) + c1 * prev.at(i, j) + c2 * prev2.at(i, j)) / dt;
+                    worst = worst.max((div + dadt).abs());
+                    storage += grid.cell_volume() * dadt;
+                }
+            }
+            assert!(
+                worst < 1e-11 * scale2.sqrt(),
+                "{scheme:?} step {n}: cell residual {worst:.3e}"
+            );
+            // Per unit depth: volumes are areas, fluxes are per metre of side.
+            let side_flux = |j: usize| -> f64 {
+                (0..nx)
+                    .map(|i| face_alpha_y(cur, &grid, &bcs, i, j) * gas.v.at(i, j) * grid.dx)
+                    .sum()
+            };
+            let (inflow, outflow) = (side_flux(0), side_flux(ny));
+            assert!(
+                (storage - (inflow - outflow)).abs() < 1e-11 * inflow,
+                "{scheme:?} step {n}: storage {storage:e}, in {inflow:e}, out {outflow:e}"
+            );
+            // The domain fills with solids: more gas leaves than enters.
+            assert!(outflow > inflow, "{scheme:?} step {n}");
+        }
+    }
+}
