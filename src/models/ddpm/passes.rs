@@ -1270,7 +1270,10 @@ mod tests {
                 type Wide = unsafe fn(&Ahead, &mut [f64], &mut [u32]);
                 #[cfg(target_arch = "x86_64")]
                 for (w, wide) in [
-                    (crate::platform::simd::Width::Avx2, nearest_ahead_avx2 as Wide),
+                    (
+                        crate::platform::simd::Width::Avx2,
+                        nearest_ahead_avx2 as Wide,
+                    ),
                     (crate::platform::simd::Width::Avx512, nearest_ahead_avx512),
                 ] {
                     if crate::platform::simd::supports(w) {
