@@ -4,6 +4,7 @@ use ddpm::io::case::Case;
 use ddpm::io::setup;
 use ddpm::models::Model;
 use ddpm::models::ddpm::Ddpm;
+use ddpm::parcels::random::{Purpose, Stream};
 use ddpm::parcels::{NewParcel, Parcels, SortScratch};
 
 mod common;
@@ -989,4 +990,83 @@ fn mid_step_gas_sees_the_parcels_half_a_step_ahead() {
             "{left}, {deposition}: the move changed α_g by {moved_by:.2e} only"
         );
     }
+}
+
+/// A blob of solids near packing, α_s ≈ 0.6 over 6 × 6 of 16 × 16 periodic cells (20
+/// parcels a cell placed at random, Θ = 0.01 m²/s²), in gas at 1 m/s with gravity: 100
+/// steps of 1e-5 s with BDF1 for the gas and the given KTGF variant. Returns the worst
+/// step's departure of the mixture momentum from the external forces (relative to
+/// |G| V Δt, x and y) and the parcel count and mass before and after.
+fn dense_blob_budget(variant: &str) -> ([f64; 2], [usize; 2], [f64; 2]) {
+    let text = riser_case(16, 16, &format!("[ktgf]\nvariant = \"{variant}\"\n"))
+        .source
+        .replace("superficial_velocity = 5.0", "superficial_velocity = 1.0")
+        .replace("volume_fraction = 0.01", "volume_fraction = 0.0");
+    let case = Case::from_str(&text, "t.toml", &["time.scheme=first-order".to_string()]).unwrap();
+    let g = case.grid.clone();
+    let (d, n): (f64, usize) = (100e-6, 36 * 20);
+    let weight = 0.6 * 36.0 * g.cell_volume() / (n as f64 * std::f64::consts::PI / 6.0 * d.powi(3));
+    let mut rng = Stream::new(9, Purpose::InitialPositions, 1);
+    let mut p = Parcels::default();
+    for id in 0..n {
+        p.push(NewParcel {
+            x: (5.0 + 6.0 * rng.uniform()) * g.dx,
+            y: (5.0 + 6.0 * rng.uniform()) * g.dy,
+            u: 0.0,
+            v: 0.0,
+            d,
+            rho: 1500.0,
+            weight,
+            theta: 0.01,
+            tag: 0,
+            id: id as u64,
+        });
+    }
+    let mut m = build(&case, Some(p));
+    let (n0, mass0) = (m.parcels.len(), m.parcels.total_mass());
+    let mut worst = [0.0f64; 2];
+    for _ in 0..100 {
+        let e = momentum_step(&mut m, 1e-5);
+        worst = [worst[0].max(e[0]), worst[1].max(e[1])];
+    }
+    assert!(m.counters.g0_cap > 0, "the blob is dense enough to cap g0");
+    (
+        worst,
+        [n0, m.parcels.len()],
+        [mass0, m.parcels.total_mass()],
+    )
+}
+
+/// Near packing, under the granular pressure alone (algebraic or transported Θ), the
+/// parcel count and mass are kept exactly and the mixture momentum changes only by the
+/// mean pressure gradient and gravity, to round-off (1e-9 of |G| V Δt, as in the dilute
+/// riser above), with g0 at its cap in part of the blob.
+#[test]
+fn a_dense_blob_keeps_the_mixture_momentum_under_the_granular_pressure() {
+    for variant in ["algebraic-pressure", "transport-pressure"] {
+        let (worst, count, mass) = dense_blob_budget(variant);
+        println!(
+            "dense blob, {variant}: worst step {:.3e}, {:.3e} of |G| V Δt",
+            worst[0], worst[1]
+        );
+        assert_eq!(count[0], count[1]);
+        assert_eq!(mass[0], mass[1]);
+        assert!(worst[0] < 1e-9 && worst[1] < 1e-9, "{variant}: {worst:?}");
+    }
+}
+
+/// The same blob under the full KTGF stress. Fails: the mixture momentum departs by
+/// about 1 % of |G| V Δt a step in x and y (9 % and 61 % over a background of
+/// α_s = 0.002 without smoothing), where the dilute riser with the same variant keeps it
+/// to round-off: the dense limit's open momentum balance, to be closed by the model and
+/// then run here.
+#[test]
+#[ignore = "fails: the full stress does not keep the mixture momentum near packing (the dense limit's open balance)"]
+fn a_dense_blob_keeps_the_mixture_momentum_under_the_full_stress() {
+    let (worst, _, _) = dense_blob_budget("transport-full");
+    println!(
+        "dense blob, transport-full: worst step {:.3e}, {:.3e} of |G| V Δt",
+        worst[0], worst[1]
+    );
+    assert!(worst[0] < 1e-9 && worst[1] < 1e-9, "{worst:?}");
 }

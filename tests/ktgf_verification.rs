@@ -439,9 +439,9 @@ fn dense_blob_near_packing_stays_finite() {
 /// section, 24 × 48 cells of 1.5 mm, for 0.4 s): Θ stays finite and positive
 /// everywhere, and no transported Θ_p needs the limiter Θ_max. (Its conduction taken
 /// explicitly overshot in the cells below α_s ≈ 1.4e-3, and thousands of parcels a
-/// step sat at Θ_max; `results/theta-conduction-check/`. The algebraic Θ is clipped
-/// in about a third of its cell evaluations here, from the 1/α_s growth of its root in
-/// nearly empty cells (ARCHITECTURE.md), so its mean is no reference for the others.)
+/// step sat at Θ_max.) The algebraic Θ is clipped in about a third of its cell
+/// evaluations here, from the 1/α_s growth of its root in nearly empty cells
+/// (ARCHITECTURE.md), so its mean is no reference for the others.
 #[test]
 fn three_variants_run_the_riser() {
     let (mut avg, mut clips) = (Vec::new(), Vec::new());
