@@ -1070,3 +1070,93 @@ fn a_dense_blob_keeps_the_mixture_momentum_under_the_full_stress() {
     );
     assert!(worst[0] < 1e-9 && worst[1] < 1e-9, "{worst:?}");
 }
+
+/// The whole DDPM in the time step: the riser of 16 × 32 cells with the KTGF's full
+/// stress and a hot square, area-weighting deposition and the shipped BDF2 gas, run to
+/// 0.02 s in 100, 200 and 400 steps against 3200. The gas velocity (L2 over the faces),
+/// the parcels' heights and their Θ_p (root-mean-square over the parcels, matched by
+/// id) each converge at order 1 (the parcels' backward Euler), within 0.25 (the
+/// reference's own error lifts the second order by about log2(15/14) = 0.1).
+/// With the default nearest-cell deposition the parcels' heights converge too, but the
+/// gas velocity does not (its distance stays at 7e-2 to 1e-1 m/s): a parcel crossing a cell
+/// face moves its whole volume at once, at a step that depends on Δt.
+#[test]
+fn the_whole_ddpm_converges_at_first_order_in_the_step() {
+    let ktgf = "[ktgf]\nvariant = \"transport-full\"\n\
+                hot_square = { center = [0.012, 0.024], size = 0.006, theta = 0.5 }\n";
+    let source = riser_case(16, 32, ktgf).source;
+    let case = Case::from_str(
+        &source,
+        "t.toml",
+        &["solids.deposition=area-weighting".into()],
+    )
+    .unwrap();
+    assert_eq!(
+        case.gas.time_scheme,
+        ddpm::models::gas::TimeScheme::SecondOrder
+    );
+    let t_end = 0.02;
+    let run = |steps: usize| {
+        let mut m = build(&case, None);
+        for _ in 0..steps {
+            m.step(t_end / steps as f64).unwrap();
+        }
+        m
+    };
+    // A parcel field in the order of the ids.
+    let by_id = |m: &Ddpm, field: &[f64]| {
+        let mut v: Vec<(u64, f64)> = m
+            .parcels
+            .id
+            .iter()
+            .copied()
+            .zip(field.iter().copied())
+            .collect();
+        v.sort_by_key(|x| x.0);
+        v.into_iter().map(|x| x.1).collect::<Vec<f64>>()
+    };
+    let rms = |a: &[f64], b: &[f64], wrap: Option<f64>| {
+        let sum: f64 = a
+            .iter()
+            .zip(b)
+            .map(|(x, y)| {
+                let d = (x - y).abs();
+                wrap.map_or(d, |l| d.min(l - d)).powi(2)
+            })
+            .sum();
+        (sum / a.len() as f64).sqrt()
+    };
+    let reference = run(3200);
+    let ly = case.grid.ly();
+    let errors: Vec<[f64; 3]> = [100, 200, 400]
+        .iter()
+        .map(|&n| {
+            let m = run(n);
+            assert_eq!(m.parcels.len(), reference.parcels.len());
+            [
+                rms(&m.gas.v.data, &reference.gas.v.data, None),
+                rms(
+                    &by_id(&m, &m.parcels.y),
+                    &by_id(&reference, &reference.parcels.y),
+                    Some(ly),
+                ),
+                rms(
+                    &by_id(&m, &m.parcels.theta),
+                    &by_id(&reference, &reference.parcels.theta),
+                    None,
+                ),
+            ]
+        })
+        .collect();
+    for (q, name) in ["gas v", "parcel y", "Θ_p"].iter().enumerate() {
+        let e: Vec<f64> = errors.iter().map(|e| e[q]).collect();
+        let orders = [(e[0] / e[1]).log2(), (e[1] / e[2]).log2()];
+        println!(
+            "{name}: errors {:.3e} {:.3e} {:.3e}, orders {:.2} {:.2}",
+            e[0], e[1], e[2], orders[0], orders[1]
+        );
+        for o in orders {
+            assert!((o - 1.0).abs() < 0.25, "{name}: {e:?}");
+        }
+    }
+}
