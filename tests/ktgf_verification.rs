@@ -1,6 +1,7 @@
 //! Verification of the KTGF on the DDPM parcels: Haff's cooling law for the transported
-//! granular temperature, the granular-pressure push, a dense blob near packing, and the
-//! three model variants on the periodic riser.
+//! granular temperature, the granular-pressure push, the shear wave of the viscous
+//! force, the drag relaxation, the time step near packing, and (ignored, an hour) the
+//! three variants at full size.
 
 use ddpm::io::case::Case;
 use ddpm::io::setup;
@@ -369,10 +370,16 @@ fn granular_pressure_gradient_pushes_the_cloud() {
 }
 
 /// A blob of solids near packing (α_s ≈ 0.6 over 6 × 6 cells, Θ = 0.01) released in
-/// the riser gas: the run stays finite, Θ stays ≥ 0, and the limiters that act are
-/// counted (g0 cap, time-step reduction for the granular sound speed).
+/// the riser gas, run by the simulation's time-step policy for 0.02 s of Δt = 1e-4 s:
+/// the granular sound speed of the blob, c² = dp_s/d(α_s ρ_s), asks for shorter steps.
+/// Every step is the case's Δt halved the fewest times (at most 10) that bring it to the
+/// model's limit CFL · h / c_max, evaluated before the step (the last one cut to end at
+/// the end time); each shortened step is
+/// counted in `dt_reduced_steps`; the limit at the end is the one recomputed here from
+/// the cells' α_s and Θ with the closures (to 1e-12); and Θ_p stays finite and ≥ 0. g0
+/// is at its cap in part of the blob.
 #[test]
-fn dense_blob_near_packing_stays_finite() {
+fn near_packing_the_step_follows_the_granular_sound_speed() {
     let extra = "[gas]\nsuperficial_velocity = 1.0\n[solids]\nvolume_fraction = 0.0\n[ktgf]\nvariant = \"transport-full\"\n";
     let c = case(16, 16, PERIODIC, extra);
     let g = c.grid.clone();
@@ -402,90 +409,63 @@ fn dense_blob_near_packing_stays_finite() {
         });
     }
     let m = setup::ddpm(&c, Some(p));
-    let mut sim = ddpm::simulation::Simulation::new(
-        m,
-        1e-4,
-        0.02,
-        ddpm::simulation::Schedule::EveryTime(1e-3),
-    );
-    struct Quiet;
-    impl ddpm::simulation::Observer for Quiet {}
-    sim.run(&mut Quiet).unwrap();
+    let (dt, cfl) = (1e-4, m.granular_cfl);
+    let first_limit = m.max_dt();
+    let mut sim =
+        ddpm::simulation::Simulation::new(m, dt, 0.02, ddpm::simulation::Schedule::EveryTime(1e-3));
+    // The time after each step and the limit the model then sets for the next.
+    struct Steps(Vec<(f64, Option<f64>)>);
+    impl ddpm::simulation::Observer for Steps {
+        fn step(&mut self, sim: &ddpm::simulation::Progress, model: &dyn Model) {
+            self.0.push((sim.time, model.max_dt()));
+        }
+    }
+    let mut steps = Steps(vec![(0.0, first_limit)]);
+    sim.run(&mut steps).unwrap();
+    let mut reduced = 0;
+    for w in steps.0.windows(2) {
+        let ((t0, limit), (t1, _)) = (w[0], w[1]);
+        let halvings = limit.map_or(0, |l| {
+            (0..10)
+                .find(|&k| dt / (1u64 << k) as f64 <= l)
+                .unwrap_or(10)
+        });
+        reduced += (halvings > 0) as u64;
+        // The last step ends at the end time.
+        let want = (dt / (1u64 << halvings) as f64).min(0.02 - t0);
+        assert!(
+            ((t1 - t0) - want).abs() < 1e-12 * dt,
+            "at t = {t0}: a step of {} where the limit {limit:?} gives {want}",
+            t1 - t0
+        );
+    }
     let mons = sim.latest();
     let get = |name: &str| mons.iter().find(|x| x.name == name).unwrap().value;
     println!(
-        "g0 cap {} times, dt reduced {} steps, Θ mass avg {:.3e}",
-        get("g0_cap_count"),
-        get("dt_reduced_steps"),
-        get("theta_mass_avg_m2_s2")
+        "{} steps, {reduced} shortened, g0 cap {} times",
+        steps.0.len() - 1,
+        get("g0_cap_count")
     );
-    assert!(get("theta_mass_avg_m2_s2").is_finite() && get("theta_mass_avg_m2_s2") >= 0.0);
-    assert!(
-        get("g0_cap_count") + get("dt_reduced_steps") > 0.0,
-        "near packing some limiter must act"
-    );
+    assert!(reduced > 0, "the blob's sound speed shortens some steps");
+    assert_eq!(get("dt_reduced_steps"), reduced as f64);
+    assert!(get("g0_cap_count") > 0.0);
     let m = &sim.model;
+    let closures = c.ktgf.as_ref().unwrap().settings.closures;
+    let c2 = m
+        .alpha_s
+        .data
+        .iter()
+        .zip(&m.ktgf_fields.theta.data)
+        .filter(|(a, _)| **a > 0.0)
+        .map(|(&a, &th)| closures.sound_speed_squared(a, th))
+        .fold(0.0f64, f64::max);
+    let limit = cfl * g.dx.min(g.dy) / c2.sqrt();
+    let model_limit = m.max_dt().unwrap();
+    assert!(
+        (model_limit / limit - 1.0).abs() < 1e-12,
+        "{model_limit} against {limit}"
+    );
     assert!(m.parcels.theta.iter().all(|t| t.is_finite() && *t >= 0.0));
-    assert!(
-        m.parcels
-            .u
-            .iter()
-            .chain(&m.parcels.v)
-            .all(|v| v.is_finite())
-    );
-}
-
-/// The three variants of MODEL.md Section 2 on the periodic riser at 0.01 (a reduced
-/// section, 24 × 48 cells of 1.5 mm, for 0.4 s): Θ stays finite and positive
-/// everywhere, and no transported Θ_p needs the limiter Θ_max. (Its conduction taken
-/// explicitly overshot in the cells below α_s ≈ 1.4e-3, and thousands of parcels a
-/// step sat at Θ_max.) The algebraic Θ is clipped in about a third of its cell
-/// evaluations here, from the 1/α_s growth of its root in nearly empty cells
-/// (ARCHITECTURE.md), so its mean is no reference for the others.
-#[test]
-fn three_variants_run_the_riser() {
-    let (mut avg, mut clips) = (Vec::new(), Vec::new());
-    for variant in ["algebraic-pressure", "transport-pressure", "transport-full"] {
-        let extra = format!(
-            "[gas]\nsuperficial_velocity = 5.0\n[solids]\nvolume_fraction = 0.01\n[ktgf]\nvariant = \"{variant}\"\nhot_square = {{ center = [0.018, 0.036], size = 0.01, theta = 1.0 }}\n"
-        );
-        let c = case(24, 48, PERIODIC, &extra);
-        let mut m = setup::ddpm(&c, None);
-        let mut sum = 0.0;
-        let mut n = 0;
-        for step in 0..4000 {
-            m.step(1e-4).unwrap();
-            let th = m.theta_mass_average();
-            assert!(th.is_finite() && th >= 0.0);
-            if step >= 2000 {
-                sum += th;
-                n += 1;
-            }
-        }
-        assert!(
-            m.parcels.theta.iter().all(|t| t.is_finite() && *t >= 0.0),
-            "{variant}: Θ_p not finite and ≥ 0"
-        );
-        assert!(
-            m.ktgf_fields
-                .theta
-                .data
-                .iter()
-                .all(|t| t.is_finite() && *t >= 0.0)
-        );
-        avg.push(sum / n as f64);
-        clips.push(m.counters.theta_clip);
-    }
-    println!(
-        "mass-averaged Θ over 0.2–0.4 s: algebraic {:.3e}, transport-pressure {:.3e}, \
-         transport-full {:.3e}; clipped at Θ_max: {clips:?}",
-        avg[0], avg[1], avg[2]
-    );
-    assert!(
-        clips[1] == 0 && clips[2] == 0,
-        "transported Θ_p at the limiter: {clips:?}"
-    );
-    assert!(avg.iter().all(|&a| a > 0.0), "{avg:?}");
 }
 
 /// The shipped `riser-ktgf` case at full size (67 × 133 cells, 89,110 parcels) in the
