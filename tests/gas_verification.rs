@@ -665,3 +665,121 @@ fn an_open_channel_keeps_its_gas_volume_budget() {
         }
     }
 }
+
+/// The x-momentum budget of an open channel to the solvers' tolerance: periodic in x, a
+/// velocity inlet at the bottom that brings gas in with a tangential velocity u_in, a
+/// pressure outlet at the top, a prescribed α_g that moves and whose total changes, and
+/// a drag. Over one BDF1 step the interior fluxes telescope, so
+/// Σ_f V (ρα¹u¹ − ρα⁰u⁰)/Δt = Σ_f V [−α¹ ∂p¹/∂x + α¹ρg_x + K(u_s − u¹)]
+///   + Σ_bottom Δx [F u_in − 2 α_node μ (u − u_in)/Δy]          (inflow, the wall-like shear)
+///   − Σ_top Δx [max(F, 0) u − α_node μ ∂v/∂x]                 (outflow, the transpose stress)
+/// with F the node face's mass flux ½ Σ ρ α¹ vⁿ of the two y-faces beside it and, at the
+/// boundary rows, u the predictor, u* = u¹ + (α¹/M) ∂(p¹ − p⁰)/∂x, M = ρα¹/Δt + K (the
+/// predictor's fluxes are taken with the predictor). The balance holds to 1e-9 of the
+/// largest single term (the momentum solve converged to 1e-13, the pressure's to 1e-12;
+/// observed 3e-13); leaving out any one boundary term, or taking the shear at u¹ for u*,
+/// moves it by 1e-4 to 3 times that term.
+#[test]
+fn an_open_channel_keeps_its_momentum_budget() {
+    let (nx, ny, lx, ly) = (16, 24, 0.02, 0.03);
+    let grid = Grid::new(nx, ny, lx, ly);
+    let u_in = [0.3, 1.2];
+    let bcs = Boundaries {
+        bottom: Boundary::VelocityInlet { velocity: u_in },
+        top: Boundary::PressureOutlet { pressure: 0.0 },
+        ..Boundaries::periodic()
+    };
+    let settings = GasSettings {
+        time_scheme: TimeScheme::FirstOrder,
+        momentum_tolerance: 1e-13,
+        pressure_tolerance: 1e-12,
+        ..GasSettings::default()
+    };
+    let alpha_at = |t: f64| {
+        CellField::from_fn(&grid, |x, y| {
+            0.8 - 2.0 * t - 0.1 * (2.0 * PI * x / lx).sin() * (2.0 * PI * (y - 0.5 * t) / ly).sin()
+        })
+    };
+    let mut gas = GasSolver::new(grid.clone(), bcs, settings, alpha_at(0.0));
+    gas.set_velocity(
+        XFaceField::from_fn(&grid, |x, y| {
+            0.3 + 0.2 * (2.0 * PI * y / ly).sin() * (x * 300.0).cos()
+        }),
+        YFaceField::from_fn(&grid, |x, _| 1.2 + 0.3 * (2.0 * PI * x / lx).cos()),
+    );
+    let mut c = Coupling::none(&grid);
+    c.k_x = XFaceField::from_fn(&grid, |x, y| 500.0 + 400.0 * (x * 100.0 + y * 37.0).sin());
+    c.k_y = YFaceField::from_fn(&grid, |x, y| 500.0 + 400.0 * (x * 53.0 - y * 71.0).cos());
+    c.us_x = XFaceField::from_fn(&grid, |_, y| 0.1 * (y * 90.0).cos());
+    c.us_y = YFaceField::from_fn(&grid, |x, _| -0.4 + 0.2 * (x * 150.0).sin());
+    let dt = 2e-4;
+    let (rho, mu, gx) = (
+        gas.settings.density,
+        gas.settings.viscosity,
+        gas.settings.gravity[0],
+    );
+    let vol = grid.cell_volume();
+    let mut alpha_old = alpha_at(0.0);
+    for n in 1..=5 {
+        let alpha_new = alpha_at(n as f64 * dt);
+        let (u0, v0, p0) = (gas.u.clone(), gas.v.clone(), gas.p.clone());
+        gas.step(dt, &alpha_new, &c).unwrap();
+        let a1 = |i: usize, j: usize| face_alpha_x(&alpha_new, &grid, &bcs, i % nx, j);
+        let dpdx = |p: &CellField, i: usize, j: usize| {
+            (p.at(i % nx, j) - p.at((i + nx - 1) % nx, j)) / grid.dx
+        };
+        let u_star = |i: usize, j: usize| {
+            let m = rho * a1(i, j) / dt + c.k_x.at(i, j);
+            gas.u.at(i, j) + a1(i, j) / m * (dpdx(&gas.p, i, j) - dpdx(&p0, i, j))
+        };
+        let (mut lhs, mut rhs, mut largest) = (0.0, 0.0, 0.0f64);
+        let mut add = |sum: &mut f64, x: f64| {
+            *sum += x;
+            largest = largest.max(x.abs());
+        };
+        for j in 0..ny {
+            for i in 0..nx {
+                let u = gas.u.at(i, j);
+                add(
+                    &mut lhs,
+                    vol * rho
+                        * (a1(i, j) * u
+                            - face_alpha_x(&alpha_old, &grid, &bcs, i, j) * u0.at(i, j))
+                        / dt,
+                );
+                add(&mut rhs, -vol * a1(i, j) * dpdx(&gas.p, i, j));
+                add(&mut rhs, vol * a1(i, j) * rho * gx);
+                add(&mut rhs, vol * c.k_x.at(i, j) * (c.us_x.at(i, j) - u));
+            }
+        }
+        // The node faces of the boundary rows: the mass flux of the two y-faces beside x-face i.
+        let node_alpha =
+            |i: usize, j: usize| 0.5 * (alpha_new.at((i + nx - 1) % nx, j) + alpha_new.at(i, j));
+        let flux = |i: usize, j: usize| {
+            let f = |ii: usize| rho * face_alpha_y(&alpha_new, &grid, &bcs, ii, j) * v0.at(ii, j);
+            0.5 * (f((i + nx - 1) % nx) + f(i))
+        };
+        for i in 0..nx {
+            let f = flux(i, 0);
+            assert!(f > 0.0, "the inlet lets gas in");
+            add(&mut rhs, grid.dx * f * u_in[0]);
+            add(
+                &mut rhs,
+                -grid.dx * 2.0 * node_alpha(i, 0) * mu * (u_star(i, 0) - u_in[0]) / grid.dy,
+            );
+            let f = flux(i, ny);
+            add(&mut rhs, -grid.dx * f.max(0.0) * u_star(i, ny - 1));
+            let dvdx = (v0.at(i, ny) - v0.at((i + nx - 1) % nx, ny)) / grid.dx;
+            add(&mut rhs, grid.dx * node_alpha(i, ny - 1) * mu * dvdx);
+        }
+        println!(
+            "step {n}: lhs {lhs:.6e}, rhs {rhs:.6e}, residual {:.3e} of the largest term {largest:.3e}",
+            (lhs - rhs).abs() / largest
+        );
+        assert!(
+            (lhs - rhs).abs() < 1e-9 * largest,
+            "step {n}: {lhs:e} against {rhs:e}"
+        );
+        alpha_old = alpha_new;
+    }
+}
