@@ -760,32 +760,57 @@ end = 1.0
 }
 
 /// CASES.md A at 0.01 with drag only: the uniform suspension breaks into clusters
-/// within a fraction of a second; the standard deviation of α_s (the field the gas
-/// sees) at least doubles from its random-placement value. The random placement itself
-/// has a closed form: N parcels dropped uniformly into C cells put a multinomial count
-/// in each, so the unsmoothed α_s has the std ᾱ √((1 − 1/C)/λ), λ = N/C = 10 parcels a
-/// cell; the sample's std over C = 2,178 cells lies within 3 of its standard errors,
-/// 1/√(2C) relative (4.5 %), of it. A reduced domain (33 × 66 cells of 1.5 mm) keeps the
-/// test short; `slow_riser_clusters_at_full_size` runs the shipped case itself.
+/// within a fraction of a second, and the growth does not move with the time step. The
+/// random placement has a closed form: N parcels dropped uniformly into C cells put a
+/// multinomial count in each, so the unsmoothed α_s has the std ᾱ √((1 − 1/C)/λ),
+/// λ = N/C = 10 parcels a cell; the sample's std over C = 2,178 cells lies within 3 of
+/// its standard errors, 1/√(2C) relative (4.5 %), of it. Then the std of α_s (the
+/// field the gas sees) relative to its start, r(t), at 0.05, 0.1 and 0.15 s: more than
+/// 2 at 0.05 s (observed 2.37–2.47 over seeds 5–8), and the same with Δt = 1e-4 and
+/// 5e-5 s within 10 % (the seed-to-seed spread of r there is 2, 3 and 5 %; the two
+/// steps differ by 0–2.5 %): a numerical instability grows with the step. A reduced
+/// domain (33 × 66 cells of 1.5 mm) keeps the test short; `slow_riser_clusters_at_full_size`
+/// runs the shipped case itself.
 #[test]
 fn drag_only_suspension_forms_clusters() {
     let case = riser_case(33, 66, "");
-    let mut m = build(&case, None);
+    let growth = |dt: f64| {
+        let mut m = build(&case, None);
+        let std0 = monitor(&m, "alpha_std");
+        let every = (0.05 / dt).round() as usize;
+        let mut r = vec![];
+        for k in 1..=3 * every {
+            m.step(dt).unwrap();
+            if k % every == 0 {
+                r.push(monitor(&m, "alpha_std") / std0);
+            }
+        }
+        r
+    };
+    let m = build(&case, None);
     let cells = (33 * 66) as f64;
     let lambda = m.parcels.len() as f64 / cells;
-    let poisson = 0.01 * ((1.0 - 1.0 / cells) / lambda).sqrt();
+    let multinomial = 0.01 * ((1.0 - 1.0 / cells) / lambda).sqrt();
     let raw0 = monitor(&m, "alpha_std_raw");
     assert!(
-        (raw0 / poisson - 1.0).abs() < 3.0 / (2.0 * cells).sqrt(),
-        "random placement: std {raw0:.4e} against {poisson:.4e}"
+        (raw0 / multinomial - 1.0).abs() < 3.0 / (2.0 * cells).sqrt(),
+        "random placement: std {raw0:.4e} against {multinomial:.4e}"
     );
-    let std0 = monitor(&m, "alpha_std");
-    for _ in 0..3000 {
-        m.step(1e-4).unwrap();
+    let coarse = growth(1e-4);
+    let fine = growth(5e-5);
+    println!(
+        "std of α_s over its start at 0.05, 0.1, 0.15 s: Δt 1e-4 {coarse:.3?}, 5e-5 {fine:.3?}"
+    );
+    assert!(
+        coarse[0] > 2.0 && fine[0] > 2.0,
+        "no clustering: {coarse:?}, {fine:?}"
+    );
+    for (c, f) in coarse.iter().zip(&fine) {
+        assert!(
+            (c / f - 1.0).abs() < 0.1,
+            "the growth moves with Δt: {coarse:?}, {fine:?}"
+        );
     }
-    let std1 = monitor(&m, "alpha_std");
-    println!("α_s standard deviation: {std0:.3e} → {std1:.3e}");
-    assert!(std1 > 2.0 * std0, "no clustering: {std0:.3e} → {std1:.3e}");
 }
 
 /// The shipped `riser-drag-only` case (67 × 133 cells, 89,110 parcels) for 2 s.
