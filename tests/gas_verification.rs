@@ -666,19 +666,23 @@ fn an_open_channel_keeps_its_gas_volume_budget() {
     }
 }
 
-/// The x-momentum budget of an open channel to the solvers' tolerance: periodic in x, a
-/// velocity inlet at the bottom that brings gas in with a tangential velocity u_in, a
-/// pressure outlet at the top, a prescribed α_g that moves and whose total changes, and
-/// a drag. Over one BDF1 step the interior fluxes telescope, so
+/// The momentum budget of an open channel to the solvers' tolerance, both components:
+/// periodic in x, a velocity inlet at the bottom that brings gas in with a tangential
+/// velocity u_in, a pressure outlet at the top, a prescribed α_g that moves and whose
+/// total changes, and a drag. Over one BDF1 step the interior fluxes telescope, so
 /// Σ_f V (ρα¹u¹ − ρα⁰u⁰)/Δt = Σ_f V [−α¹ ∂p¹/∂x + α¹ρg_x + K(u_s − u¹)]
 ///   + Σ_bottom Δx [F u_in − 2 α_node μ (u − u_in)/Δy]          (inflow, the wall-like shear)
 ///   − Σ_top Δx [max(F, 0) u − α_node μ ∂v/∂x]                 (outflow, the transpose stress)
 /// with F the node face's mass flux ½ Σ ρ α¹ vⁿ of the two y-faces beside it and, at the
 /// boundary rows, u the predictor, u* = u¹ + (α¹/M) ∂(p¹ − p⁰)/∂x, M = ρα¹/Δt + K (the
-/// predictor's fluxes are taken with the predictor). The balance holds to 1e-9 of the
-/// largest single term (the momentum solve converged to 1e-13, the pressure's to 1e-12;
-/// observed 3e-13); leaving out any one boundary term, or taking the shear at u¹ for u*,
-/// moves it by 1e-4 to 3 times that term.
+/// predictor's fluxes are taken with the predictor). For v the budget runs over the inner
+/// faces, and the fluxes through the cell centres of the first and last rows remain:
+/// upwind convection, diffusion, deferred correction and the transpose and dilatation
+/// stress, with the inlet's v_in and the outlet's vⁿ (fixed in the predictor's solve)
+/// beyond them. Each balance holds to 1e-9 of its largest single term (the momentum solve
+/// converged to 1e-13, the pressure's to 1e-12; observed 3e-13); leaving out any one
+/// boundary term, taking the shear at u¹ for u*, the outlet's predictor for its vⁿ or a
+/// central value for the upwind one moves it by 1e-6 to 3 times that term.
 #[test]
 fn an_open_channel_keeps_its_momentum_budget() {
     let (nx, ny, lx, ly) = (16, 24, 0.02, 0.03);
@@ -779,6 +783,75 @@ fn an_open_channel_keeps_its_momentum_budget() {
         assert!(
             (lhs - rhs).abs() < 1e-9 * largest,
             "step {n}: {lhs:e} against {rhs:e}"
+        );
+        // The streamwise component over the inner faces j = 1..ny−1: the fluxes through the
+        // cell centres of the first and last rows remain, each the upwind convection of
+        // the predictor (the inlet's v_in below row 0, the outlet's vⁿ above the last row,
+        // fixed in the solve), its diffusion, and the explicit deferred correction less
+        // the transpose and dilatation stress α μ (∂v/∂y − ⅔ ∇·u) at uⁿ, vⁿ.
+        let a1y = |i: usize, j: usize| face_alpha_y(&alpha_new, &grid, &bcs, i, j);
+        let dpdy = |p: &CellField, i: usize, j: usize| (p.at(i, j) - p.at(i, j - 1)) / grid.dy;
+        let v_star = |i: usize, j: usize| {
+            let m = rho * a1y(i, j) / dt + c.k_y.at(i, j);
+            gas.v.at(i, j) + a1y(i, j) / m * (dpdy(&gas.p, i, j) - dpdy(&p0, i, j))
+        };
+        let conv = gas.settings.convection;
+        let centre_flux = |i: usize, j: usize| {
+            let predictor = |jj: usize| match jj {
+                0 => u_in[1],
+                jj if jj == ny => v0.at(i, ny),
+                jj => v_star(i, jj),
+            };
+            let mass = |jj: usize| rho * a1y(i, jj) * v0.at(i, jj);
+            let f = 0.5 * (mass(j) + mass(j + 1));
+            let upwind = if f >= 0.0 {
+                predictor(j)
+            } else {
+                predictor(j + 1)
+            };
+            let alpha = alpha_new.at(i, j);
+            let diffusion = -alpha * mu * (predictor(j + 1) - predictor(j)) / grid.dy;
+            let correction = if f >= 0.0 {
+                (j > 0).then(|| conv.correction(v0.at(i, j - 1), v0.at(i, j), v0.at(i, j + 1)))
+            } else {
+                (j + 2 <= ny)
+                    .then(|| conv.correction(v0.at(i, j + 2), v0.at(i, j + 1), v0.at(i, j)))
+            };
+            let dvdy = (v0.at(i, j + 1) - v0.at(i, j)) / grid.dy;
+            let dudx = (u0.at(i + 1, j) - u0.at(i, j)) / grid.dx;
+            let tau = alpha * mu * (dvdy - 2.0 / 3.0 * (dvdy + dudx));
+            f * upwind + diffusion + f * correction.unwrap_or(0.0) - tau
+        };
+        let (mut lhs, mut rhs, mut largest) = (0.0, 0.0, 0.0f64);
+        let mut add = |sum: &mut f64, x: f64| {
+            *sum += x;
+            largest = largest.max(x.abs());
+        };
+        let gy = gas.settings.gravity[1];
+        for j in 1..ny {
+            for i in 0..nx {
+                let v = gas.v.at(i, j);
+                let a0 = face_alpha_y(&alpha_old, &grid, &bcs, i, j);
+                add(
+                    &mut lhs,
+                    vol * rho * (a1y(i, j) * v - a0 * v0.at(i, j)) / dt,
+                );
+                add(&mut rhs, -vol * a1y(i, j) * dpdy(&gas.p, i, j));
+                add(&mut rhs, vol * a1y(i, j) * (rho * gy + gas.g_mean));
+                add(&mut rhs, vol * c.k_y.at(i, j) * (c.us_y.at(i, j) - v));
+            }
+        }
+        for i in 0..nx {
+            add(&mut rhs, grid.dx * centre_flux(i, 0));
+            add(&mut rhs, -grid.dx * centre_flux(i, ny - 1));
+        }
+        println!(
+            "step {n}, y: lhs {lhs:.6e}, rhs {rhs:.6e}, residual {:.3e} of the largest term {largest:.3e}",
+            (lhs - rhs).abs() / largest
+        );
+        assert!(
+            (lhs - rhs).abs() < 1e-9 * largest,
+            "step {n}, y: {lhs:e} against {rhs:e}"
         );
         alpha_old = alpha_new;
     }
