@@ -333,6 +333,72 @@ fn the_shear_waves_rate_converges_at_second_order_in_the_grid() {
     );
 }
 
+/// The shear wave's decay rate in the step, on 16 cells a wavelength (one parcel a cell):
+/// at Δt ν_h = 0.04, 0.02 and 0.01, ν_h = ν sin²(kh)/h² the rate of the discrete
+/// operator, over a decay of 0.4, the rate's error against ν_h falls at order 1 (within
+/// 0.1) with the viscous stress explicit (the factor 1 − Δt ν_h a step, its rate
+/// −ln(1 − Δt ν_h)/Δt to 1e-6) and implicit (observed errors 3.6 times the explicit's).
+/// The amplitude, 1e-6 m/s, keeps every parcel inside its cell: a parcel crossing a cell
+/// face a step before its neighbour changes two cells' α_s, which at 1e-3 m/s shows as
+/// 5e-3 of the rate.
+#[test]
+fn the_shear_waves_rate_converges_at_first_order_in_the_step() {
+    let (alpha, theta0, amp, ny) = (0.1, 0.02, 1e-6, 16);
+    for viscous in ["explicit", "implicit"] {
+        let extra = format!(
+            "{STILL}[solids]\nvolume_fraction = 0.0\ndrag = \"none\"\nsmoothing_min_parcels = 1\n\
+             [ktgf]\nvariant = \"transport-full\"\nrestitution = 1.0\nviscous_stress = \"{viscous}\"\n"
+        );
+        let errors: Vec<f64> = [0.04, 0.02, 0.01]
+            .iter()
+            .map(|&f| {
+                let c = case(2, ny, PERIODIC, &extra);
+                let g = c.grid.clone();
+                let (k, h) = (2.0 * PI / g.ly(), g.dy);
+                let mut p = lattice(&c, 1, alpha, |_| theta0);
+                for i in 0..p.len() {
+                    p.u[i] = amp * (k * p.y[i]).sin();
+                }
+                let mut m: Ddpm = setup::ddpm(&c, Some(p));
+                let nu = c.ktgf.as_ref().unwrap().settings.closures.mu(alpha, theta0) / 1500.0;
+                let discrete = nu * (k * h).sin().powi(2) / (h * h);
+                let project = |m: &Ddpm| {
+                    let pp = &m.parcels;
+                    2.0 * (0..pp.len())
+                        .map(|i| pp.u[i] * (k * pp.y[i]).sin())
+                        .sum::<f64>()
+                        / pp.len() as f64
+                };
+                let a0 = project(&m);
+                let (dt, steps) = (f / discrete, (0.4 / f).round() as usize);
+                for _ in 0..steps {
+                    m.step(dt).unwrap();
+                }
+                let rate = -(project(&m) / a0).ln() / (steps as f64 * dt);
+                if viscous == "explicit" {
+                    let closed_form = -(1.0f64 - f).ln() / f;
+                    assert!(
+                        (rate / discrete - closed_form).abs() < 1e-6,
+                        "{rate} at {f}"
+                    );
+                }
+                (rate / discrete - 1.0).abs()
+            })
+            .collect();
+        let orders = [
+            (errors[0] / errors[1]).log2(),
+            (errors[1] / errors[2]).log2(),
+        ];
+        println!(
+            "shear wave in the step, {viscous}: rate errors {errors:.3?}, orders {orders:.3?}"
+        );
+        assert!(
+            orders.iter().all(|o| (o - 1.0).abs() < 0.1),
+            "{viscous}: {errors:?}"
+        );
+    }
+}
+
 /// A cloud at rest with uniform α_s and a linear Θ(x) is pushed down the granular
 /// pressure gradient: du/dt = −(∂p_s/∂x)/(α_s ρ_p) = −[1 + 2(1+e) α g0] dΘ/dx, in both
 /// the pressure-only and the full-stress force (the viscous stress vanishes at rest).
