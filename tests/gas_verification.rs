@@ -670,9 +670,13 @@ fn an_open_channel_keeps_its_gas_volume_budget() {
 /// periodic in x, a velocity inlet at the bottom that brings gas in with a tangential
 /// velocity u_in, a pressure outlet at the top, a prescribed α_g that moves and whose
 /// total changes, and a drag. Over one BDF1 step the interior fluxes telescope, so
+///
+/// ```text
 /// Σ_f V (ρα¹u¹ − ρα⁰u⁰)/Δt = Σ_f V [−α¹ ∂p¹/∂x + α¹ρg_x + K(u_s − u¹)]
-///   + Σ_bottom Δx [F u_in − 2 α_node μ (u − u_in)/Δy]          (inflow, the wall-like shear)
-///   − Σ_top Δx [max(F, 0) u − α_node μ ∂v/∂x]                 (outflow, the transpose stress)
+///     + Σ_bottom Δx [F u_in − 2 α_node μ (u − u_in)/Δy]     (inflow, the wall-like shear)
+///     − Σ_top Δx [max(F, 0) u − α_node μ ∂v/∂x]            (outflow, the transpose stress)
+/// ```
+///
 /// with F the node face's mass flux ½ Σ ρ α¹ vⁿ of the two y-faces beside it and, at the
 /// boundary rows, u the predictor, u* = u¹ + (α¹/M) ∂(p¹ − p⁰)/∂x, M = ρα¹/Δt + K (the
 /// predictor's fluxes are taken with the predictor). For v the budget runs over the inner

@@ -195,9 +195,12 @@ impl PvdSeries {
     }
 }
 
-/// The grid, the time and the cell arrays (name, components, values) of a `.vti` file
-/// this program wrote ([`write_vti`]), or what is wrong with it.
-pub fn read_vti(path: &Path) -> Result<(Grid, f64, Vec<(String, usize, Vec<f64>)>), String> {
+/// A cell array read back: its name, its number of components and its values.
+pub type CellArray = (String, usize, Vec<f64>);
+
+/// The grid, the time and the cell arrays of a `.vti` file this program wrote
+/// ([`write_vti`]), or what is wrong with it.
+pub fn read_vti(path: &Path) -> Result<(Grid, f64, Vec<CellArray>), String> {
     let bytes = std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?;
     let bad = |m: &str| format!("{}: {m}", path.display());
     let marker = b"<AppendedData encoding=\"raw\">\n_";

@@ -478,13 +478,13 @@ pub fn deposit_ahead(
                 ch.y_ahead.clear();
                 for k in 0..len {
                     ch.y_ahead
-                        .push(ahead(y[k], v[k], half_dt, ly, AxisEnds::y(&bc), x[k]));
+                        .push(ahead(y[k], v[k], half_dt, ly, AxisEnds::y(bc), x[k]));
                 }
             }
             ch.band_ahead = Band::of(g, shapes.periodic_y(), &ch.y_ahead);
             zeroed(&mut ch.cells_ahead, ch.band_ahead.rows * nx, [0.0; 2]);
             let ya = &ch.y_ahead[..len];
-            let xa = |k: usize| ahead(x[k], u[k], half_dt, lx, AxisEnds::x(&bc), y[k]);
+            let xa = |k: usize| ahead(x[k], u[k], half_dt, lx, AxisEnds::x(bc), y[k]);
             let (band, cells) = (ch.band_ahead, &mut ch.cells_ahead);
             if nearest {
                 for (k, &cell) in ch.cell_ahead[..len].iter().enumerate() {

@@ -511,7 +511,14 @@ impl<'a> Explicit<'a> {
         // Tangential faces b and b+1 of this cell (row nb is stored for walls and, as a
         // copy of row 0, for a periodic seam).
         let w = (inp.w_ext[fr.t(a, b)], inp.w_ext[fr.t(a, b + 1)]);
-        self.cell_flux(flux, pos, neg, (u[f0], u[f1]), w, inp.alpha_cell[fr.c(a, b)])
+        self.cell_flux(
+            flux,
+            pos,
+            neg,
+            (u[f0], u[f1]),
+            w,
+            inp.alpha_cell[fr.c(a, b)],
+        )
     }
 
     /// The one definition of a cell centre's explicit flux: the deferred correction of
@@ -705,7 +712,11 @@ impl<'a> Assembly<'a> {
         let f = fr.n(a, b);
         let (ca, cw) = (a, r.cell_w);
         let v = RowValues {
-            alpha: [inp.alpha_faces[0][f], inp.alpha_faces[1][f], inp.alpha_faces[2][f]],
+            alpha: [
+                inp.alpha_faces[0][f],
+                inp.alpha_faces[1][f],
+                inp.alpha_faces[2][f],
+            ],
             u_now: inp.u_now[f],
             u_prev: inp.u_prev[f],
             k: inp.k[f],
@@ -854,7 +865,10 @@ pub(super) struct RowTerms {
 /// diffusion.
 #[inline(always)]
 pub(super) fn inner_neighbour(outflow: f64, diffusion: f64) -> (f64, f64) {
-    (outflow.max(0.0) + diffusion, (-outflow).max(0.0) + diffusion)
+    (
+        outflow.max(0.0) + diffusion,
+        (-outflow).max(0.0) + diffusion,
+    )
 }
 
 /// Assembles the predictor system of one component.
@@ -988,6 +1002,93 @@ impl Frame {
         } else {
             b + 1
         }
+    }
+}
+
+impl GasSolver {
+    /// Part 2 of a step: the momentum predictor u* with p′ⁿ and Gⁿ. The x and the y
+    /// component are independent equations, assembled and solved side by side (each on
+    /// its own arrays, so the result does not depend on which thread takes which); the
+    /// wall time of the two is split between assembly and solve as their own times are.
+    pub(super) fn momentum_predictor(
+        &mut self,
+        dt: f64,
+        bdf: Bdf,
+        alpha_next: &CellField,
+        coupling: &Coupling,
+        clock: &mut Stopwatch,
+        times: &mut StageTimes,
+    ) -> Result<[usize; 2], GasError> {
+        let g = self.grid.clone();
+        let bc = self.boundaries;
+        let w = &mut self.work;
+        let frames = [Frame::x(&g, &bc), Frame::y(&g, &bc)];
+        let [mwx, mwy] = &mut w.momentum;
+        let shared = |c: usize| {
+            let (un, up, uext, kk, us, al, fn_, ft, wext) = if c == 0 {
+                (
+                    &self.u.data[..],
+                    &self.u_prev.data[..],
+                    &w.u_ext.data[..],
+                    &coupling.k_x.data[..],
+                    &coupling.us_x.data[..],
+                    [&w.ax[0].data[..], &w.ax[1].data, &w.ax[2].data],
+                    &w.fx.data[..],
+                    &w.fy.data[..],
+                    &w.v_ext.data[..],
+                )
+            } else {
+                (
+                    &self.v.data[..],
+                    &self.v_prev.data[..],
+                    &w.v_ext.data[..],
+                    &coupling.k_y.data[..],
+                    &coupling.us_y.data[..],
+                    [&w.ay[0].data[..], &w.ay[1].data, &w.ay[2].data],
+                    &w.fy.data[..],
+                    &w.fx.data[..],
+                    &w.u_ext.data[..],
+                )
+            };
+            FrameInputs {
+                u_now: un,
+                u_prev: up,
+                u_ext: uext,
+                w_ext: wext,
+                alpha_faces: al,
+                flux_normal: fn_,
+                flux_tangential: ft,
+                alpha_cell: &alpha_next.data,
+                alpha_node: &w.alpha_node,
+                p: &self.p.data,
+                k: kk,
+                us,
+            }
+        };
+        let (ix, iy) = (shared(0), shared(1));
+        let step = MomentumStep {
+            settings: &self.settings,
+            dt,
+            coefficients: bdf.coefficients,
+            g_mean: self.g_mean,
+        };
+        let (rx, ry) = rayon::join(
+            || step.solve(&frames[0], &ix, mwx, &mut w.u_star.data, &mut w.beta_x.data),
+            || step.solve(&frames[1], &iy, mwy, &mut w.v_star.data, &mut w.beta_y.data),
+        );
+        let ([ax_s, sx_s, itx], [ay_s, sy_s, ity]) = (rx?, ry?);
+        // Wall time of the two side by side, split between assembly and solve as the
+        // two components' own times are.
+        let wall = clock.take();
+        let assembly = ax_s + ay_s;
+        let share = if assembly + sx_s + sy_s > 0.0 {
+            assembly / (assembly + sx_s + sy_s)
+        } else {
+            0.5
+        };
+        times.add(MOMENTUM_ASSEMBLY, wall * share);
+        times.add(MOMENTUM_SOLVE, wall * (1.0 - share));
+        Ok([itx as usize, ity as usize])
     }
 }
 
@@ -1146,92 +1247,5 @@ mod tests {
                 }
             }
         }
-    }
-}
-
-impl GasSolver {
-    /// Part 2 of a step: the momentum predictor u* with p′ⁿ and Gⁿ. The x and the y
-    /// component are independent equations, assembled and solved side by side (each on
-    /// its own arrays, so the result does not depend on which thread takes which); the
-    /// wall time of the two is split between assembly and solve as their own times are.
-    pub(super) fn momentum_predictor(
-        &mut self,
-        dt: f64,
-        bdf: Bdf,
-        alpha_next: &CellField,
-        coupling: &Coupling,
-        clock: &mut Stopwatch,
-        times: &mut StageTimes,
-    ) -> Result<[usize; 2], GasError> {
-        let g = self.grid.clone();
-        let bc = self.boundaries;
-        let w = &mut self.work;
-        let frames = [Frame::x(&g, &bc), Frame::y(&g, &bc)];
-        let [mwx, mwy] = &mut w.momentum;
-        let shared = |c: usize| {
-            let (un, up, uext, kk, us, al, fn_, ft, wext) = if c == 0 {
-                (
-                    &self.u.data[..],
-                    &self.u_prev.data[..],
-                    &w.u_ext.data[..],
-                    &coupling.k_x.data[..],
-                    &coupling.us_x.data[..],
-                    [&w.ax[0].data[..], &w.ax[1].data, &w.ax[2].data],
-                    &w.fx.data[..],
-                    &w.fy.data[..],
-                    &w.v_ext.data[..],
-                )
-            } else {
-                (
-                    &self.v.data[..],
-                    &self.v_prev.data[..],
-                    &w.v_ext.data[..],
-                    &coupling.k_y.data[..],
-                    &coupling.us_y.data[..],
-                    [&w.ay[0].data[..], &w.ay[1].data, &w.ay[2].data],
-                    &w.fy.data[..],
-                    &w.fx.data[..],
-                    &w.u_ext.data[..],
-                )
-            };
-            FrameInputs {
-                u_now: un,
-                u_prev: up,
-                u_ext: uext,
-                w_ext: wext,
-                alpha_faces: al,
-                flux_normal: fn_,
-                flux_tangential: ft,
-                alpha_cell: &alpha_next.data,
-                alpha_node: &w.alpha_node,
-                p: &self.p.data,
-                k: kk,
-                us,
-            }
-        };
-        let (ix, iy) = (shared(0), shared(1));
-        let step = MomentumStep {
-            settings: &self.settings,
-            dt,
-            coefficients: bdf.coefficients,
-            g_mean: self.g_mean,
-        };
-        let (rx, ry) = rayon::join(
-            || step.solve(&frames[0], &ix, mwx, &mut w.u_star.data, &mut w.beta_x.data),
-            || step.solve(&frames[1], &iy, mwy, &mut w.v_star.data, &mut w.beta_y.data),
-        );
-        let ([ax_s, sx_s, itx], [ay_s, sy_s, ity]) = (rx?, ry?);
-        // Wall time of the two side by side, split between assembly and solve as the
-        // two components' own times are.
-        let wall = clock.take();
-        let assembly = ax_s + ay_s;
-        let share = if assembly + sx_s + sy_s > 0.0 {
-            assembly / (assembly + sx_s + sy_s)
-        } else {
-            0.5
-        };
-        times.add(MOMENTUM_ASSEMBLY, wall * share);
-        times.add(MOMENTUM_SOLVE, wall * (1.0 - share));
-        Ok([itx as usize, ity as usize])
     }
 }
