@@ -1185,3 +1185,43 @@ fn the_whole_ddpm_converges_at_first_order_in_the_step() {
         }
     }
 }
+
+/// The two averages of Θ: the cells' Σ α_s Θ / Σ α_s (MODEL.md Section 7, of the grid
+/// fields a step deposits from the parcels at its start) and the parcels' Σ m_p Θ_p /
+/// Σ m_p. With nearest-cell deposition and no smoothing the grid Θ of a cell is its
+/// parcels' mass-weighted mean and α_s their volume, so the cells' average after a step
+/// is the parcels' before it, one sum in two orders: to 1e-12, every step of 20 on the
+/// riser with a hot square. The smoothing spreads α_s and Θ separately, and they differ
+/// (by more than 1e-3 relative here). The parcels' monitor is its definition, summed
+/// here from the parcels.
+#[test]
+fn the_cells_and_the_parcels_theta_averages() {
+    let ktgf = "[ktgf]\nvariant = \"transport-full\"\n\
+                hot_square = { center = [0.012, 0.024], size = 0.006, theta = 0.5 }\n";
+    let source = riser_case(16, 32, ktgf).source;
+    for n_min in ["1", "10"] {
+        let set = [format!("solids.smoothing_min_parcels={n_min}")];
+        let case = Case::from_str(&source, "t.toml", &set).unwrap();
+        let mut m = build(&case, None);
+        let mut worst = 0.0f64;
+        for _ in 0..20 {
+            let before = m.theta_parcel_average();
+            m.step(1e-4).unwrap();
+            worst = worst.max((m.theta_mass_average() / before - 1.0).abs());
+            let p = &m.parcels;
+            let (num, den) = (0..p.len()).fold((0.0, 0.0), |(n, d), k| {
+                (n + p.mass(k) * p.theta[k], d + p.mass(k))
+            });
+            let monitor_value = monitor(&m, "theta_parcel_avg_m2_s2");
+            assert!((monitor_value / (num / den) - 1.0).abs() < 1e-12);
+        }
+        println!(
+            "N_min {n_min}: cells' average against the parcels' before the step: worst {worst:.3e}"
+        );
+        if n_min == "1" {
+            assert!(worst < 1e-12, "unsmoothed: {worst}");
+        } else {
+            assert!(worst > 1e-3, "smoothed: {worst}");
+        }
+    }
+}

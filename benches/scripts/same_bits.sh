@@ -5,7 +5,8 @@
 # walls on the sides (and half a step ahead, with the nearest cell and with area weighting), a closed box with
 # walls on every side, a walled Poiseuille flow and an inlet–outlet channel, each on
 # one thread with either binary;
-# the monitors and every VTK file must be identical byte for byte. Prints one line a
+# the monitors (every column both binaries write) and every VTK file must be identical
+# byte for byte. Prints one line a
 # run ("same" or "DIFFER") and exits non-zero if any differs or fails.
 #
 #   benches/scripts/same_bits.sh old/target/release/ddpm target/release/ddpm   # ≈ 1 min
@@ -48,7 +49,7 @@ for entry in "${runs[@]}"; do
       echo "FAIL $tag with $bin (see its log)"; tail -3 "$R/$side-$tag.log"; status=1
     fi
   done
-  if cmp -s "$R/a-$tag/monitors.csv" "$R/b-$tag/monitors.csv" && diff -rq "$R/a-$tag/vtk" "$R/b-$tag/vtk" > /dev/null; then
+  if "$(dirname "$0")/same_monitors.py" "$R/a-$tag/monitors.csv" "$R/b-$tag/monitors.csv" && diff -rq "$R/a-$tag/vtk" "$R/b-$tag/vtk" > /dev/null; then
     echo "same $tag ($(($(wc -l < "$R/a-$tag/monitors.csv") - 1)) monitor rows, $(ls "$R/a-$tag/vtk" | wc -l) VTK files)"
   else
     echo "DIFFER $tag"; status=1

@@ -2,7 +2,7 @@
 # Checks that two `ddpm` binaries give the eight runs of results/ddpm-study/ the same
 # monitors: each study case for its first 0.2 s (the monitor at every 1e-3 s), with
 # either binary on one thread, two runs side by side; `monitors.csv` must be identical
-# byte for byte. Keeps the restructuring of the code honest: it moves code, not bits.
+# byte for byte in every column both binaries write. Keeps the restructuring of the code honest: it moves code, not bits.
 # Prints one line a case ("same" or "DIFFER") and exits non-zero if any differs.
 #
 #   benches/scripts/study_same_bits.sh old/target/release/ddpm target/release/ddpm   # ≈ 4 min
@@ -25,7 +25,7 @@ for c in "${cases[@]}"; do
   ra=$?
   if [ $ra -ne 0 ] || [ $rb -ne 0 ]; then
     echo "FAIL $c (exit $ra and $rb)"; tail -3 "$R/a-$c.log" "$R/b-$c.log"; status=1
-  elif cmp -s "$R/a-$c/monitors.csv" "$R/b-$c/monitors.csv"; then
+  elif "$(dirname "$0")/same_monitors.py" "$R/a-$c/monitors.csv" "$R/b-$c/monitors.csv"; then
     echo "same $c ($(($(wc -l < "$R/a-$c/monitors.csv") - 1)) monitor rows to t = $END s)"
   else
     echo "DIFFER $c"; status=1

@@ -302,6 +302,12 @@ pub(crate) fn print_averages(finals: &[(&str, f64)], av: &Averaged) {
             "    mass-averaged Θ                 {:>12.5e} ± {:.2e} m²/s²",
             theta.mean, theta.stderr
         );
+        if let Some(parcels) = get("theta_parcel_avg_m2_s2") {
+            println!(
+                "      (the parcels' own, Σm_pΘ_p/Σm_p {:>10.5e} ± {:.2e} m²/s²)",
+                parcels.mean, parcels.stderr
+            );
+        }
     }
     let from = av.stats.first().map_or(0.0, |(_, a)| a.from_s);
     println!(

@@ -17,6 +17,7 @@ pub(crate) const COLUMNS: &[(&str, &str)] = &[
     ("solids_flux_kg_m2s", "solids flux (kg/m²s)"),
     ("alpha_std", "std of α_s"),
     ("theta_mass_avg_m2_s2", "mass-avg Θ (m²/s²)"),
+    ("theta_parcel_avg_m2_s2", "parcels' mass-avg Θ_p (m²/s²)"),
     ("mean_pressure_gradient_pa_m", "G (Pa/m)"),
 ];
 

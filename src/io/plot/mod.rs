@@ -100,6 +100,7 @@ pub fn quantity_and_unit(name: &str) -> (String, &'static str) {
         "alpha_std" => return ("std of α_s".into(), ""),
         "alpha_std_raw" => return ("std of α_s, unsmoothed".into(), ""),
         "theta_mass_avg_m2_s2" => return ("mass-averaged Θ".into(), "m²/s²"),
+        "theta_parcel_avg_m2_s2" => return ("parcels' mass-averaged Θ_p".into(), "m²/s²"),
         "mean_pressure_gradient_pa_m" => return ("mean pressure gradient G".into(), "Pa/m"),
         _ => {}
     }

@@ -540,6 +540,20 @@ impl Ddpm {
         if den > 0.0 { num / den } else { 0.0 }
     }
 
+    /// The parcels' mass-averaged granular temperature Σ m_p Θ_p / Σ m_p, m²/s² (0
+    /// without parcels): the average the parcels carry, beside the cells' one
+    /// ([`Ddpm::theta_mass_average`]) that the smoothing and the deposit shape.
+    pub fn theta_parcel_average(&self) -> f64 {
+        let p = &self.parcels;
+        let (mut num, mut den) = (0.0, 0.0);
+        for k in 0..p.len() {
+            let m = p.mass(k);
+            num += m * p.theta[k];
+            den += m;
+        }
+        if den > 0.0 { num / den } else { 0.0 }
+    }
+
     /// Total momentum of gas and parcels, x and y (per metre of depth).
     pub fn total_momentum(&self) -> [f64; 2] {
         let (g, p) = (self.gas.momentum(), self.parcels.momentum());
@@ -921,6 +935,7 @@ impl Model for Ddpm {
                 self.counters.drag_alpha_floor as f64,
             ),
             Monitor::value("theta_mass_avg_m2_s2", self.theta_mass_average()),
+            Monitor::value("theta_parcel_avg_m2_s2", self.theta_parcel_average()),
             Monitor::value(
                 "granular_sound_speed_max_m_s",
                 self.ktgf_fields.sound_speed_max,
