@@ -72,7 +72,10 @@ fn overrides_are_validated_and_named() {
         .unwrap();
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2));
-    assert!(stderr.contains("--set grid.nx=-3: key `grid.nx`"), "{stderr}");
+    assert!(
+        stderr.contains("--set grid.nx=-3: key `grid.nx`"),
+        "{stderr}"
+    );
     // An error in a --set names the --set argument, not a line of the case file: an
     // unknown key, a value of the wrong type, a value out of range.
     for (set, says) in [
@@ -80,7 +83,10 @@ fn overrides_are_validated_and_named() {
         ("time.end=abc", "invalid type"),
         ("time.dt=-1", "must be a positive number"),
     ] {
-        let out = ddpm().args(["check", "riser-short", "--set", set]).output().unwrap();
+        let out = ddpm()
+            .args(["check", "riser-short", "--set", set])
+            .output()
+            .unwrap();
         let stderr = String::from_utf8_lossy(&out.stderr);
         assert_eq!(out.status.code(), Some(2), "{set}");
         assert!(

@@ -2,9 +2,9 @@
 //! written atomically.
 
 pub mod case;
-pub mod memory;
 pub mod checkpoint;
 pub mod compare;
+pub mod memory;
 pub mod output;
 pub mod plot;
 pub mod report;

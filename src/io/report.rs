@@ -111,11 +111,7 @@ pub fn limiter_warnings(
 
 /// The limiters of a run folder, from its monitors and its summary's window and case;
 /// a `monitors.csv` that cannot be read is an error that names it.
-fn limits_of(
-    dir: &Path,
-    summary: &Value,
-    case: Option<&Case>,
-) -> Result<Vec<Option<f64>>, String> {
+fn limits_of(dir: &Path, summary: &Value, case: Option<&Case>) -> Result<Vec<Option<f64>>, String> {
     let table = MonitorTable::read(&dir.join("monitors.csv"))?;
     Ok(match (window(summary), case) {
         (Some((from, to)), Some(case)) => limits_per_step(&table, from, to, case.dt),

@@ -632,7 +632,10 @@ mod tests {
                     // Every width this processor has, not only the one dispatched.
                     let mut wide = vec![];
                     #[cfg(target_arch = "x86_64")]
-                    for w in [crate::platform::simd::Width::Avx2, crate::platform::simd::Width::Avx512] {
+                    for w in [
+                        crate::platform::simd::Width::Avx2,
+                        crate::platform::simd::Width::Avx512,
+                    ] {
                         if crate::platform::simd::supports(w) {
                             let mut o = NearestBatch::default();
                             // SAFETY: the processor supports the width (checked).

@@ -110,7 +110,14 @@ fn cells_with<const C: usize>(
     for (k, out) in out[..len].iter_mut().enumerate() {
         let flux = 0.5 * (fn0[k] + fn1[k]);
         let (pos, neg) = ((um[k], u0[k], u1[k]), (u2[k], u1[k], u0[k]));
-        *out = ex.cell_flux(flux, Some(pos), Some(neg), (u0[k], u1[k]), (w0[k], w1[k]), ac[k]);
+        *out = ex.cell_flux(
+            flux,
+            Some(pos),
+            Some(neg),
+            (u0[k], u1[k]),
+            (w0[k], w1[k]),
+            ac[k],
+        );
     }
 }
 
@@ -249,7 +256,12 @@ fn rows(asm: &Assembly, (a, b): (usize, usize), kb1: usize, len: usize, out: &mu
             p += to_ap;
             coefficient[dir] = c;
         }
-        (aw[k], ae[k], as_[k], an[k]) = (coefficient[W], coefficient[E], coefficient[S], coefficient[N]);
+        (aw[k], ae[k], as_[k], an[k]) = (
+            coefficient[W],
+            coefficient[E],
+            coefficient[S],
+            coefficient[N],
+        );
         ap[k] = p;
         rhs[k] = t.rhs;
     }
