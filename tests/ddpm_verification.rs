@@ -4,7 +4,6 @@ use ddpm::io::case::Case;
 use ddpm::io::setup;
 use ddpm::models::Model;
 use ddpm::models::ddpm::Ddpm;
-use ddpm::parcels::random::{Purpose, Stream};
 use ddpm::parcels::{NewParcel, Parcels, SortScratch};
 
 mod common;
@@ -1028,25 +1027,7 @@ fn dense_blob_budget(variant: &str) -> ([f64; 2], [usize; 2], [f64; 2]) {
         .replace("superficial_velocity = 5.0", "superficial_velocity = 1.0")
         .replace("volume_fraction = 0.01", "volume_fraction = 0.0");
     let case = Case::from_str(&text, "t.toml", &["time.scheme=first-order".to_string()]).unwrap();
-    let g = case.grid.clone();
-    let (d, n): (f64, usize) = (100e-6, 36 * 20);
-    let weight = 0.6 * 36.0 * g.cell_volume() / (n as f64 * std::f64::consts::PI / 6.0 * d.powi(3));
-    let mut rng = Stream::new(9, Purpose::InitialPositions, 1);
-    let mut p = Parcels::default();
-    for id in 0..n {
-        p.push(NewParcel {
-            x: (5.0 + 6.0 * rng.uniform()) * g.dx,
-            y: (5.0 + 6.0 * rng.uniform()) * g.dy,
-            u: 0.0,
-            v: 0.0,
-            d,
-            rho: 1500.0,
-            weight,
-            theta: 0.01,
-            tag: 0,
-            id: id as u64,
-        });
-    }
+    let p = common::dense_blob(&case.grid);
     let mut m = build(&case, Some(p));
     let (n0, mass0) = (m.parcels.len(), m.parcels.total_mass());
     let mut worst = [0.0f64; 2];

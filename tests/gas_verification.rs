@@ -240,6 +240,38 @@ fn plane_poiseuille_profile_and_pressure_gradient() {
     );
 }
 
+/// The discrete gas continuity, recomputed from the public fields after a step whose
+/// α_g history is `hist` (newest last), with BDF coefficients `c`: the largest cell
+/// residual |∇·(α u) + ∂α/∂t|, the 2-norm of the flux magnitudes ‖(|α u| summed over
+/// the faces)/h‖₂ the pressure solve's tolerance is relative to, and the storage
+/// Σ V ∂α/∂t.
+fn continuity_residual(
+    gas: &GasSolver,
+    bcs: &Boundaries,
+    hist: &[CellField],
+    (c0, c1, c2): (f64, f64, f64),
+    dt: f64,
+) -> (f64, f64, f64) {
+    let grid = &gas.grid;
+    let n = hist.len() - 1;
+    let (cur, prev, prev2) = (&hist[n], &hist[n - 1], &hist[n.saturating_sub(2)]);
+    let (mut worst, mut scale2, mut storage) = (0.0f64, 0.0f64, 0.0);
+    for j in 0..grid.ny {
+        for i in 0..grid.nx {
+            let flux_x = |ii| face_alpha_x(cur, grid, bcs, ii, j) * gas.u.at(ii, j);
+            let flux_y = |jj| face_alpha_y(cur, grid, bcs, i, jj) * gas.v.at(i, jj);
+            let div = (flux_x(i + 1) - flux_x(i)) / grid.dx + (flux_y(j + 1) - flux_y(j)) / grid.dy;
+            let mag = (flux_x(i + 1).abs() + flux_x(i).abs()) / grid.dx
+                + (flux_y(j + 1).abs() + flux_y(j).abs()) / grid.dy;
+            scale2 += mag * mag;
+            let dadt = (c0 * cur.at(i, j) + c1 * prev.at(i, j) + c2 * prev2.at(i, j)) / dt;
+            worst = worst.max((div + dadt).abs());
+            storage += grid.cell_volume() * dadt;
+        }
+    }
+    (worst, scale2.sqrt(), storage)
+}
+
 /// A prescribed, moving α_g wave (total gas volume conserved): the discrete gas
 /// continuity equation holds in every cell to the solver tolerance, every step, with
 /// the residual computed here from the public fields, and ⟨α_g v⟩ equals its target.
@@ -274,32 +306,15 @@ fn continuity_holds_with_a_prescribed_moving_volume_fraction() {
             let next = alpha_at(n as f64 * dt);
             let report = gas.step(dt, &next, &coupling).unwrap();
             hist.push(next);
-            let (a0, a1, a2) = if scheme == TimeScheme::SecondOrder && n > 1 {
+            let bdf = if scheme == TimeScheme::SecondOrder && n > 1 {
                 (1.5, -2.0, 0.5)
             } else {
                 (1.0, -1.0, 0.0)
             };
             let cur = &hist[n];
-            let prev = &hist[n - 1];
-            let prev2 = &hist[n.saturating_sub(2)];
             // The pressure solve is converged to ‖r‖₂ ≤ tol · ‖flux magnitudes / h‖₂
             // (tol = 1e-12); the max-norm residual is bounded by the 2-norm.
-            let mut worst = 0.0f64;
-            let mut scale2 = 0.0f64;
-            for j in 0..ny {
-                for i in 0..nx {
-                    let flux_x = |ii| face_alpha_x(cur, &grid, &bcs, ii, j) * gas.u.at(ii, j);
-                    let flux_y = |jj| face_alpha_y(cur, &grid, &bcs, i, jj) * gas.v.at(i, jj);
-                    let div = (flux_x(i + 1) - flux_x(i)) / grid.dx
-                        + (flux_y(j + 1) - flux_y(j)) / grid.dy;
-                    let mag = (flux_x(i + 1).abs() + flux_x(i).abs()) / grid.dx
-                        + (flux_y(j + 1).abs() + flux_y(j).abs()) / grid.dy;
-                    scale2 += mag * mag;
-                    let dadt = (a0 * cur.at(i, j) + a1 * prev.at(i, j) + a2 * prev2.at(i, j)) / dt;
-                    worst = worst.max((div + dadt).abs());
-                }
-            }
-            let scale = scale2.sqrt();
+            let (worst, scale, _) = continuity_residual(&gas, &bcs, &hist, bdf, dt);
             assert!(
                 worst < 1e-11 * scale,
                 "{scheme:?} step {n}: residual {worst:.3e}, scale {scale:.3e}"
@@ -617,12 +632,12 @@ fn an_open_channel_keeps_its_gas_volume_budget() {
             let next = alpha_at(n as f64 * dt);
             gas.step(dt, &next, &coupling).unwrap();
             hist.push(next);
-            let (c0, c1, c2) = if scheme == TimeScheme::SecondOrder && n > 1 {
+            let bdf = if scheme == TimeScheme::SecondOrder && n > 1 {
                 (1.5, -2.0, 0.5)
             } else {
                 (1.0, -1.0, 0.0)
             };
-            let (cur, prev, prev2) = (&hist[n], &hist[n - 1], &hist[n.saturating_sub(2)]);
+            let cur = &hist[n];
             for i in 0..nx {
                 assert_eq!(gas.v.at(i, 0), if on_patch(i) { v_in } else { 0.0 });
             }
@@ -630,23 +645,9 @@ fn an_open_channel_keeps_its_gas_volume_budget() {
                 assert_eq!(gas.u.at(0, j), 0.0);
                 assert_eq!(gas.u.at(nx, j), 0.0);
             }
-            let (mut worst, mut scale2, mut storage) = (0.0f64, 0.0f64, 0.0);
-            for j in 0..ny {
-                for i in 0..nx {
-                    let flux_x = |ii| face_alpha_x(cur, &grid, &bcs, ii, j) * gas.u.at(ii, j);
-                    let flux_y = |jj| face_alpha_y(cur, &grid, &bcs, i, jj) * gas.v.at(i, jj);
-                    let div = (flux_x(i + 1) - flux_x(i)) / grid.dx
-                        + (flux_y(j + 1) - flux_y(j)) / grid.dy;
-                    let mag = (flux_x(i + 1).abs() + flux_x(i).abs()) / grid.dx
-                        + (flux_y(j + 1).abs() + flux_y(j).abs()) / grid.dy;
-                    scale2 += mag * mag;
-                    let dadt = (c0 * cur.at(i, j) + c1 * prev.at(i, j) + c2 * prev2.at(i, j)) / dt;
-                    worst = worst.max((div + dadt).abs());
-                    storage += grid.cell_volume() * dadt;
-                }
-            }
+            let (worst, scale, storage) = continuity_residual(&gas, &bcs, &hist, bdf, dt);
             assert!(
-                worst < 1e-11 * scale2.sqrt(),
+                worst < 1e-11 * scale,
                 "{scheme:?} step {n}: cell residual {worst:.3e}"
             );
             // Per unit depth: volumes are areas, fluxes are per metre of side.

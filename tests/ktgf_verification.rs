@@ -206,52 +206,85 @@ fn a_parcel_relaxes_to_the_gas_at_first_order_in_the_step() {
     }
 }
 
-/// An analytic check of the KTGF viscous force itself: a shear wave u = A sin(k y) of
-/// the parcels' velocity at uniform α_s = 0.1 and Θ = 0.02 (restitution 1: no
-/// dissipation; no drag, no gravity, so the force acts alone) decays as
-/// du/dt = (μ_s/ρ_s) ∂²u/∂y², μ_s the shear viscosity per unit volume fraction. The
-/// force's discrete form (the cell gradient and then the face differences of τ_xy, each
-/// central over two cells) has the symbol −sin²(kh)/h² for ∂²/∂y², and the explicit step
-/// a growth factor 1 − Δt ν sin²(kh)/h² a step, ν = μ_s/ρ_s. The cell-mean amplitude of
-/// the wave must follow that closed form to 1e-3 over 400 steps, and its rate lies within
-/// (kh)²/3 + 1 % of the continuum's ν k²: a factor 2 in the viscous force, or the α_s
-/// applied twice, fails both.
+/// A shear wave u = A sin(k y) of the parcels' velocity, one wavelength over `ny`
+/// periodic cells (`nx` across), `per` × `per` parcels a cell at uniform α_s = 0.1 and
+/// Θ = 0.02 (restitution 1: no dissipation; no drag, no gravity, so that the KTGF force
+/// acts alone), with the viscous stress `viscous`.
+struct ShearWave {
+    m: Ddpm,
+    /// The wavenumber, 1/m; the cell size across the wave, m.
+    k: f64,
+    h: f64,
+    /// ν = μ_s/ρ_s, m²/s.
+    nu: f64,
+}
+
+impl ShearWave {
+    fn new(nx: usize, ny: usize, per: usize, amp: f64, viscous: &str) -> Self {
+        let extra = format!(
+            "{STILL}[solids]\nvolume_fraction = 0.0\ndrag = \"none\"\nsmoothing_min_parcels = 1\n\
+             [ktgf]\nvariant = \"transport-full\"\nrestitution = 1.0\nviscous_stress = \"{viscous}\"\n"
+        );
+        let (alpha, theta0) = (0.1, 0.02);
+        let c = case(nx, ny, PERIODIC, &extra);
+        let (k, h) = (2.0 * PI / c.grid.ly(), c.grid.dy);
+        let mut p = lattice(&c, per, alpha, |_| theta0);
+        for i in 0..p.len() {
+            p.u[i] = amp * (k * p.y[i]).sin();
+        }
+        let nu = c.ktgf.as_ref().unwrap().settings.closures.mu(alpha, theta0) / 1500.0;
+        ShearWave {
+            m: setup::ddpm(&c, Some(p)),
+            k,
+            h,
+            nu,
+        }
+    }
+
+    /// The rate of the discrete operator, ν sin²(kh)/h² (1/s).
+    fn discrete_rate(&self) -> f64 {
+        self.nu * (self.k * self.h).sin().powi(2) / (self.h * self.h)
+    }
+
+    /// The wave's amplitude from the parcels: 2/N Σ u_p sin(k y_p) (their velocities
+    /// within a cell move together, so the projection decays as the cell means do).
+    fn amplitude(&self) -> f64 {
+        let p = &self.m.parcels;
+        2.0 * (0..p.len())
+            .map(|i| p.u[i] * (self.k * p.y[i]).sin())
+            .sum::<f64>()
+            / p.len() as f64
+    }
+
+    /// The decay rate of the amplitude over `steps` steps of `dt` (1/s).
+    fn rate(&mut self, dt: f64, steps: usize) -> f64 {
+        let a0 = self.amplitude();
+        for _ in 0..steps {
+            self.m.step(dt).unwrap();
+        }
+        -(self.amplitude() / a0).ln() / (steps as f64 * dt)
+    }
+}
+
+/// An analytic check of the KTGF viscous force itself: the shear wave ([`ShearWave`])
+/// decays as du/dt = (μ_s/ρ_s) ∂²u/∂y², μ_s the shear viscosity per unit volume
+/// fraction. The force's discrete form (the cell gradient and then the face differences
+/// of τ_xy, each central over two cells) has the symbol −sin²(kh)/h² for ∂²/∂y², and the
+/// explicit step a growth factor 1 − Δt ν sin²(kh)/h² a step, ν = μ_s/ρ_s. The
+/// cell-mean amplitude of the wave must follow that closed form to 1e-3 over 400 steps,
+/// and its rate lies within (kh)²/3 + 1 % of the continuum's ν k²: a factor 2 in the
+/// viscous force, or the α_s applied twice, fails both.
 #[test]
 fn a_shear_wave_decays_at_the_rate_of_the_shear_viscosity() {
-    let extra = format!(
-        "{STILL}[solids]\nvolume_fraction = 0.0\ndrag = \"none\"\nsmoothing_min_parcels = 1\n\
-         [ktgf]\nvariant = \"transport-full\"\nrestitution = 1.0\n"
-    );
-    let (nx, ny) = (4, 16);
-    let c = case(nx, ny, PERIODIC, &extra);
-    let (alpha, theta0, amp) = (0.1, 0.02, 1e-3);
-    let g = c.grid.clone();
-    let k = 2.0 * PI / g.ly();
-    let mut p = lattice(&c, 4, alpha, |_| theta0);
-    for i in 0..p.len() {
-        p.u[i] = amp * (k * p.y[i]).sin();
-    }
-    let mut m: Ddpm = setup::ddpm(&c, Some(p));
-    let closures = c.ktgf.as_ref().unwrap().settings.closures;
-    let nu = closures.mu(alpha, theta0) / 1500.0;
-    let h = g.dy;
-    let discrete = nu * (k * h).sin().powi(2) / (h * h);
-    // The wave's amplitude from the parcels: 2/N Σ u_p sin(k y_p) (their velocities
-    // within a cell move together, so the projection decays as the cell means do).
-    let amplitude = |m: &Ddpm| {
-        let pp = &m.parcels;
-        2.0 * (0..pp.len())
-            .map(|i| pp.u[i] * (k * pp.y[i]).sin())
-            .sum::<f64>()
-            / pp.len() as f64
-    };
-    let a0 = amplitude(&m);
+    let mut wave = ShearWave::new(4, 16, 4, 1e-3, "explicit");
+    let (k, h, nu, discrete) = (wave.k, wave.h, wave.nu, wave.discrete_rate());
+    let a0 = wave.amplitude();
     let dt = 0.05 / discrete / 400.0;
     let steps = 400;
     for _ in 0..steps {
-        m.step(dt).unwrap();
+        wave.m.step(dt).unwrap();
     }
-    let a = amplitude(&m);
+    let a = wave.amplitude();
     // Every parcel of a cell takes the cell's acceleration, made from the cell's mean
     // velocity: the four parcels across a cell (offsets o = ((l + ½)/4 − ½) h about its
     // centre) sample the sine, so the cell mean is m_c A sin(k y_c), m_c the mean of
@@ -280,45 +313,20 @@ fn a_shear_wave_decays_at_the_rate_of_the_shear_viscosity() {
     );
 }
 
-/// The shear wave's decay rate in the grid: one wavelength over 8, 16 and 32 cells (at a
-/// step small enough that its own error, O(Δt), is below 1e-4 of the rate): the rate's
-/// error against the continuum's ν k² falls at order 2 (within 0.1), as the two central
-/// differences of the viscous force imply (1 − sin²(kh)/(kh)² ≈ (kh)²/3).
+/// The shear wave's decay rate in the grid: one wavelength over 8, 16 and 32 cells, one
+/// parcel a cell at its centre (the cell mean is the parcel's velocity), at a step small
+/// enough that its own error, O(Δt), is below 1e-4 of the rate: the rate's error against
+/// the continuum's ν k² falls at order 2 (within 0.1), as the two central differences of
+/// the viscous force imply (1 − sin²(kh)/(kh)² ≈ (kh)²/3).
 #[test]
 fn the_shear_waves_rate_converges_at_second_order_in_the_grid() {
-    let extra = format!(
-        "{STILL}[solids]\nvolume_fraction = 0.0\ndrag = \"none\"\nsmoothing_min_parcels = 1\n\
-         [ktgf]\nvariant = \"transport-full\"\nrestitution = 1.0\n"
-    );
-    let (alpha, theta0, amp) = (0.1, 0.02, 1e-3);
     let errors: Vec<f64> = [8usize, 16, 32]
         .iter()
         .map(|&ny| {
-            let c = case(2, ny, PERIODIC, &extra);
-            let g = c.grid.clone();
-            let k = 2.0 * PI / g.ly();
-            // One parcel a cell at its centre: the cell mean is the parcel's velocity.
-            let mut p = lattice(&c, 1, alpha, |_| theta0);
-            for i in 0..p.len() {
-                p.u[i] = amp * (k * p.y[i]).sin();
-            }
-            let mut m: Ddpm = setup::ddpm(&c, Some(p));
-            let nu = c.ktgf.as_ref().unwrap().settings.closures.mu(alpha, theta0) / 1500.0;
-            let continuum = nu * k * k;
-            let project = |m: &Ddpm| {
-                let pp = &m.parcels;
-                2.0 * (0..pp.len())
-                    .map(|i| pp.u[i] * (k * pp.y[i]).sin())
-                    .sum::<f64>()
-                    / pp.len() as f64
-            };
-            let a0 = project(&m);
+            let mut wave = ShearWave::new(2, ny, 1, 1e-3, "explicit");
+            let continuum = wave.nu * wave.k * wave.k;
             let steps = 400;
-            let dt = 0.02 / continuum / steps as f64;
-            for _ in 0..steps {
-                m.step(dt).unwrap();
-            }
-            let rate = -(project(&m) / a0).ln() / (steps as f64 * dt);
+            let rate = wave.rate(0.02 / continuum / steps as f64, steps);
             (rate / continuum - 1.0).abs()
         })
         .collect();
@@ -343,38 +351,13 @@ fn the_shear_waves_rate_converges_at_second_order_in_the_grid() {
 /// 5e-3 of the rate.
 #[test]
 fn the_shear_waves_rate_converges_at_first_order_in_the_step() {
-    let (alpha, theta0, amp, ny) = (0.1, 0.02, 1e-6, 16);
     for viscous in ["explicit", "implicit"] {
-        let extra = format!(
-            "{STILL}[solids]\nvolume_fraction = 0.0\ndrag = \"none\"\nsmoothing_min_parcels = 1\n\
-             [ktgf]\nvariant = \"transport-full\"\nrestitution = 1.0\nviscous_stress = \"{viscous}\"\n"
-        );
         let errors: Vec<f64> = [0.04, 0.02, 0.01]
             .iter()
             .map(|&f| {
-                let c = case(2, ny, PERIODIC, &extra);
-                let g = c.grid.clone();
-                let (k, h) = (2.0 * PI / g.ly(), g.dy);
-                let mut p = lattice(&c, 1, alpha, |_| theta0);
-                for i in 0..p.len() {
-                    p.u[i] = amp * (k * p.y[i]).sin();
-                }
-                let mut m: Ddpm = setup::ddpm(&c, Some(p));
-                let nu = c.ktgf.as_ref().unwrap().settings.closures.mu(alpha, theta0) / 1500.0;
-                let discrete = nu * (k * h).sin().powi(2) / (h * h);
-                let project = |m: &Ddpm| {
-                    let pp = &m.parcels;
-                    2.0 * (0..pp.len())
-                        .map(|i| pp.u[i] * (k * pp.y[i]).sin())
-                        .sum::<f64>()
-                        / pp.len() as f64
-                };
-                let a0 = project(&m);
-                let (dt, steps) = (f / discrete, (0.4 / f).round() as usize);
-                for _ in 0..steps {
-                    m.step(dt).unwrap();
-                }
-                let rate = -(project(&m) / a0).ln() / (steps as f64 * dt);
+                let mut wave = ShearWave::new(2, 16, 1, 1e-6, viscous);
+                let discrete = wave.discrete_rate();
+                let rate = wave.rate(f / discrete, (0.4 / f).round() as usize);
                 if viscous == "explicit" {
                     let closed_form = -(1.0f64 - f).ln() / f;
                     assert!(
@@ -449,31 +432,7 @@ fn near_packing_the_step_follows_the_granular_sound_speed() {
     let extra = "[gas]\nsuperficial_velocity = 1.0\n[solids]\nvolume_fraction = 0.0\n[ktgf]\nvariant = \"transport-full\"\n";
     let c = case(16, 16, PERIODIC, extra);
     let g = c.grid.clone();
-    let d = 100e-6;
-    let mut p = Parcels::default();
-    let mut rng =
-        ddpm::parcels::random::Stream::new(9, ddpm::parcels::random::Purpose::InitialPositions, 1);
-    let n = 36 * 20;
-    let blob_area = 36.0 * g.cell_volume();
-    let weight = 0.6 * blob_area / (n as f64 * PI / 6.0 * d * d * d);
-    for id in 0..n {
-        let (x, y) = (
-            (5.0 + 6.0 * rng.uniform()) * g.dx,
-            (5.0 + 6.0 * rng.uniform()) * g.dy,
-        );
-        p.push(NewParcel {
-            x,
-            y,
-            u: 0.0,
-            v: 0.0,
-            d,
-            rho: 1500.0,
-            weight,
-            theta: 0.01,
-            tag: 0,
-            id: id as u64,
-        });
-    }
+    let p = common::dense_blob(&g);
     let m = setup::ddpm(&c, Some(p));
     let (dt, cfl) = (1e-4, m.granular_cfl);
     let first_limit = m.max_dt();

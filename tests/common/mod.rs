@@ -91,3 +91,34 @@ pub fn small_ktgf_run(dir: &Path, set: &[&str]) {
         String::from_utf8_lossy(&st.stderr)
     );
 }
+
+/// A blob of solids near packing: 720 parcels of 100 μm (ρ_p = 1500 kg/m³, at rest,
+/// Θ = 0.01 m²/s²) placed at random (seed 9) over the 6 × 6 cells from cell (5, 5) of
+/// `grid`, holding α_s = 0.6 on average there.
+pub fn dense_blob(grid: &ddpm::grid::Grid) -> ddpm::parcels::Parcels {
+    use ddpm::parcels::random::{Purpose, Stream};
+    let (d, n): (f64, usize) = (100e-6, 36 * 20);
+    let weight =
+        0.6 * 36.0 * grid.cell_volume() / (n as f64 * std::f64::consts::PI / 6.0 * d.powi(3));
+    let mut rng = Stream::new(9, Purpose::InitialPositions, 1);
+    let mut p = ddpm::parcels::Parcels::default();
+    for id in 0..n {
+        let (x, y) = (
+            (5.0 + 6.0 * rng.uniform()) * grid.dx,
+            (5.0 + 6.0 * rng.uniform()) * grid.dy,
+        );
+        p.push(ddpm::parcels::NewParcel {
+            x,
+            y,
+            u: 0.0,
+            v: 0.0,
+            d,
+            rho: 1500.0,
+            weight,
+            theta: 0.01,
+            tag: 0,
+            id: id as u64,
+        });
+    }
+    p
+}

@@ -561,6 +561,28 @@ impl Ddpm {
     }
 }
 
+/// What the Θ_p update reads from the KTGF fields of the step (with `ahead`, α_s of the
+/// deposit half a step ahead and the fields at each parcel's cell there); `None`
+/// without the KTGF.
+fn theta_inputs<'a>(
+    ktgf: Option<&KtgfSettings>,
+    f: &'a KtgfFields,
+    alpha_s: &'a [f64],
+    ahead: bool,
+) -> Option<passes::ThetaInputs<'a>> {
+    ktgf.map(|set| passes::ThetaInputs {
+        transported: set.theta == ThetaModel::Transported,
+        theta_max: set.theta_max,
+        alpha_s,
+        production: &f.production.data,
+        conduction_inflow: &f.conduction_inflow.data,
+        conduction_coefficient: &f.conduction_coefficient.data,
+        dissipation_coefficient: &f.dissipation_coefficient.data,
+        theta: &f.theta.data,
+        ahead,
+    })
+}
+
 /// The smoothing over N_min parcels of the settings, `None` where it is switched off
 /// (N_min ≤ 1).
 fn smoother<'a>(neighbours: &'a Neighbours, solids: &SolidsSettings) -> Option<Smoother<'a>> {
@@ -774,22 +796,12 @@ impl Ddpm {
         mid: bool,
         times: &mut StageTimes,
     ) -> Result<crate::models::gas::GasStepReport, ModelError> {
-        let f = &self.ktgf_fields;
-        let theta = self.ktgf.as_ref().map(|set| passes::ThetaInputs {
-            transported: set.theta == ThetaModel::Transported,
-            theta_max: set.theta_max,
-            alpha_s: if mid {
-                &self.ahead.alpha_s
-            } else {
-                &self.alpha_s.data
-            },
-            production: &f.production.data,
-            conduction_inflow: &f.conduction_inflow.data,
-            conduction_coefficient: &f.conduction_coefficient.data,
-            dissipation_coefficient: &f.dissipation_coefficient.data,
-            theta: &f.theta.data,
-            ahead: mid,
-        });
+        let alpha_s = if mid {
+            &self.ahead.alpha_s
+        } else {
+            &self.alpha_s.data
+        };
+        let theta = theta_inputs(self.ktgf.as_ref(), &self.ktgf_fields, alpha_s, mid);
         let nearest = self.solids.deposition == Deposition::NearestCell;
         let (gas, parcels, chunks) = (&mut self.gas, &mut self.parcels, &mut self.chunks);
         let alpha_g = if mid {
@@ -1216,18 +1228,9 @@ mod tests {
         m.smooth();
         m.ktgf_terms(dt);
         m.drag_coupling(dt);
-        let (f, set) = (&m.ktgf_fields, m.ktgf.as_ref().unwrap());
-        let inputs = passes::ThetaInputs {
-            transported: true,
-            theta_max: set.theta_max,
-            alpha_s: &m.alpha_s.data,
-            production: &f.production.data,
-            conduction_inflow: &f.conduction_inflow.data,
-            conduction_coefficient: &f.conduction_coefficient.data,
-            dissipation_coefficient: &f.dissipation_coefficient.data,
-            theta: &f.theta.data,
-            ahead: false,
-        };
+        let inputs = theta_inputs(m.ktgf.as_ref(), &m.ktgf_fields, &m.alpha_s.data, false)
+            .expect("a KTGF case");
+        assert!(inputs.transported);
         let clips = passes::theta(&inputs, true, dt, &mut m.parcels, &mut m.chunks);
         assert_eq!(clips, 0);
     }
